@@ -23,8 +23,10 @@ RHO = 1000.0
 
 @pytest.fixture(scope="module")
 def tank() -> tuple[Simulation, pd.DataFrame]:
-    """A still-water tank settled for 10 sqrt(H/g) (gravity ramped over 2 sqrt(H/g)),
-    probes sampled over the last 3 sqrt(H/g). About 5 s on one thread."""
+    """A still-water tank settled for 7 sqrt(H/g) (gravity ramped over 2 sqrt(H/g)),
+    probes sampled over the next 6 sqrt(H/g), about two periods of the tank's first sloshing
+    mode (0.87 s), which the light default numerical viscosity leaves slowly decaying.
+    About 8 s on one thread."""
     scene = Scene(spacing=L0)
     scene.add_box(0.0, 0.0, W, H + 4 * L0)
     scene.add_fluid(Rectangle(0.0, 0.0, W, H))
@@ -36,7 +38,7 @@ def tank() -> tuple[Simulation, pd.DataFrame]:
         probes.pressure(f"y{int(round(y * 100)):02d}", (0.5 * W, y))
     probes.pressure("dry", (0.5 * W, H + 0.1)).level("mid", 0.5 * W).section("mid_section", 0.5 * W, bed=0.0)
     probes.attach(sim, Every(dt=TAU / 20))
-    sim.run(10 * TAU)
+    sim.run(13 * TAU)
     return sim, probes.dataframe()
 
 

@@ -98,7 +98,7 @@ DESCRIPTION = (
     "level runs a REDUCED map at a/l0 = 20 (Courant 0.1-0.5 x re/l0 2.1, 3.1, 4.0 at "
     "c0/U = 10, plus c0/U 15, 20, 30 at Courant 0.2 and 0.5, re/l0 3.1), the quick level a "
     "7-run map at a/l0 = 10. The stabiliser comparison (particle shifting 0 / 0.01 x "
-    "artificial viscosity 0 / 0.05, no-slip walls, plus the defaults with free-slip walls) runs at "
+    "artificial viscosity 0 / 0.01 / 0.05, no-slip walls, plus the defaults with free-slip walls) runs at "
     "one resolution (a/l0 = 40 by default, 10 at the quick level)."
 )
 TARGETS = [
@@ -191,7 +191,7 @@ def _map_grid(level: Level) -> dict[str, Any]:
 
 def _stabilisers(level: Level) -> dict[str, Any]:
     res, t_end = (10, 5.0) if level == Level.QUICK else (40, 6.0)
-    cfgs = [(s, av, FREE_SLIP) for s in (0.0, 0.01) for av in (0.0, 0.05)] + [(0.01, 0.05, not FREE_SLIP)]
+    cfgs = [(s, av, FREE_SLIP) for s in (0.0, 0.01) for av in (0.0, 0.01, 0.05)] + [(0.01, 0.01, not FREE_SLIP)]
     return {"resolution": res, "T_end": t_end, "configs": cfgs}
 
 

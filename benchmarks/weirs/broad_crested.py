@@ -13,6 +13,8 @@ Measurements (time-averaged over the last 40 % of the run)
     C              the coefficient implied by (q, head): C Cv = q / ((2/3) sqrt(2/3 g) h^1.5)
                    with Cv from Bos' approach-velocity curve (C A*/A = C h/(h + P))
     C_error        |C / C_bos - 1|, C_bos = Bos' C at the measured H1/L
+    alpha_study    default/full levels: C at h = 0.105 m, l0 = 10 mm for numerical viscosity
+                   alpha = 0.01, 0.02, 0.05 (the measurement behind the default alpha)
 
 Reference
     Bos, M.G. (1989) Discharge measurement structures, ILRI Publ. 20, 3rd ed., ch. 4:
@@ -35,7 +37,7 @@ import numpy as np
 from wcmps import Every, Rectangle, Scene, Simulation
 from wcmps import probes
 from wcmps.builders import broad_crested_weir
-from wcmps.defaults import default_params
+from wcmps.defaults import DEFAULTS, default_params
 from wcmps.open_boundary import Inlet, Outlet, open_simulation
 from wcmps.validation import Level
 
@@ -99,10 +101,11 @@ def setup(*, head: float = 0.15, spacing: float = 0.0075, threads: int = 0, **ov
 
 def _levels(level: Level) -> dict[str, Any]:
     if level == Level.QUICK:
-        return {"heads": [0.15], "spacing": 0.025, "t_end": 1.5}
+        return {"heads": [0.15], "spacing": 0.025, "t_end": 1.5, "alpha_study": None}
+    study = {"head": 0.105, "spacing": 0.01, "t_end": 2.5, "alphas": [0.01, 0.02, 0.05]}
     if level == Level.DEFAULT:
-        return {"heads": [0.06, 0.105, 0.15], "spacing": 0.0075, "t_end": 3.5}
-    return {"heads": [0.06, 0.105, 0.15], "spacing": 0.005, "t_end": 6.0}
+        return {"heads": [0.06, 0.105, 0.15], "spacing": 0.0075, "t_end": 3.5, "alpha_study": study}
+    return {"heads": [0.06, 0.105, 0.15], "spacing": 0.005, "t_end": 6.0, "alpha_study": study}
 
 
 def _ob_code_hash() -> str:
@@ -121,8 +124,8 @@ def inputs(level: Level) -> dict[str, Any]:
 
 
 def run_one(head: float, spacing: float, t_end: float, *, threads: int = 0,
-            progress: bool | None = None) -> dict[str, Any]:
-    sim = setup(head=head, spacing=spacing, threads=threads)
+            progress: bool | None = None, **overrides: Any) -> dict[str, Any]:
+    sim = setup(head=head, spacing=spacing, threads=threads, **overrides)
     l0 = sim.params.spacing
     q_in = sim.inlets[0].discharge(l0)  # type: ignore[attr-defined]
     x_probe = -2 * 0.15
@@ -189,5 +192,22 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
              f"{r['C_bos']:.3f}", f"{100 * r['C_error']:.1f}"] for r in runs]
     tables = [{"title": "Broad-crested weir", "columns": ["case", "q [m2/s]", "h Bos [m]", "h measured [m]", "C",
                                                          "C Bos", "error [%]"], "rows": rows}]
-    return {"runs": runs, "plots": plots, "tables": tables,
+    study: list[dict[str, Any]] = []
+    st = lv["alpha_study"]
+    if st:
+        # Sensitivity of C to the numerical viscosity nu_art = alpha c0 l0 (one head, coarser spacing):
+        # the measurement behind the ladder's default alpha (wcmps.defaults).
+        for a in st["alphas"]:
+            r = run_one(st["head"], st["spacing"], st["t_end"], threads=threads, progress=progress,
+                        artificial_viscosity=a)
+            r.pop("_series")
+            study.append({"artificial_viscosity": a, **{k: r[k] for k in (
+                "head_bos", "head", "C", "C_bos", "C_error", "stable", "wall_s", "steps", "spacing")}})
+        tables.append({"title": (f"Numerical viscosity study (h Bos = {st['head']} m, l0 = {st['spacing']} m, "
+                                 f"{st['t_end']} s; nu_art = alpha c0 l0, default alpha = "
+                                 f"{DEFAULTS['artificial_viscosity']})"),
+                       "columns": ["alpha", "h measured [m]", "h / h Bos", "C", "C Bos", "error [%]"],
+                       "rows": [[f"{r['artificial_viscosity']:g}", f"{r['head']:.4f}", f"{r['head'] / r['head_bos']:.3f}",
+                                 f"{r['C']:.3f}", f"{r['C_bos']:.3f}", f"{100 * r['C_error']:.1f}"] for r in study]})
+    return {"runs": runs, "plots": plots, "tables": tables, "alpha_study": study,
             "pareto": {"error_metric": "C_error", "cost_metric": "wall_s"}}
