@@ -1,0 +1,66 @@
+"""Dahan Ghaleh 2D rung: set-up, Froude scaling of the set-up and the measurement helpers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wcmps.benchmarks.dahan_ghaleh import case
+from wcmps.benchmarks.dahan_ghaleh import geometry as geo
+from wcmps.scene import Kind
+
+
+def test_rand_pool_length_matches_the_formula() -> None:
+    q, drop = 10.0, 2.0
+    D = q * q / (9.81 * drop**3)
+    assert case.rand_pool_length(q, drop) == pytest.approx(4.30 * D**0.27 * drop)
+    # dimensionless in D: a Froude model gives the same length / scale
+    s = 100.0
+    assert case.rand_pool_length(q / s**1.5, drop / s) == pytest.approx(case.rand_pool_length(q, drop) / s)
+
+
+def test_nappe_fit_recovers_an_analytic_parabola() -> None:
+    x_lip, z_lip, floor, l0 = 100.0, 1022.0, 1018.0, 0.1
+    x = x_lip + np.linspace(0.25, 40.0, 80)
+    xr = x - x_lip
+    y = z_lip + 0.6 * xr - 0.03 * xr**2            # apex 3.0 m above the lip at 10 m
+    y = np.where(y > floor + 3 * l0, y, np.nan)   # the solver only sees the airborne part
+    length, height = case._fit_nappe(x, y, x_lip, z_lip, floor, l0)
+    root = (0.6 + math.sqrt(0.36 + 4 * 0.03 * 4.0)) / (2 * 0.03)
+    assert length == pytest.approx(root, rel=1e-9)
+    assert height == pytest.approx(3.0, rel=1e-9)
+    # too few airborne points: no landing, NaN (never a made-up number)
+    length, height = case._fit_nappe(x[:3], y[:3], x_lip, z_lip, floor, l0)
+    assert math.isnan(length) and math.isnan(height)
+
+
+def test_model_scale_setup_is_the_prototype_divided_by_the_scale() -> None:
+    proto = case.setup(discharge=600.0, spacing=1.0, threads=1)
+    model = case.setup(discharge=600.0, spacing=1.0, scale=100.0, threads=1)
+    assert proto.n_active == model.n_active
+    kp, km = proto.view("kind"), model.view("kind")
+    np.testing.assert_array_equal(kp, km)
+    np.testing.assert_allclose(model.view("x") * 100.0, proto.view("x"), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(model.view("y") * 100.0, proto.view("y"), rtol=0, atol=1e-9)
+    # velocities (inflow buffer) scale by sqrt(scale), the sound speed too
+    inflow = kp == Kind.INFLOW
+    assert np.any(inflow)
+    np.testing.assert_allclose(model.view("u")[inflow] * 10.0, proto.view("u")[inflow], rtol=1e-12)
+    assert model.params.sound_speed * 10.0 == pytest.approx(proto.params.sound_speed, rel=1e-12)
+    # the inlet delivers q = Q / 60 (prototype) within one lattice row of rounding
+    q_proto = proto.inlets[0].discharge(proto.params.spacing)  # type: ignore[attr-defined]
+    assert q_proto == pytest.approx(600.0 / 60.0, rel=0.05)
+
+
+def test_setup_puts_the_reservoir_at_the_1d_level_and_rejects_a_bad_scale() -> None:
+    sim = case.setup(discharge=461.0, spacing=0.5, threads=1)
+    f = sim.view("kind") == Kind.FLUID
+    top = float(sim.view("y")[f].max()) + 0.25
+    level = case.h1d.reservoir_level(461.0 / 60.0)
+    assert abs(top - level) <= 0.5
+    x_lip = geo.stations(geo.DEFAULT)["lip"]
+    assert float(sim.view("x")[f].max()) < geo.stations(geo.DEFAULT)["crest_end"] < x_lip
+    with pytest.raises(ValueError, match="scale"):
+        case.setup(scale=0.5)
