@@ -104,6 +104,7 @@ RUNTIME = {"quick": "~1 min", "default": "~1 h", "full": "many hours"}
 G = h1d.G
 RHO = h1d.RHO
 WIDTH = h1d.WIDTH
+SPRAY_HEADROOM = 200.0                 #: domain margin for spray above and beside the profile [m, prototype]
 RUNG_ALPHA = 0.05                      #: numerical viscosity of this rung (see the module docstring)
 SNAP_T = (1.0, 5.0, 10.0, 15.0, 30.0)  #: output times [s, prototype]
 JET_BIN = 0.5                          #: horizontal bin of the jet nappes [m, prototype]
@@ -143,7 +144,13 @@ def setup(*, discharge: float = 600.0, spacing: float = 0.1, scale: float = 1.0,
     x_in = ncol * l0
     z_res = g.reservoir_bed_elevation
     bed = geo.profile(g, spacing=l0, upstream_wall=level - z_res + 2.0 / scale)
-    scene = Scene(spacing=l0)
+    # Headroom for spray: where the jet strikes the dry pool floor at ~20 m/s, the impact
+    # squeezes a few particles and throws them up (seen at up to 60 m/s at 0.4 m spacing); with
+    # the scene's default box (20 m margin) one such particle stopped the run. They fly and
+    # fall back; the box only has to hold their flight.
+    pad = SPRAY_HEADROOM / scale
+    scene = Scene(spacing=l0, domain=(-pad, g.pool_floor_elevation - 10.0 / scale,
+                                      st["pool_end"] + pad, level + pad))
     scene.add_wall(bed)
     water = geo.reservoir_polygon(g, level, spacing=l0).copy()
     water[:, 0] = np.maximum(water[:, 0], x_in + 0.5 * l0)
@@ -327,8 +334,8 @@ def run_one(discharge: float, spacing: float, t_end: float, *, scale: float = 1.
         frac = np.mean(np.isfinite(np.array(lo_s)), axis=0) if lo_s else np.zeros(xc.size)
     lo_m = np.where(frac >= 0.5, lo_m, np.nan)
     up_m = np.where(frac >= 0.5, up_m, np.nan)
-    jl, jh = _fit_nappe(xc, lo_m, x_lip, z_lip, floor, l0)
-    jlc, jhc = _fit_nappe(xc, 0.5 * (lo_m + up_m), x_lip, z_lip, floor, l0)
+    jl, jh = (v * L for v in _fit_nappe(xc, lo_m, x_lip, z_lip, floor, l0))   # prototype metres
+    jlc, jhc = (v * L for v in _fit_nappe(xc, 0.5 * (lo_m + up_m), x_lip, z_lip, floor, l0))
     # bed pressure and sigma (prototype units)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
