@@ -69,9 +69,7 @@ def test_bad_open_boundary_input_is_rejected() -> None:
         Inlet(x=float("nan"), bed=0.0, depth=0.05, velocity=1.0)
     with pytest.raises(ParameterError):
         Inlet(x=0.0, bed=0.0, depth=0.05, velocity=lambda eta: -eta).rows(L0)
-    # Headroom above the 5 cm layer: the inflow at 1 m/s into still water starts a surge
-    # (Fr 1.4) whose front throws a few particles several depths high before the flow settles.
-    scene = wcmps.Scene(spacing=L0, domain=(-0.45, -0.2, 0.85, 0.6))
+    scene = wcmps.Scene(spacing=L0)
     scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
     scene.add_fluid(wcmps.Rectangle(-0.1, 0.0, 0.5, 0.05))
     params = default_params(L0, velocity_scale=2.0, threads=1)
@@ -108,9 +106,7 @@ def test_readme_open_boundary_example_runs() -> None:
 
 
 def test_inlet_crossing_a_wall_and_outlet_upstream_are_rejected() -> None:
-    # Headroom above the 5 cm layer: the inflow at 1 m/s into still water starts a surge
-    # (Fr 1.4) whose front throws a few particles several depths high before the flow settles.
-    scene = wcmps.Scene(spacing=L0, domain=(-0.45, -0.2, 0.85, 0.6))
+    scene = wcmps.Scene(spacing=L0)
     scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
     scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
     params = default_params(L0, velocity_scale=2.0, threads=1)
