@@ -7,6 +7,8 @@ Physics
     inlet with the discharge the USBR design chart gives for a total head He:
     q = C(He/Hd, P/Hd) He^1.5 for He/Hd = 0.5, 1.0 and 1.33. The flow down the face is
     taken out 0.1 m below the crest (outlet). The upstream reach starts still at P + He.
+    The domain box has 1.5 m of headroom above the water (``SPRAY_HEADROOM``) for the
+    few particles the inlet throws up at start-up.
 
 Measurements (time-averaged over the last 40 % of the run)
     head_ratio          measured total head He/Hd, He = h + U^2/(2g) 3 Hd upstream of the apex
@@ -71,6 +73,12 @@ G = 9.81
 RHO = 1000.0
 HD = 0.1
 P_OVER_HD = 1.5
+#: domain margin above the crest for start-up spray [m]. The inflow buffer pushing into the
+#: still approach water throws single surface particles up at a few m/s during the first
+#: 0.1 s (4.6 m/s measured at Hd/l0 = 6.67, a 1 m flight); with the scene's default box
+#: (10 % margin, 5 cm here) one of them stopped the run. They fall back onto the approach
+#: flow; the box only has to hold their flight.
+SPRAY_HEADROOM = 1.5
 
 
 def design_q(he: float) -> float:
@@ -93,7 +101,9 @@ def setup(*, head_ratio: float = 1.0, resolution: float = 10.0, threads: int = 0
     crest = wes_ogee_crest(HD, approach_height=P, upstream_length=up + ncol * l0, max_segment=l0 / 2)
     xs = crest[0, 0]
     wall = np.vstack([[xs, depth + 0.1], crest])
-    scene = Scene(spacing=l0)
+    margin = 0.1 * (crest[-1, 0] - xs) + (ncol + 2) * l0  # + the wall and ghost layers
+    scene = Scene(spacing=l0, domain=(xs - margin, crest[:, 1].min() - margin, crest[-1, 0] + margin,
+                                      depth + SPRAY_HEADROOM))
     scene.add_wall(wall)
     x_in = xs + ncol * l0
     x_face = -0.2818 * HD
