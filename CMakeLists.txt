@@ -22,8 +22,17 @@ pybind11_add_module(_core
   csrc/bindings/bind_operators.cpp)
 target_include_directories(_core PRIVATE csrc)
 
-# Hash of the numerical core's sources, so stored results can tell which core made them
-# (results are marked stale when it changes; the binary itself differs per machine).
+# Floating-point relevant compile options (GCC/Clang). -fno-math-errno: std::sqrt need not
+# set errno, so the vectorised neighbour loops use the vector square root throughout; the
+# core never reads errno. Without it, the pair loops cost up to 2.3x more per particle-step
+# once particles leave their initial lattice (measured: benchmarks/performance, the
+# `developed` block). It changes which code the vectoriser emits, hence the last bits of
+# the results, so it is part of the core hash below.
+set(WCMPS_FP_OPTIONS -O3 -fopenmp-simd -fno-math-errno)
+
+# Hash of the numerical core's sources and its floating-point options, so stored results
+# can tell which core made them (results are marked stale when it changes; the binary
+# itself differs per machine).
 file(GLOB WCMPS_CORE_HEADERS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/csrc/core/*.hpp")
 list(SORT WCMPS_CORE_HEADERS)
 set(WCMPS_CORE_TEXT "")
@@ -31,6 +40,7 @@ foreach(f IN LISTS WCMPS_CORE_HEADERS)
   file(READ "${f}" _txt)
   string(APPEND WCMPS_CORE_TEXT "${_txt}")
 endforeach()
+string(APPEND WCMPS_CORE_TEXT "${WCMPS_FP_OPTIONS}")
 string(SHA256 WCMPS_CORE_HASH "${WCMPS_CORE_TEXT}")
 target_compile_definitions(_core PRIVATE WCMPS_CORE_HASH="${WCMPS_CORE_HASH}")
 
@@ -46,7 +56,7 @@ endif()
 
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   # -fopenmp-simd: honour `omp simd` (the vectorised neighbour loops) even without OpenMP
-  target_compile_options(_core PRIVATE -Wall -Wextra -O3 -fopenmp-simd)
+  target_compile_options(_core PRIVATE -Wall -Wextra ${WCMPS_FP_OPTIONS})
   if(WCMPS_NATIVE AND NOT WCMPS_SANITIZE)
     include(CheckCXXCompilerFlag)
     check_cxx_compiler_flag(-march=native WCMPS_HAS_MARCH_NATIVE)
