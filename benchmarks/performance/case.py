@@ -2,9 +2,14 @@
 
 Physics
     The dam-break column (a x 2a, a = 0.146 m, tank 4a x 3a) with the ladder's default
-    parameters, run for a fixed number of steps from rest after a short warm-up. The
-    flow does not matter here; the particle count, the neighbour count (re/l0) and the
-    thread count do.
+    parameters, timed over the same number of steps (``steps``) from rest after a short
+    warm-up at every size, so every size is timed in the same flow state (the column just
+    released, particles still on their lattice). The flow state matters, measured: once the
+    column has collapsed (T = t sqrt(2g/a) = 0.5) the same scene costs about twice as much
+    per particle-step with the same neighbour count (the ``developed`` block). Timing each
+    size over an equal particle-step budget instead (as this rung did before) ran the small
+    sizes far into the collapse and the large ones not at all, and mixed that state effect
+    into the size effect.
 
 Measurements (per configuration: fluid particle target N, re/l0, threads)
     particle_steps_per_s    active particles (fluid + wall + ghost) x steps / wall time,
@@ -14,8 +19,10 @@ Measurements (per configuration: fluid particle target N, re/l0, threads)
     identical_1_vs_2        the 2-thread state equals the 1-thread state bitwise after the
                             timed steps (the loops are deterministic and thread-count
                             independent by construction: this checks it)
+    developed               ns per particle-step at T = 0.5 (column collapsed, surge running)
+                            for the small sizes, against the same size just released
     Also: the 2-thread speedup per size and re/l0; the variation of the cost per
-    particle-step over the sizes; the skip of physics a scene does not need (same
+    particle-step over the sizes (same flow state); the skip of physics a scene does not need (same
     scene with the Smagorinsky model on / off, viscosity on / off); and the compiled
     operators against the plain-NumPy reference (``wcmps.reference``) at small N.
 
@@ -89,11 +96,13 @@ def setup(*, fluid_particles: int = 20000, re_ratio: float = 2.1, threads: int =
 
 def _levels(level: Level) -> dict[str, Any]:
     if level == Level.QUICK:
-        return {"sizes": [5000, 20000], "res": [2.1], "threads": [1, 2], "repeats": 1, "pairs": 1e6}
+        return {"sizes": [5000, 20000], "res": [2.1], "threads": [1, 2], "repeats": 1, "steps": 40,
+                "skip_steps": 40, "developed": [5000]}
     if level == Level.DEFAULT:
         return {"sizes": [5000, 20000, 80000, 320000], "res": [2.1, 3.1], "threads": [1, 2], "repeats": 3,
-                "pairs": 2.0e7}
-    return {"sizes": [5000, 20000, 80000, 320000], "res": [2.1, 3.1], "threads": [1, 2], "repeats": 5, "pairs": 4e7}
+                "steps": 60, "skip_steps": 250, "developed": [5000, 20000]}
+    return {"sizes": [5000, 20000, 80000, 320000], "res": [2.1, 3.1], "threads": [1, 2], "repeats": 5,
+            "steps": 120, "skip_steps": 500, "developed": [5000, 20000, 80000]}
 
 
 def inputs(level: Level) -> dict[str, Any]:
@@ -135,6 +144,18 @@ def measure(n: int, re: float, threads: int, *, steps: int, repeats: int, warmup
         "pass_ns": {k: 1e9 * best["timers"].get(k, 0.0) / ps for k in _PASSES},
     }
     return out, sim
+
+
+def _developed(n: int, steps: int, repeats: int, released: dict[str, Any]) -> dict[str, Any]:
+    """Cost per particle-step of the ``n`` scene at T = t sqrt(2g/a) = 0.5 (1 thread, re/l0 2.1),
+    best of ``repeats`` consecutive windows of ``steps`` steps, next to the just-released cost."""
+    sim = setup(fluid_particles=n, re_ratio=2.1, threads=1)
+    sim.run(0.5 / math.sqrt(2.0 * G / A))
+    steps_to_state = sim.step
+    best = min(_time_steps(sim, steps)[0] for _ in range(repeats))
+    ns = 1e9 * best / (sim.n_active * steps)
+    return {"fluid_particles": sim.n_fluid, "steps_to_state": steps_to_state, "ns_released": released["ns_per_particle_step"],
+            "ns_developed": ns, "ratio": ns / released["ns_per_particle_step"]}
 
 
 def _operators_vs_reference(n_side: int = 40, re_ratio: float = 3.1) -> dict[str, Any]:
@@ -182,8 +203,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
         for n in lv["sizes"]:
             states = {}
             for th in thread_set:
-                steps = max(30, int(lv["pairs"] / n))
-                rec, sim = measure(n, re, th, steps=steps, repeats=lv["repeats"])
+                rec, sim = measure(n, re, th, steps=lv["steps"], repeats=lv["repeats"])
                 st = sim.state()
                 states[th] = (st.x, st.y, st.u, st.v, st.p)
                 rec["label"] = _label(n, re, th)
@@ -211,8 +231,8 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     # skipped physics: turbulence and viscosity on/off at the 80k (or largest) size
     n_skip = 80000 if 80000 in lv["sizes"] else lv["sizes"][-1]
     th_skip = thread_set[-1]
-    steps_skip = max(30, int(lv["pairs"] / n_skip))
-    base = by_key[(n_skip, 2.1, th_skip)]
+    steps_skip = lv["skip_steps"]
+    base, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"])
     turb, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"], smagorinsky_cs=0.12)
     novisc, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"], viscosity=0.0,
                         artificial_viscosity=0.0)
@@ -229,6 +249,8 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     for rec in runs:
         rec["cost_variation"] = cost_var
         rec["turbulence_skip_gain"] = skip["turbulence_skip_gain"]
+    developed = [_developed(n, lv["steps"], lv["repeats"], by_key[(n, 2.1, 1)]) for n in lv["developed"]
+                 if (n, 2.1, 1) in by_key]
     ops = _operators_vs_reference()
     # plots
     pps_curves, cost_curves = [], []
@@ -266,11 +288,22 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                   ["Smagorinsky on (Cs = 0.12)", f"{skip['turbulence_on_pps'] / 1e6:.2f}"],
                   ["viscosity off (viscous pass skipped)", f"{skip['viscosity_off_pps'] / 1e6:.2f}"]],
          "note": skip["open_boundaries"]},
+        {"title": "Flow state: the same scene just released and at T = 0.5 (re/l0 = 2.1, 1 thread)",
+         "columns": ["fluid particles", "steps to T = 0.5", "ns/part-step released", "ns/part-step at T = 0.5",
+                     "ratio"],
+         "rows": [[d["fluid_particles"], d["steps_to_state"], f"{d['ns_released']:.0f}", f"{d['ns_developed']:.0f}",
+                   f"{d['ratio']:.2f}"] for d in developed],
+         "note": ("same particle count, same neighbour-list size (pairs per row within re + skin: lattice 20, "
+                  "collapsed 17-19), same code; the extra cost is not the cell ordering (a row-by-row "
+                  "re-sort of the collapsed state and no reordering at all both leave it) and not denormal "
+                  "numbers (flush-to-zero leaves it); padding the rows to whole vectors did not remove it "
+                  "either. The cost-growth target compares sizes in the same (released) state.")},
         {"title": "Compiled operators vs the NumPy reference",
          "columns": ["points", "compiled [ms]", "NumPy [ms]", "ratio", "max |diff| Laplacian"],
          "rows": [[ops["points"], f"{ops['compiled_s'] * 1e3:.2f}", f"{ops['numpy_s'] * 1e3:.1f}",
                    f"{ops['ratio']:.0f}", f"{ops['max_abs_diff_laplacian']:.1e}"]]},
     ]
     return {"runs": runs, "plots": plots, "tables": tables, "skip": skip, "cost_growth": growth,
+            "developed": developed,
             "operators_vs_reference": ops,
             "pareto": {"error_metric": "ns_per_particle_step", "cost_metric": "wall_s"}}
