@@ -50,8 +50,12 @@ Reference
 Runtime (2 cores)
     quick: 600 m3/s at 0.5 m spacing to 20 s, about a minute (qualitative: the flow reaches
     the lip, the jet lands, sigma is computed). default: 600 m3/s at 0.4, 0.3 and 0.2 m, the
-    model-scale twin at 0.3 m, 461 and 904 m3/s at 0.3 m, to 25 s: about an hour. full: the
-    paper's 0.1 m at the three discharges and the model twin, to 30 s: many hours.
+    model-scale twin at 0.3 m, 461 and 904 m3/s at 0.3 m, to 60 s: about an hour on one
+    thread. full: the paper's 0.1 m at the three discharges and the model twin, to 60 s:
+    many hours. Why 60 s (measured at 600 m3/s, 0.3 m): the toe section is steady from
+    about 25 s, but the 78 m channel is still filling then; the discharge through the
+    bucket section is 7.5 / 8.0 / 8.4 / 9.3 / 9.6 m2/s of the 10 entering at 20 / 25 / 30 /
+    40 / 55 s, so the averaging window (the last third) is 40-60 s.
 """
 
 from __future__ import annotations
@@ -184,9 +188,9 @@ def _levels(level: Level) -> dict[str, Any]:
         return {"runs": [(600.0, 0.5, 1.0)], "t_end": 20.0}
     if level == Level.DEFAULT:
         return {"runs": [(600.0, 0.4, 1.0), (600.0, 0.3, 1.0), (600.0, 0.2, 1.0), (600.0, 0.3, 100.0),
-                         (461.0, 0.3, 1.0), (904.0, 0.3, 1.0)], "t_end": 25.0}
+                         (461.0, 0.3, 1.0), (904.0, 0.3, 1.0)], "t_end": 60.0}
     return {"runs": [(600.0, 0.2, 1.0), (600.0, 0.15, 1.0), (600.0, 0.1, 1.0), (600.0, 0.1, 100.0),
-                     (461.0, 0.1, 1.0), (904.0, 0.1, 1.0)], "t_end": 30.0}
+                     (461.0, 0.1, 1.0), (904.0, 0.1, 1.0)], "t_end": 60.0}
 
 
 def _ob_code_hash() -> str:
