@@ -49,6 +49,9 @@ def test_model_scale_setup_is_the_prototype_divided_by_the_scale() -> None:
     assert np.any(inflow)
     np.testing.assert_allclose(model.view("u")[inflow] * 10.0, proto.view("u")[inflow], rtol=1e-12)
     assert model.params.sound_speed * 10.0 == pytest.approx(proto.params.sound_speed, rel=1e-12)
+    # the start-up gravity ramp is a time: prototype / sqrt(scale)
+    assert proto.params.gravity_ramp == pytest.approx(case.START_RAMP)
+    assert model.params.gravity_ramp * 10.0 == pytest.approx(proto.params.gravity_ramp, rel=1e-12)
     # the inlet delivers q = Q / 60 (prototype) within one lattice row of rounding
     q_proto = proto.inlets[0].discharge(proto.params.spacing)  # type: ignore[attr-defined]
     assert q_proto == pytest.approx(600.0 / 60.0, rel=0.05)

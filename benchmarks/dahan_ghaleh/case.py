@@ -11,15 +11,26 @@ Physics
     1:100) use the same dimensionless set-up: every length / scale, times and velocities /
     sqrt(scale); results are converted back to prototype units.
 
-Solver parameters
-    The ladder defaults except the numerical viscosity: this rung uses alpha = 0.05
-    (``RUNG_ALPHA``), not the default 0.01, a per-case choice stated here and in the report.
-    Measured at 0.3 m spacing and 600 m3/s: with alpha = 0.01 the start-up surge (the still
-    water over the crest collapsing off the 2.0 m drop onto the dry transfer channel at about
-    10 m/s) drove particles through the bed (t = 2.0 s; with EOS wall pressure at t = 5.9 s) or
-    threw them out of the domain (Courant 0.1, t = 3.0 s); with alpha = 0.05 the run is stable.
-    The price is the extra numerical viscosity measured on the broad-crested weir (the head
-    over a weir comes out several per cent high at these resolutions).
+Solver parameters and start-up
+    The ladder defaults (numerical viscosity alpha = 0.01), with two rung-level modelling
+    choices, stated here and in the report:
+    - gravity is ramped in over the first ``START_RAMP`` = 3 s (prototype; cosine ramp,
+      ``SolverParams.gravity_ramp``): the still reservoir water over the crest then pours
+      off the 2.0 m drop onto the dry channel gradually instead of as a dam break;
+    - the jet is taken out of the domain ``SINK_HEIGHT`` = 1.6 m above the 1018 m pool
+      floor beyond the lip (``Outlet(y_min=..., y_min_from_x=...)``), instead of striking
+      the dry floor at about 20 m/s. The jet length comes from the parabola fitted to the
+      lower nappe above floor + 3 l0 and intersected with the floor, as before.
+    Why, measured at 600 m3/s: with alpha = 0.01 and neither measure a run stopped with a
+    particle out of the box in the start-up surge (0.3 m spacing, t = 2.0 s); with the ramp
+    alone, as the jet began to land on the dry floor (0.4 m, t = 15.2 s; the sink cures it).
+    This rung therefore ran with alpha = 0.05 before, and that viscosity (nu = alpha c0 l0
+    = 3.2 m2/s at 0.2 m, with c0 = 318 m/s set by the 23 m fall to the pool floor) made the
+    flow along the horizontal transfer channel nearly critical (toe 2.1-2.3 m deep at
+    4.2-4.9 m/s, design 1.10 m at 9.10 m/s) and the reservoir 14 % too high over the crest.
+    The upstream end wall stands ``UPSTREAM_WALL`` = 25 m above the water, so the inlet's
+    start-up spray falls back into the reservoir (with 2 m a particle fell past it and out
+    of the box: 0.2 m, t = 7.0 s).
 
 Measurements (prototype units, time-averaged over the last third of the run, with spread)
     toe_depth, toe_velocity        vertical section on the transfer channel, Rand's (1955)
@@ -109,7 +120,9 @@ G = h1d.G
 RHO = h1d.RHO
 WIDTH = h1d.WIDTH
 SPRAY_HEADROOM = 200.0                 #: domain margin for spray above and beside the profile [m, prototype]
-RUNG_ALPHA = 0.05                      #: numerical viscosity of this rung (see the module docstring)
+START_RAMP = 3.0                       #: gravity ramp at the start [s, prototype] (see the module docstring)
+SINK_HEIGHT = 1.6                      #: jet taken out this far above the pool floor [m, prototype]
+UPSTREAM_WALL = 25.0                   #: height of the upstream end wall above the water [m, prototype]
 SNAP_T = (1.0, 5.0, 10.0, 15.0, 30.0)  #: output times [s, prototype]
 JET_BIN = 0.5                          #: horizontal bin of the jet nappes [m, prototype]
 
@@ -141,13 +154,17 @@ def setup(*, discharge: float = 600.0, spacing: float = 0.1, scale: float = 1.0,
     q = qp / scale**1.5
     level = h1d.reservoir_level(qp) / scale
     st = geo.stations(g)
-    overrides.setdefault("artificial_viscosity", RUNG_ALPHA)
+    overrides.setdefault("gravity_ramp", START_RAMP / math.sqrt(scale))
     params = default_params(l0, velocity_scale=math.sqrt(2 * G * (level - g.pool_floor_elevation)),
                             threads=threads, **overrides)
     ncol = int(math.ceil((params.re + l0) / l0))
     x_in = ncol * l0
     z_res = g.reservoir_bed_elevation
-    bed = geo.profile(g, spacing=l0, upstream_wall=level - z_res + 2.0 / scale)
+    # the upstream end wall stands UPSTREAM_WALL above the water: the inlet's start-up spray
+    # (single particles thrown up and back, 10 m high at 0.2 m spacing) falls back into the
+    # reservoir instead of past the wall and out of the box (measured: the 0.2 m run stopped
+    # at t = 7.0 s that way with a wall 2 m above the water)
+    bed = geo.profile(g, spacing=l0, upstream_wall=level - z_res + UPSTREAM_WALL / scale)
     # Headroom for spray: where the jet strikes the dry pool floor at ~20 m/s, the impact
     # squeezes a few particles and throws them up (seen at up to 60 m/s at 0.4 m spacing); with
     # the scene's default box (20 m margin) one such particle stopped the run. They fly and
@@ -160,7 +177,8 @@ def setup(*, discharge: float = 600.0, spacing: float = 0.1, scale: float = 1.0,
     water[:, 0] = np.maximum(water[:, 0], x_in + 0.5 * l0)
     scene.add_fluid(Polygon(_dedupe(water)))
     inlet = Inlet.from_discharge(x=x_in, bed=z_res, depth=level - z_res, discharge=q)
-    outlet = Outlet(x=st["pool_end"] - 2 * l0)
+    outlet = Outlet(x=st["pool_end"] - 2 * l0, y_min=g.pool_floor_elevation + SINK_HEIGHT / scale,
+                    y_min_from_x=st["lip"] + 0.5 / scale)
     n_fluid_max = int(1.5 * _wetted_area(g, qp, scale) / (l0 * l0)) + 4000
     return open_simulation(scene, params, inlets=[inlet], outlets=[outlet], store=n_fluid_max)
 
