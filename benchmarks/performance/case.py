@@ -5,8 +5,9 @@ Physics
     parameters, timed over the same number of steps (``steps``) from rest after a short
     warm-up at every size, so every size is timed in the same flow state (the column just
     released, particles still on their lattice). The flow state matters, measured: once the
-    column has collapsed (T = t sqrt(2g/a) = 0.5) the same scene costs about twice as much
-    per particle-step with the same neighbour count (the ``developed`` block). Timing each
+    column has collapsed (T = t sqrt(2g/a) = 0.5) the same scene cost 2.3x as much per
+    particle-step with the same neighbour count, until the core was built with
+    -fno-math-errno (CMakeLists.txt); the ``developed`` block keeps measuring it. Timing each
     size over an equal particle-step budget instead (as this rung did before) ran the small
     sizes far into the collapse and the large ones not at all, and mixed that state effect
     into the size effect.
@@ -294,10 +295,12 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
          "rows": [[d["fluid_particles"], d["steps_to_state"], f"{d['ns_released']:.0f}", f"{d['ns_developed']:.0f}",
                    f"{d['ratio']:.2f}"] for d in developed],
          "note": ("same particle count, same neighbour-list size (pairs per row within re + skin: lattice 20, "
-                  "collapsed 17-19), same code; the extra cost is not the cell ordering (a row-by-row "
-                  "re-sort of the collapsed state and no reordering at all both leave it) and not denormal "
-                  "numbers (flush-to-zero leaves it); padding the rows to whole vectors did not remove it "
-                  "either. The cost-growth target compares sizes in the same (released) state.")},
+                  "collapsed 17-19), same code. The cause, found by a standalone loop on a jittered lattice: "
+                  "std::sqrt with errno semantics (without -fno-math-errno the vectorised loops took a slow, "
+                  "value-dependent path once the distances left their lattice values: 35 -> 148 ns per row "
+                  "at 10 % jitter). The core is built with -fno-math-errno since; the remaining ratio is what "
+                  "this table shows. Not the cause (measured): the cell ordering, denormal numbers, row-length "
+                  "variation. The cost-growth target compares sizes in the same (released) state.")},
         {"title": "Compiled operators vs the NumPy reference",
          "columns": ["points", "compiled [ms]", "NumPy [ms]", "ratio", "max |diff| Laplacian"],
          "rows": [[ops["points"], f"{ops['compiled_s'] * 1e3:.2f}", f"{ops['numpy_s'] * 1e3:.1f}",
