@@ -303,3 +303,19 @@ def test_number_format():
             f(123456.7), f(2.0), f(True), f(None)] == \
         ["0.031", "12.3", "1234", "5.1e6", "3.2e-7", "0", "NaN", "1.235e5", "2", "yes", "–"]
     assert f(1.23456) == "1.235" and f(98765.4) == "98765" and f(-0.5) == "-0.5"
+
+
+def test_stopped_runs_are_listed_with_the_solvers_message(tmp_path):
+    res = _write_results(tmp_path)
+    f = res / "ogee.json"
+    d = json.loads(f.read_text(encoding="utf-8"))
+    d["runs"][0]["stable"] = 0
+    d["runs"][0]["message"] = "simulation diverged at step 7 (t = 0.5 s): particle left the domain box"
+    f.write_text(json.dumps(d), encoding="utf-8")
+    md = build_report(res, tmp_path / "out", pdf=False).markdown.read_text(encoding="utf-8")
+    assert "Runs that stopped before their end time" in md
+    assert "particle left the domain box" in md
+    # a results set without stopped runs has no such table
+    md_ok = build_report(_write_results(tmp_path / "clean"), tmp_path / "out2", pdf=False).markdown.read_text(
+        encoding="utf-8")
+    assert "Runs that stopped" not in md_ok
