@@ -352,10 +352,10 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
         numeric = [c != "label" and _is_numeric_col([run.get(c) for run in r.runs])
                    for c in cols]
         b.append(Table(header, rows, numeric=numeric, repeat_cols=1))
-        stopped = [run for run in r.runs if not run.get("stable", 1) and str(run.get("message") or "").strip()]
+        stopped = [[_cell(run.get("label")), msg] for run in r.runs
+                   if not run.get("stable", 1) and (msg := str(run.get("message") or "").strip())]
         if stopped:
-            b.append(Table(["run", "why it stopped (the solver's message)"],
-                           [[_cell(run.get("label")), str(run["message"]).strip()] for run in stopped],
+            b.append(Table(["run", "why it stopped (the solver's message)"], stopped,
                            title="Runs that stopped before their end time",
                            note="their measurements are n/a (never a made-up number); targets over all runs "
                                 "read MISS"))
