@@ -117,3 +117,74 @@ def test_inlet_crossing_a_wall_and_outlet_upstream_are_rejected() -> None:
                         outlets=[Outlet(x=-0.1)])
     with pytest.raises(ParameterError):
         Outlet(x=1.0, y_min_from_x=0.5)
+
+
+def _subcritical(level: bool) -> wcmps.Simulation:
+    scene = wcmps.Scene(spacing=L0)
+    params = default_params(L0, velocity_scale=1.0, threads=1)
+    end = 0.6 + (2 * params.re + 2 * L0 if level else 0.0)  # the bed continues under the buffer
+    scene.add_wall(np.array([[-0.3, 0.0], [end, 0.0], [end, -0.2]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.6 - L0, 0.05, velocity=(0.3, 0.0)))
+    inlet = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.3)
+    out = Outlet(x=0.6, level=0.05, y_min=-0.15) if level else Outlet(x=0.6 + 0.5 * params.re, y_min=-0.15)
+    return open_simulation(scene, params, inlets=[inlet], outlets=[out])
+
+
+def test_imposed_level_outlet_holds_a_subcritical_depth() -> None:
+    # Fr = 0.43: a free overfall draws the flow down towards critical depth (0.031 m at the
+    # brink); an outlet imposing the inflow depth keeps it uniform.
+    held, free = _subcritical(True), _subcritical(False)
+    held.run(1.0)
+    free.run(1.0)
+    d_held = [wcmps.probes.section(held, x)["depth"] for x in (0.3, 0.5, 0.55)]
+    d_free = wcmps.probes.section(free, 0.55)["depth"]
+    assert all(abs(d - 0.05) < 0.4 * L0 for d in d_held), d_held
+    assert d_free < 0.04
+    st = held.state()
+    out = st.kind == Kind.OUTFLOW
+    assert np.any(out)
+    # the buffer carries the hydrostatic pressure under the level, and ends where it should
+    np.testing.assert_allclose(st.p[out], np.maximum(0.0, 1000.0 * 9.81 * (0.05 - st.y[out])), atol=1e-9)
+    assert np.all(st.x[out] >= 0.6) and np.all(st.x[out] <= 0.6 + held.params.re + L0 + 1e-12)
+    assert np.all(st.x[st.kind == Kind.FLUID] <= 0.6 + 1e-12)
+    assert np.all(st.u[out] >= 0.0)
+
+
+def test_imposed_level_outlet_input_is_checked() -> None:
+    with pytest.raises(ParameterError, match="level"):
+        Outlet(x=1.0, buffer_length=0.05)
+    with pytest.raises(ParameterError):
+        Outlet(x=1.0, level=float("inf"))
+    scene = wcmps.Scene(spacing=L0)
+    scene.add_wall(np.array([[-0.3, 0.0], [0.6, 0.0]]))  # the bed stops at the outlet
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
+    params = default_params(L0, velocity_scale=1.0, threads=1)
+    inlet = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.3)
+    with pytest.raises(GeometryError, match="no wall lies under the outlet buffer"):
+        open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=0.58, level=0.05, buffer_length=0.08)])
+    with pytest.raises(GeometryError, match="must end inside the domain box"):
+        open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=0.55, level=0.05, buffer_length=5.0)])
+    with pytest.raises(GeometryError, match="level"):
+        open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=0.5, level=50.0)])
+
+
+def test_inlet_buffer_matches_the_fluid_lattice_at_the_section() -> None:
+    # Fluid starting 0.3 l0 downstream of the section: the buffer's columns shift with it, so
+    # the first fluid column sits one spacing from the last buffer column and nothing is
+    # thrown up at start-up (with the gap of 0.8 l0 the pair's EOS pressure threw the top
+    # particles up at several m/s).
+    scene = wcmps.Scene(spacing=L0)
+    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
+    scene.add_fluid(wcmps.Rectangle(0.003 - 0.5 * L0 + 0.5 * L0, 0.0, 0.5, 0.05))
+    params = default_params(L0, velocity_scale=2.0, threads=1)
+    sim = open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.2)])
+    st = sim.state()
+    gap = st.x[st.kind == Kind.FLUID].min() - st.x[st.kind == Kind.INFLOW].max()
+    assert gap == pytest.approx(L0, abs=1e-9)
+    sim.run(0.01)
+    st = sim.state()
+    f = st.kind == Kind.FLUID
+    assert np.hypot(st.u[f], st.v[f]).max() < 0.5
+    # the entering discharge is unchanged by the phase
+    sim.run(0.2)
+    assert abs(sim.core.entered - 5 * 0.2 * 0.2 / L0) <= 5

@@ -223,6 +223,8 @@ def test_bad_particle_sets_raise() -> None:
     ({"gravity_ramp": -1}, "gravity_ramp"), ({"fixed_dt": -1}, "fixed_dt"), ({"fixed_dt": np.inf}, "fixed_dt"),
     ({"pressure_gradient": "best"}, "pressure_gradient"), ({"wall_pressure": "magic"}, "wall_pressure"),
     ({"threads": -1}, "threads"), ({"threads": 1.5}, "threads"), ({"velocity_bound": 0}, "velocity_bound"),
+    ({"wall_contact": 0.3}, "wall_contact"), ({"wall_contact": 1.0}, "wall_contact"),
+    ({"wall_contact": np.nan}, "wall_contact"),
 ])
 def test_bad_parameters_raise(kw, match) -> None:
     with pytest.raises(ParameterError, match=match):
@@ -509,3 +511,38 @@ def test_restart_file_validation(tmp_path: Path) -> None:
         Simulation(tank(), small_params()).load_checkpoint(tmp_path / "half.h5")
     assert isinstance(CheckpointError("x"), WcmpsError)
     assert wcmps.SimulationDiverged.__mro__[1] is WcmpsError
+
+
+# ============================================================================ wall contact
+def _drop_one_particle(wall_contact: float) -> tuple[Simulation, float, str]:
+    """A single particle thrown at 1 m/s onto a dry bed from 10 spacings up (spray)."""
+    l0 = 0.01
+    scene = wcmps.Scene(spacing=l0, domain=(-0.2, -0.2, 0.2, 0.3))
+    scene.add_wall(np.array([[-0.1, 0.0], [0.1, 0.0]]))
+    scene.add_fluid(wcmps.Rectangle(-0.0003, 0.1, 0.0097, 0.11, velocity=(0.0, -1.0)))
+    from wcmps.defaults import default_params
+
+    params = default_params(l0, velocity_scale=3.0, threads=1).replace(wall_contact=wall_contact)
+    sim = Simulation(scene, params)
+    assert sim.n_fluid == 1
+    y_wall = float(sim.view("y")[sim.view("kind") == Kind.WALL].max())
+    lowest, message = math.inf, ""
+    try:
+        for t in np.arange(0.005, 0.3, 0.005):
+            sim.run(float(t), progress=False)
+            lowest = min(lowest, float(sim.view("y")[sim.view("kind") == Kind.FLUID].min()) - y_wall)
+    except SimulationDiverged as exc:
+        message = str(exc)
+    return sim, lowest / l0, message
+
+
+def test_wall_contact_keeps_a_spray_particle_out_of_a_dry_wall() -> None:
+    # A free-surface particle has p = 0 and gets no pressure force from a dry wall: without
+    # the contact it falls into the wall layers and the EOS throws it out of the domain.
+    sim, lowest, message = _drop_one_particle(0.6)
+    assert message == ""
+    assert lowest >= 0.6 - 1e-9  # rests at d_c from the wall particles
+    assert sim.wall_contacts > 0
+    off, lowest_off, message_off = _drop_one_particle(0.0)
+    assert lowest_off < 0.0 and off.wall_contacts == 0
+    assert "left the domain box" in message_off

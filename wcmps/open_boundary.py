@@ -8,10 +8,14 @@ section, and a new particle enters each lattice row each time the row has moved 
 spacing, so the discharge that enters is the prescribed one (``sum_k u_k l0``).
 
 An :class:`Outlet` removes fluid particles downstream of ``x`` (free outflow) or below
-``y_min`` (a jet falling out of the domain); they go back to the store. The store is
-allocated up front (:func:`open_simulation`'s ``store``); running out of it stops the run
-with :class:`~wcmps.errors.SimulationDiverged` naming the cause, never a silent stop of
-the inflow. Flow enters in +x. An imposed outlet depth is not implemented yet.
+``y_min`` (a jet falling out of the domain); they go back to the store. With a ``level``
+(an imposed downstream water level, for subcritical flow), fluid crossing ``x`` enters an
+outflow buffer instead: there it keeps the velocity it had (its backward component
+dropped), carries the hydrostatic pressure ``rho g (level - y)`` (0 above the level), so
+the fluid upstream sees the imposed depth, and it returns to the store at the buffer's
+end. The store is allocated up front (:func:`open_simulation`'s ``store``); running out
+of it stops the run with :class:`~wcmps.errors.SimulationDiverged` naming the cause,
+never a silent stop of the inflow. Flow enters in +x; gravity acts along -y.
 
 Example::
 
@@ -110,13 +114,29 @@ class Inlet:
 
 @dataclass(frozen=True)
 class Outlet:
-    """A free outflow: fluid with x > ``x`` is removed to the store, and so is fluid below
-    ``y_min`` downstream of ``y_min_from_x`` (default: everywhere), e.g. a nappe falling
-    beyond a crest."""
+    """An outflow section.
+
+    Free outflow (``level`` None): fluid with x > ``x`` is removed to the store.
+    Imposed level: fluid with x > ``x`` enters a buffer of length ``buffer_length``
+    (default: the kernel radius plus one spacing) in which it moves with the velocity it
+    had and carries the hydrostatic pressure under ``level``; it is removed at the end of
+    the buffer. The bed must continue under the buffer. Either way, fluid below ``y_min``
+    downstream of ``y_min_from_x`` (default: everywhere) is removed too, e.g. a nappe
+    falling beyond a crest.
+
+    Attributes:
+        x: the outlet section [m].
+        y_min: removal elevation [m] (None: none).
+        y_min_from_x: ``y_min`` applies downstream of this x [m] (None: everywhere).
+        level: imposed free-surface elevation at the outlet [m] (None: free outflow).
+        buffer_length: length of the imposed-level buffer [m].
+    """
 
     x: float
     y_min: float | None = None
     y_min_from_x: float | None = None
+    level: float | None = None
+    buffer_length: float | None = None
 
     def __post_init__(self) -> None:
         _finite("Outlet.x", self.x)
@@ -126,6 +146,20 @@ class Outlet:
             _finite("Outlet.y_min_from_x", self.y_min_from_x)
             if self.y_min is None:
                 raise ParameterError("Outlet.y_min_from_x needs y_min")
+        if self.level is not None:
+            _finite("Outlet.level", self.level)
+        if self.buffer_length is not None:
+            _finite("Outlet.buffer_length", self.buffer_length, positive=True)
+            if self.level is None:
+                raise ParameterError("Outlet.buffer_length applies to an imposed-level outlet: give level too")
+
+    def buffer_end(self, params: SolverParams) -> float:
+        """The downstream end of the outlet: ``x`` for a free outflow, the end of the
+        buffer for an imposed level [m]."""
+        if self.level is None:
+            return float(self.x)
+        length = self.buffer_length if self.buffer_length is not None else params.re + params.spacing
+        return float(self.x + length)
 
 
 def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inlet] = (),
@@ -161,7 +195,16 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         if np.any(clash):
             raise GeometryError(f"fluid particles lie in the inlet buffer x in [{x_start:g}, {inl.x:g}]: start the"
                                 " scene's fluid at the inlet section or move the inlet upstream")
-        cx = x_start + (np.arange(ncol) + 0.5) * l0
+        # Match the buffer's column phase to the fluid's lattice at the section: the first
+        # fluid column then sits one spacing downstream of the last buffer column (a
+        # smaller gap compresses the pair and the EOS throws the top particles up at
+        # start-up). The phase lives in the rows' travel (distance since the last entry).
+        near = fluid & (ps.x >= inl.x) & (ps.x < inl.x + l0) & (ps.y > inl.bed) & (ps.y < top)
+        phase = 0.0
+        if np.any(near):
+            d = float(np.min(ps.x[near])) - inl.x - 0.5 * l0
+            phase = (d + 0.5 * l0) % l0 - 0.5 * l0
+        cx = x_start + (np.arange(ncol) + 0.5) * l0 + phase
         X, Y = np.meshgrid(cx, ry)
         solid = (ps.kind == Kind.WALL) | (ps.kind == Kind.GHOST)
         if np.any(solid):
@@ -177,7 +220,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         bx.append(X.ravel())
         by.append(Y.ravel())
         bu.append(U.ravel())
-        specs.append((x_start, inl.x, ry, ru, np.full(len(ry), 0.5 * l0)))
+        specs.append((x_start, inl.x, ry, ru, np.full(len(ry), 0.5 * l0 + phase)))
         xmin, ymin = min(xmin, x_start - 2 * params.re), min(ymin, inl.bed - 2 * params.re)
         ymax = max(ymax, top + 2 * params.re)
     for o in outlets:
@@ -189,6 +232,18 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             raise GeometryError(f"outlet x = {o.x:g} must lie inside the domain box x in ({xmin:g}, {xmax:g})")
         if o.y_min is not None and not (ymin < o.y_min < ymax):
             raise GeometryError(f"outlet y_min = {o.y_min:g} must lie inside the domain box y in ({ymin:g}, {ymax:g})")
+        if o.level is not None:
+            end = o.buffer_end(params)
+            if not end < xmax:
+                raise GeometryError(f"the outlet buffer x in [{o.x:g}, {end:g}] must end inside the domain box"
+                                    f" (x < {xmax:g}): extend the bed beyond it or shorten buffer_length")
+            if not (ymin < o.level < ymax):
+                raise GeometryError(f"outlet level = {o.level:g} must lie inside the domain box y in"
+                                    f" ({ymin:g}, {ymax:g})")
+            under = (ps.kind == Kind.WALL) & (ps.x >= o.x) & (ps.y < o.level)
+            if not np.any(under) or float(np.max(ps.x[under])) < end - l0:
+                raise GeometryError(f"no wall lies under the outlet buffer x in [{o.x:g}, {end:g}] below its level"
+                                    f" {o.level:g}: the bed must continue under the whole buffer")
     if bx:
         ax = np.concatenate(bx)
         ps = ParticleSet(
@@ -207,8 +262,10 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
     for x_start, x_end, ry, ru, travel in specs:
         sim.core.add_inlet(x_start, x_end, ry, ru, travel)
     for o in outlets:
+        level = math.nan if o.level is None else float(o.level)
+        length = 0.0 if o.level is None else o.buffer_end(params) - o.x
         sim.core.add_outlet(o.x, -1e300 if o.y_min is None else o.y_min,
-                            -1e300 if o.y_min_from_x is None else o.y_min_from_x)
+                            -1e300 if o.y_min_from_x is None else o.y_min_from_x, level, length)
     sim.inlets = tuple(inlets)  # type: ignore[attr-defined]
     sim.outlets = tuple(outlets)  # type: ignore[attr-defined]
     return sim

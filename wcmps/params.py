@@ -86,6 +86,13 @@ class SolverParams:
             viscous pass (damps acoustic noise; 0 = off).
         shifting: particle-shifting coefficient kappa, dr = -kappa l0^2 grad n / n0 per step
             (Fickian shifting; keeps the particle distribution regular; 0 = off).
+        wall_contact: contact distance d_c / l0 of free-surface particles at walls (0 = off).
+            A free-surface particle has p = 0 and gets no pressure force from a dry wall; one
+            closer than d_c to a wall particle loses its velocity towards it and is put back
+            to d_c (an inelastic contact that keeps spray out of the wall layers). 0.6 keeps
+            it below the fluid's own spacing from walls (about l0) and above l0 / 2, so a
+            particle is caught before it crosses a row of wall particles (for C <= 0.4).
+            The number of contacts is ``Simulation.wall_contacts``.
         gravity: gravity vector [m/s2].
         gravity_ramp: time over which gravity is ramped smoothly from 0 [s] (0 = none).
         pressure_gradient: gradient form, see :class:`PressureGradient`.
@@ -110,6 +117,7 @@ class SolverParams:
     smagorinsky_cs: float = 0.0
     artificial_viscosity: float = 0.0
     shifting: float = 0.0
+    wall_contact: float = 0.6
     gravity: tuple[float, float] = (0.0, -9.81)
     gravity_ramp: float = 0.0
     pressure_gradient: PressureGradient = PressureGradient.MIN
@@ -157,6 +165,10 @@ class SolverParams:
         if not (0.0 <= sh <= 1.0):
             raise ParameterError(f"shifting must be in [0, 1] (0.001-0.05 usual, 0 = off), got {sh}")
         set_(self, "shifting", sh)
+        wc = _finite("wall_contact", self.wall_contact)
+        if not (wc == 0.0 or 0.5 <= wc < 1.0):
+            raise ParameterError(f"wall_contact must be 0 (off) or in [0.5, 1) (d_c / l0; 0.6 default), got {wc}")
+        set_(self, "wall_contact", wc)
         try:
             g = tuple(_finite("gravity", c) for c in self.gravity)
         except TypeError:

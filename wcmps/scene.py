@@ -25,6 +25,7 @@ class Kind:
     GHOST = 2
     INFLOW = 3
     STORED = 4
+    OUTFLOW = 5
 
 
 @dataclass

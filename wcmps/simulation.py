@@ -254,6 +254,7 @@ class Simulation:
         cfg.smagorinsky_cs = params.smagorinsky_cs
         cfg.artificial_viscosity = params.artificial_viscosity
         cfg.shifting = params.shifting
+        cfg.wall_contact = params.wall_contact
         cfg.gx, cfg.gy = params.gravity
         cfg.gravity_ramp = params.gravity_ramp
         cfg.fixed_dt = params.fixed_dt
@@ -293,6 +294,13 @@ class Simulation:
     @property
     def dt(self) -> float:
         return float(self._core.dt)
+
+    @property
+    def wall_contacts(self) -> int:
+        """How many wall contacts of free-surface particles were applied so far (see
+        :attr:`SolverParams.wall_contact`); 0 in a run where the pressure kept every
+        particle off the walls."""
+        return int(self._core.wall_contacts)
 
     @property
     def n0(self) -> float:

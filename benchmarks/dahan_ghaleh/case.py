@@ -378,7 +378,7 @@ def run_one(discharge: float, spacing: float, t_end: float, *, scale: float = 1.
     out: dict[str, Any] = {
         "label": _label(discharge, spacing, scale), "discharge": discharge, "spacing": spacing, "scale": scale,
         "resolution": 1.0 / spacing if scale == 1.0 else 1.0 / spacing - 1e-3,
-        "particles": sim.n_active, "steps": sim.step, "wall_s": wall_s, "threads": sim.threads,
+        "particles": sim.n_active, "wall_contacts": sim.wall_contacts, "steps": sim.step, "wall_s": wall_s, "threads": sim.threads,
         "particle_steps_per_s": sim.stats.particle_steps_per_s, "stable": stable, "message": message,
         "t_end": t_end, "simulated_s": sim.time * ts, "q": qp, "q_inlet": q_in * L * ts,
         "q_bucket": bk_q, "reservoir_level": lev,

@@ -397,7 +397,7 @@ def run_one(resolution: int, t_end_T: float, *, threads: int = 0, progress: bool
     hit = np.nonzero(np.nan_to_num(o[:, 1]) >= TANK_W - l0)[0]
     noise = pressure_noise(pr[:, 0], pr[:, 1])
     return {
-        "label": f"a/l0={resolution}", "resolution": resolution, "spacing": l0, "particles": sim.n_active,
+        "label": f"a/l0={resolution}", "resolution": resolution, "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts,
         "fluid_particles": sim.n_fluid, "steps": sim.step, "wall_s": wall, "threads": sim.threads,
         "particle_steps_per_s": sim.stats.particle_steps_per_s, "T_end": t_end_T,
         "simulated_T": sim.time * T_SCALE, "stable": stable,

@@ -171,7 +171,7 @@ def run_one(resolution: int, duration: float, *, threads: int = 0, progress: boo
         "simulated_s": sim.time, "stable": stable,
         "pressure_rms_error": rms, "bottom_pressure_error": float(abs(p_bed - pgh) / pgh),
         "kinetic_energy_ratio": float(ke / pe) if pe > 0 else math.nan,
-        "wall_crossings": len(crossed), "max_drift_l0": drift,
+        "wall_crossings": len(crossed), "wall_contacts": sim.wall_contacts, "max_drift_l0": drift,
         "_profile": (yc / depth, prof / pgh), "_energy": np.array(energy),
         "_snapshot": (st.x[f], st.y[f], st.p[f]),
     }

@@ -7,8 +7,9 @@ Physics
     inlet with the discharge the USBR design chart gives for a total head He:
     q = C(He/Hd, P/Hd) He^1.5 for He/Hd = 0.5, 1.0 and 1.33. The flow down the face is
     taken out 0.1 m below the crest (outlet). The upstream reach starts still at P + He.
-    The domain box has 1.5 m of headroom above the water (``SPRAY_HEADROOM``) for the
-    few particles the inlet throws up at start-up.
+    The domain box has the same margin above the water as around the profile (the inlet
+    spray that needed 1.5 m of headroom came from a lattice mismatch at the inlet section,
+    cured in ``wcmps.open_boundary``).
 
 Measurements (time-averaged over the last 40 % of the run)
     head_ratio          measured total head He/Hd, He = h + U^2/(2g) 3 Hd upstream of the apex
@@ -73,12 +74,6 @@ G = 9.81
 RHO = 1000.0
 HD = 0.1
 P_OVER_HD = 1.5
-#: domain margin above the crest for start-up spray [m]. The inflow buffer pushing into the
-#: still approach water throws single surface particles up at a few m/s during the first
-#: 0.1 s (4.6 m/s measured at Hd/l0 = 6.67, a 1 m flight); with the scene's default box
-#: (10 % margin, 5 cm here) one of them stopped the run. They fall back onto the approach
-#: flow; the box only has to hold their flight.
-SPRAY_HEADROOM = 1.5
 
 
 def design_q(he: float) -> float:
@@ -103,7 +98,7 @@ def setup(*, head_ratio: float = 1.0, resolution: float = 10.0, threads: int = 0
     wall = np.vstack([[xs, depth + 0.1], crest])
     margin = 0.1 * (crest[-1, 0] - xs) + (ncol + 2) * l0  # + the wall and ghost layers
     scene = Scene(spacing=l0, domain=(xs - margin, crest[:, 1].min() - margin, crest[-1, 0] + margin,
-                                      depth + SPRAY_HEADROOM))
+                                      depth + margin))
     scene.add_wall(wall)
     x_in = xs + ncol * l0
     x_face = -0.2818 * HD
@@ -188,7 +183,7 @@ def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int 
     return {
         "label": f"He/Hd={head_ratio:g} Hd/l0={resolution:g}", "head_ratio_set": head_ratio,
         "resolution": resolution if head_ratio == 1.0 else resolution - 1e-3,  # 'finest' = He = Hd run
-        "spacing": l0, "particles": sim.n_active, "steps": sim.step, "wall_s": wall, "threads": sim.threads,
+        "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts, "steps": sim.step, "wall_s": wall, "threads": sim.threads,
         "particle_steps_per_s": sim.stats.particle_steps_per_s, "stable": stable, "message": message,
         "q_in": q_in, "h": h, "approach_velocity": U, "He": he, "head_ratio": he / HD,
         "C": C, "C_design": c_design, "C_error": abs(C / c_design - 1) if c_design > 0 else math.nan,

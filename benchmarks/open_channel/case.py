@@ -2,11 +2,13 @@
 
 Physics
     A channel 1.5 m long with an inlet at x = 0 (a buffer of inflow particles with a
-    uniform velocity U over the depth h) and a free outflow at the end of the bed, where
-    the water leaves over a free overfall and is returned to the store. Cases:
-    supercritical on a flat bed (h = 0.1 m, U = 2 m/s, Fr = 2.0), supercritical on a
-    2 % slope, and subcritical on a flat bed (U = 0.5 m/s, Fr = 0.5), which draws down
-    towards critical depth at the brink.
+    uniform velocity U over the depth h) and an outlet at x = 1.5 m. Cases: supercritical
+    on a flat bed (h = 0.1 m, U = 2 m/s, Fr = 2.0) and on a 2 % slope, where the water
+    leaves over a free overfall at the end of the bed and is returned to the store; and
+    subcritical on a flat bed (U = 0.5 m/s, Fr = 0.5), whose depth is set from downstream:
+    the outlet imposes the level h (an outflow buffer carrying the hydrostatic pressure
+    under that level; the bed continues under it), so the uniform state is the steady one
+    (a free overfall would draw the flow down towards critical depth).
 
 Measurements (time-averaged over the second half of the run)
     q_mid_error, q_out_error   |mean q / q_in - 1| at mid-channel and 0.1 m before the
@@ -45,8 +47,10 @@ NAME = "open_channel"
 TITLE = "Open channel with inlet and outlet"
 DESCRIPTION = (
     "Steady flow in a 1.5 m channel between an inlet (a buffer of inflow particles moving at the "
-    "prescribed velocity; one particle enters each lattice row every l0/U) and a free overfall at the "
-    "end of the bed, where the fluid is returned to the store. Discharge q = sum(u) l0^2 / (2 l0) over "
+    "prescribed velocity; one particle enters each lattice row every l0/U) and an outlet at its end: a "
+    "free overfall for the supercritical cases, an imposed level (the inflow depth, held by an outflow "
+    "buffer carrying the hydrostatic pressure under it) for the subcritical one; fluid leaving is "
+    "returned to the store. Discharge q = sum(u) l0^2 / (2 l0) over "
     "the particles within l0 of a section, time-averaged over the second half of the run; the target "
     "is the prescribed q within 1 %. Pressure noise: standard deviation of the kernel-interpolated "
     "pressure at mid-depth near the inlet and near the outlet, over rho g h."
@@ -70,27 +74,35 @@ DEPTH = 0.1
 CASES = {
     "supercritical flat": {"U": 2.0, "slope": 0.0, "t_end": 1.5},
     "supercritical 2% slope": {"U": 2.0, "slope": 0.02, "t_end": 1.5},
-    "subcritical flat": {"U": 0.5, "slope": 0.0, "t_end": 6.0},
+    "subcritical flat": {"U": 0.5, "slope": 0.0, "t_end": 6.0, "imposed_level": True},
 }
 
 
 def setup(*, velocity: float = 2.0, slope: float = 0.0, depth: float = DEPTH, resolution: int = 10,
-          threads: int = 0, **overrides: Any) -> Simulation:
-    """The channel at h/l0 = ``resolution``; ``overrides`` change SolverParams fields."""
+          imposed_level: bool = False, threads: int = 0, **overrides: Any) -> Simulation:
+    """The channel at h/l0 = ``resolution``; ``imposed_level`` puts an outlet that imposes
+    the inflow depth at x = LENGTH (else a free overfall there); ``overrides`` change
+    SolverParams fields."""
     l0 = depth / resolution
+    params = default_params(l0, velocity_scale=max(2.0 * velocity, 2.0 * math.sqrt(G * depth)), threads=threads)
+    if overrides:
+        params = params.replace(**overrides)
     scene = Scene(spacing=l0)
     drop = slope * LENGTH
-    # bed from upstream of the inlet buffer to the brink, then a vertical drop face
-    scene.add_wall(np.array([[-0.4, 0.4 * slope], [LENGTH, -drop], [LENGTH, -drop - 0.3]]))
+    re = params.re
+    # bed from upstream of the inlet buffer to the brink (or on under the outlet buffer),
+    # then a vertical drop face
+    end = LENGTH + (2 * re + 2 * l0 if imposed_level else 0.0)
+    scene.add_wall(np.array([[-0.4, 0.4 * slope], [end, -slope * end], [end, -slope * end - 0.3]]))
     # initial water: the inflow state (depth h, velocity U) along the bed
     xe = LENGTH - l0
     scene.add_fluid(Polygon(np.array([[0.0, 0.0], [xe, -slope * xe], [xe, -slope * xe + depth], [0.0, depth]]),
                             velocity=(velocity, 0.0)))
-    params = default_params(l0, velocity_scale=max(2.0 * velocity, 2.0 * math.sqrt(G * depth)), threads=threads)
-    if overrides:
-        params = params.replace(**overrides)
     inlet = Inlet(x=0.0, bed=0.0, depth=depth, velocity=velocity)
-    outlet = Outlet(x=LENGTH + 0.5 * params.re, y_min=-drop - 0.2)
+    if imposed_level:
+        outlet = Outlet(x=LENGTH, level=-drop + depth, buffer_length=params.re + l0, y_min=-drop - 0.2)
+    else:
+        outlet = Outlet(x=LENGTH + 0.5 * params.re, y_min=-drop - 0.2)
     return open_simulation(scene, params, inlets=[inlet], outlets=[outlet])
 
 
@@ -120,7 +132,8 @@ def inputs(level: Level) -> dict[str, Any]:
 def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
             progress: bool | None = None) -> dict[str, Any]:
     c = CASES[case]
-    sim = setup(velocity=c["U"], slope=c["slope"], resolution=resolution, threads=threads)
+    sim = setup(velocity=c["U"], slope=c["slope"], resolution=resolution, imposed_level=c.get("imposed_level", False),
+                threads=threads)
     l0 = sim.params.spacing
     q_in = sim.inlets[0].discharge(l0)  # type: ignore[attr-defined]
     t_end = c["t_end"] * t_scale
@@ -161,7 +174,7 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
 
     pgh = RHO * G * DEPTH
     return {
-        "label": case, "case": case, "resolution": resolution, "spacing": l0, "particles": sim.n_active,
+        "label": case, "case": case, "resolution": resolution, "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts,
         "steps": sim.step, "wall_s": wall, "threads": sim.threads,
         "particle_steps_per_s": sim.stats.particle_steps_per_s, "stable": stable, "message": message,
         "froude": c["U"] / math.sqrt(G * DEPTH), "q_in": q_in, "t_end": t_end,

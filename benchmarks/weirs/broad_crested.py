@@ -153,7 +153,7 @@ def run_one(head: float, spacing: float, t_end: float, *, threads: int = 0,
     qc = qc[np.isfinite(qc)]
     out: dict[str, Any] = {
         "label": f"h/L={head / L_CREST:.2f}", "resolution": round(head / l0, 2), "head_bos": head,
-        "h_over_L": head / L_CREST, "spacing": l0, "particles": sim.n_active, "steps": sim.step, "wall_s": wall,
+        "h_over_L": head / L_CREST, "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts, "steps": sim.step, "wall_s": wall,
         "threads": sim.threads, "particle_steps_per_s": sim.stats.particle_steps_per_s, "stable": stable,
         "message": message, "q_in": q_in, "head": h_meas, "head_std": float(np.std(lev)) if lev.size else math.nan,
         "q_crest": float(np.mean(qc)) if qc.size else math.nan, "t_end": t_end,

@@ -138,7 +138,7 @@ void register_operators(py::module_& m) {
         const std::size_t n = static_cast<std::size_t>(x.shape(0));
         build(ps, x.data(), y.data(), n, re);
         Arr ax(static_cast<py::ssize_t>(n)), ay(static_cast<py::ssize_t>(n));
-        wcmps::pressure_acceleration(1, ps.nl, x.data(), y.data(), p.data(), n, re, n0, rho,
+        wcmps::pressure_acceleration(1, ps.nl, x.data(), y.data(), p.data(), 0, n, re, n0, rho,
                                      static_cast<wcmps::PressureGradient>(variant), ax.mutable_data(),
                                      ay.mutable_data(), all);
         return py::make_tuple(ax, ay);

@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -58,6 +59,7 @@ void register_solver(py::module_& m) {
         .def_readwrite("smagorinsky_cs", &Config::smagorinsky_cs)
         .def_readwrite("artificial_viscosity", &Config::artificial_viscosity)
         .def_readwrite("shifting", &Config::shifting)
+        .def_readwrite("wall_contact", &Config::wall_contact)
         .def_readwrite("gx", &Config::gx)
         .def_readwrite("gy", &Config::gy)
         .def_readwrite("gravity_ramp", &Config::gravity_ramp)
@@ -114,10 +116,17 @@ void register_solver(py::module_& m) {
                  s.open_boundaries().add_inlet(std::move(in));
              }, py::arg("x_start"), py::arg("x_end"), py::arg("row_y"), py::arg("row_u"), py::arg("travel"),
              "Add an inlet: INFLOW rows y_k moving at u_k through the buffer [x_start, x_end].")
-        .def("add_outlet", [](Solver& s, double x_out, double y_min, double y_from) {
-                 s.open_boundaries().add_outlet(wcmps::Outlet{x_out, y_min, y_from});
+        .def("add_outlet", [](Solver& s, double x_out, double y_min, double y_from, double level, double length) {
+                 wcmps::Outlet o;
+                 o.x_out = x_out; o.y_min = y_min; o.y_from = y_from; o.level = level; o.length = length;
+                 if (o.imposed() && !(std::isfinite(level) && length > 0.0))
+                     throw std::invalid_argument("an imposed-level outlet needs a finite level and a positive buffer length");
+                 s.open_boundaries().add_outlet(o);
              }, py::arg("x_out"), py::arg("y_min"), py::arg("y_from") = -1e300,
-             "Add an outlet: fluid with x > x_out, or with y < y_min where x > y_from, is removed.")
+             py::arg("level") = std::numeric_limits<double>::quiet_NaN(), py::arg("length") = 0.0,
+             "Add an outlet: fluid with x > x_out (or, with a level, beyond the buffer [x_out, x_out + length],\n"
+             "in which it carries the hydrostatic pressure under the level), or with y < y_min where x > y_from,\n"
+             "is removed.")
         .def_property_readonly("entered", [](Solver& s) { return s.open_boundaries().entered(); })
         .def_property_readonly("removed", [](Solver& s) { return s.open_boundaries().removed(); })
         .def_property("inlet_travel", [](Solver& s) { return s.open_boundaries().travel_state(); },
@@ -132,6 +141,7 @@ void register_solver(py::module_& m) {
         .def_property_readonly("re", &Solver::re)
         .def_property_readonly("u_max", &Solver::u_max)
         .def_property_readonly("rebuilds", &Solver::rebuilds)
+        .def_property_readonly("wall_contacts", &Solver::wall_contacts)
         .def_property_readonly("viscous_on", &Solver::viscous_on)
         .def_property_readonly("turbulence_on", &Solver::turbulence_on)
         .def_property_readonly("n_active", [](const Solver& s) { return s.particles().n_active; })

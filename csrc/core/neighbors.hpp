@@ -1,4 +1,4 @@
-// Cell-linked neighbour search producing a fixed-stride Verlet list.
+// Cell-linked neighbour search producing a compact Verlet list.
 //
 // The grid covers a fixed box with square cells of side h >= search radius. Build is a
 // counting sort (deterministic, O(N)); each row of the list is filled by one thread from
@@ -84,19 +84,24 @@ class CellGrid {
     std::vector<std::int32_t> sorted_;
 };
 
-// Fixed-stride neighbour list: row i holds count(i) indices j != i with r_ij < radius.
+// Compact (CSR) neighbour list: row i holds count(i) indices j != i with r_ij < radius,
+// stored back to back (row(i) = index + offset(i)). The build fills a fixed-stride scratch
+// list row by row (one thread per row, 3x3 cells in a fixed order), then packs it; the
+// pair loops then stream only the entries they use (at 320k particles the padded rows
+// cost two cache lines per row instead of about one). Both buffers are allocated by
+// reserve(), never in the time loop.
 class NeighborList {
   public:
     void reserve(std::size_t capacity, int stride) {
         stride_ = stride;
         count_.assign(capacity, 0);
+        offset_.assign(capacity + 1, 0);
+        scratch_.assign(capacity * static_cast<std::size_t>(stride), 0);
         index_.assign(capacity * static_cast<std::size_t>(stride), 0);
     }
     int stride() const noexcept { return stride_; }
     int count(std::size_t i) const noexcept { return count_[i]; }
-    const std::int32_t* row(std::size_t i) const noexcept {
-        return index_.data() + i * static_cast<std::size_t>(stride_);
-    }
+    const std::int32_t* row(std::size_t i) const noexcept { return index_.data() + offset_[i]; }
 
     // Build rows for points [0, n) (x, y) where want_row(i) is true; rows of the others
     // are emptied. Returns the number of rows that overflowed the stride (0 on success).
@@ -113,7 +118,7 @@ class NeighborList {
             if (want_row(i)) {
                 const int c = grid.cell_of(i);
                 const int cx = grid.cell_x(c), cy = grid.cell_y(c);
-                std::int32_t* out = index_.data() + i * static_cast<std::size_t>(stride_);
+                std::int32_t* out = scratch_.data() + i * static_cast<std::size_t>(stride_);
                 const double xi = x[i], yi = y[i];
                 for (int oy = -1; oy <= 1; ++oy) {
                     const int yy = cy + oy;
@@ -140,12 +145,23 @@ class NeighborList {
             }
             count_[i] = cnt;
         }
+        // pack: offsets by a prefix sum, then each row copied to its place
+        offset_[0] = 0;
+        for (std::size_t i = 0; i < n; ++i) offset_[i + 1] = offset_[i] + static_cast<std::size_t>(count_[i]);
+        WCMPS_OMP_FOR(nthreads)
+        for (long long ii = 0; ii < nn; ++ii) {
+            const std::size_t i = static_cast<std::size_t>(ii);
+            const std::int32_t* src = scratch_.data() + i * static_cast<std::size_t>(stride_);
+            std::copy(src, src + count_[i], index_.data() + offset_[i]);
+        }
         return overflow;
     }
 
   private:
     int stride_ = 0;
     std::vector<int> count_;
+    std::vector<std::size_t> offset_;
+    std::vector<std::int32_t> scratch_;
     std::vector<std::int32_t> index_;
 };
 

@@ -9,6 +9,11 @@
 // x_start + (s_k - l0) on that row, so the discharge entering is sum_k u_k l0 per unit
 // width: the prescribed one.
 // Outlet: fluid particles beyond x_out (or below y_min, a free fall) go back to the store.
+// An outlet with an imposed level (a subcritical outflow) has instead a buffer [x_out,
+// x_out + length]: fluid crossing x_out becomes OUTFLOW, keeps the velocity it had (its
+// backward component dropped) and carries the hydrostatic pressure rho g (level - y)
+// (0 above the level), so the fluid upstream sees the imposed depth; it goes back to the
+// store at the end of the buffer.
 //
 // The store is the index range [n_active, capacity) of the particle arrays, allocated up
 // front; running out of it is Status::StoreEmpty (never a silent stop of the inflow).
@@ -18,6 +23,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -35,9 +41,12 @@ struct Inlet {
 };
 
 struct Outlet {
-    double x_out = 0.0;      // fluid with x > x_out is removed
+    double x_out = 0.0;      // fluid with x > x_out is removed (free outflow) ...
     double y_min = -1e300;   // fluid with y < y_min is removed (falls out of the domain) ...
     double y_from = -1e300;  // ... where x > y_from (a nappe falling beyond a crest)
+    double level = std::numeric_limits<double>::quiet_NaN();  // imposed free-surface elevation (NaN: free)
+    double length = 0.0;     // buffer length of an imposed-level outlet
+    bool imposed() const noexcept { return !std::isnan(level); }
 };
 
 class OpenBoundaries {
@@ -57,7 +66,23 @@ class OpenBoundaries {
     }
     void add_outlet(Outlet out) {
         outlets_.push_back(out);
+        any_imposed_ = any_imposed_ || out.imposed();
         backup_valid_ = false;
+    }
+    bool any_imposed() const noexcept { return any_imposed_; }
+
+    // Pressure of OUTFLOW particles: hydrostatic below their outlet's level, with gravity
+    // g_down (> 0) along -y; called by the pressure pass after the EOS.
+    void impose_outflow_pressure(Particles& P, double rho, double g_down) const {
+        if (!any_imposed_) return;
+        for (std::size_t i = P.n_static; i < P.n_active; ++i) {
+            if (P.kind[i] != kind_code(Kind::Outflow)) continue;
+            double p = 0.0;
+            for (const auto& o : outlets_)
+                if (o.imposed() && P.x[i] >= o.x_out) { p = std::max(0.0, rho * g_down * (o.level - P.y[i])); break; }
+            P.p[i] = p;
+            P.surface[i] = p > 0.0 ? 0 : 1;
+        }
     }
     std::vector<double> travel_state() const {
         std::vector<double> s;
@@ -85,13 +110,24 @@ class OpenBoundaries {
                 }
             }
         }
-        // 2. outlets: fluid beyond goes back to the store (swap with the last active)
+        // 2. outlets: fluid beyond a free outlet, or beyond the buffer of an imposed-level
+        // one, goes back to the store (swap with the last active); fluid entering an
+        // imposed-level buffer becomes OUTFLOW
         if (!outlets_.empty()) {
             std::size_t i = ns;
             while (i < P.n_active) {
                 bool out = false;
-                if (P.kind[i] == kind_code(Kind::Fluid)) {
-                    for (const auto& o : outlets_) out = out || P.x[i] > o.x_out || (P.y[i] < o.y_min && P.x[i] > o.y_from);
+                const bool fl = P.kind[i] == kind_code(Kind::Fluid), of = P.kind[i] == kind_code(Kind::Outflow);
+                if (fl || of) {
+                    for (const auto& o : outlets_) {
+                        if (P.y[i] < o.y_min && P.x[i] > o.y_from) out = true;
+                        if (!o.imposed()) out = out || P.x[i] > o.x_out;
+                        else if (P.x[i] > o.x_out + o.length) out = true;
+                        else if (fl && P.x[i] > o.x_out) {
+                            P.kind[i] = kind_code(Kind::Outflow);
+                            P.u[i] = std::max(P.u[i], 0.0);
+                        }
+                    }
                 }
                 if (!out) { ++i; continue; }
                 const std::size_t last = P.n_active - 1;
@@ -163,6 +199,7 @@ class OpenBoundaries {
 
     std::vector<Inlet> inlets_;
     std::vector<Outlet> outlets_;
+    bool any_imposed_ = false;
     std::int32_t next_id_ = 0;
     long long entered_ = 0, removed_ = 0;
     std::vector<double> b_travel_;

@@ -125,18 +125,19 @@ void laplacian(int nt, const NeighborList& nl, const double* x, const double* y,
 }
 
 // Pressure gradient divided by density, for the variants of types.hpp.
-// Writes (ax, ay) = -(1/rho) grad p for rows with want(i):
+// Writes (ax, ay) = -(1/rho) grad p for rows i in [first, n) with want(i):
 //   -(d/(n0 rho)) sum_j (p_j - p_ref) W / r^2 (r_j - r_i),
 // p_ref = p_i (standard), min(p_i, p_j within re) (Koshizuka's min form: every pair term
 // is exactly >= 0, the force only pushes apart) or -p_i (symmetric). The min (and the
 // near-surface flag) come from a cheap first loop without square roots; both loops are
-// branch-free and vectorised (pairs in the skin have W = 0 and drop out).
+// branch-free and vectorised (pairs in the skin have W = 0 and drop out). (Fusing the two
+// as sum p_j a dx - pmin sum a dx was measured: no gain, the second loop is cheap.)
 //
 // With near_surface != nullptr, also flags rows that have a free-surface neighbour
 // (surface[j]) within re, or are on the surface themselves (used by particle shifting).
 template <class Want>
 void pressure_acceleration(int nt, const NeighborList& nl, const double* x, const double* y,
-                           const double* p, std::size_t n, double re, double n0, double rho,
+                           const double* p, std::size_t first, std::size_t n, double re, double n0, double rho,
                            PressureGradient variant, double* ax, double* ay, Want want,
                            const std::int8_t* surface = nullptr, std::int8_t* near_surface = nullptr) {
     const long long nn = static_cast<long long>(n);
@@ -147,7 +148,7 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
     const double inf = std::numeric_limits<double>::infinity();
     const bool want_min = variant == PressureGradient::Min;
     WCMPS_OMP_FOR(nt)
-    for (long long ii = 0; ii < nn; ++ii) {
+    for (long long ii = static_cast<long long>(first); ii < nn; ++ii) {
         const std::size_t i = static_cast<std::size_t>(ii);
         if (!want(i)) continue;
         const std::int32_t* row = nl.row(i);
@@ -185,15 +186,15 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
 }
 
 // Eddy viscosity nu_t = (Cs l0)^2 sqrt(2 S:S) with the strain rate from the MPS velocity
-// gradient (Gotoh et al. 2001 sub-particle-scale model). Rows with want(i).
+// gradient (Gotoh et al. 2001 sub-particle-scale model). Rows in [first, n) with want(i).
 template <class Want>
 void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, const double* y,
-                           const double* u, const double* v, std::size_t n, double re, double n0,
+                           const double* u, const double* v, std::size_t first, std::size_t n, double re, double n0,
                            double cs_l0_sq, double* nut, Want want) {
     const long long nn = static_cast<long long>(n);
     const double c = kDim / n0;
     WCMPS_OMP_FOR(nt)
-    for (long long ii = 0; ii < nn; ++ii) {
+    for (long long ii = static_cast<long long>(first); ii < nn; ++ii) {
         const std::size_t i = static_cast<std::size_t>(ii);
         if (!want(i)) {
             nut[i] = 0.0;
@@ -227,18 +228,17 @@ void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, cons
 // with the pair viscosity nu_ij = nu + (nu_t,i + nu_t,j)/2 (nut may be null: laminar),
 // wall_set = every neighbour (no-slip walls) or the fluid ones (free-slip walls), and the
 // numerical viscosity nu_art acting between fluid particles only: it damps acoustic noise
-// in the fluid but adds no wall friction. is_fluid(j) is true for FLUID and INFLOW.
+// in the fluid but adds no wall friction. is_fluid(j) is is_water(kind[j]): FLUID, INFLOW, OUTFLOW.
 template <class Want>
 void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const double* y,
                           const double* u, const double* v, const double* nut, const std::int8_t* kind,
-                          std::size_t n, double re, double n0, double lambda, double nu, double nu_art,
-                          bool no_slip, double* ax, double* ay, Want want) {
+                          std::size_t first, std::size_t n, double re, double n0, double lambda, double nu,
+                          double nu_art, bool no_slip, double* ax, double* ay, Want want) {
     const long long nn = static_cast<long long>(n);
     const double c = 2.0 * kDim / (lambda * n0);
     const double inv_re = 1.0 / re;
-    const std::int8_t kf = kind_code(Kind::Fluid), kin = kind_code(Kind::Inflow);
     WCMPS_OMP_FOR(nt)
-    for (long long ii = 0; ii < nn; ++ii) {
+    for (long long ii = static_cast<long long>(first); ii < nn; ++ii) {
         const std::size_t i = static_cast<std::size_t>(ii);
         if (!want(i)) continue;
         const std::int32_t* row = nl.row(i);
@@ -252,7 +252,7 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
                 const double dx = x[j] - xi, dy = y[j] - yi;
                 const double w = kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);
                 const double du = (u[j] - ui) * w, dv = (v[j] - vi) * w;
-                const double f = (kind[j] == kf || kind[j] == kin) ? 1.0 : 0.0;
+                const double f = is_water(kind[j]) ? 1.0 : 0.0;
                 ax_all += du;
                 ay_all += dv;
                 ax_f += f * du;
@@ -265,7 +265,7 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
             const double nuti = nut[i];
             for (int k = 0; k < cnt; ++k) {
                 const std::int32_t j = row[k];
-                const bool fl = kind[j] == kf || kind[j] == kin;
+                const bool fl = is_water(kind[j]);
                 if (!no_slip && !fl) continue;
                 const double dx = x[j] - xi, dy = y[j] - yi;
                 const double w = kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);

@@ -9,7 +9,8 @@
 //   4. number density n* at x*, Tait EOS, free surface n* < beta n0 -> pressure_pass()
 //      ghost particles copy their wall particle's pressure (+ hydrostatic offset)
 //   5. corrector: u' = -(dt/rho) grad p, u = u* + u', x = x* + dt u' -> corrector()
-//      fused with the divergence guard (NaN, velocity bound, domain box) and u_max.
+//      fused with the divergence guard (NaN, velocity bound, domain box) and u_max;
+//      [wall contact of free-surface particles, skipped when wall_contact == 0]
 //   6. [open boundaries, skipped when the scene has none]          -> open_boundaries()
 #pragma once
 #include <algorithm>
@@ -116,6 +117,7 @@ class Solver {
     double re() const noexcept { return re_; }
     double u_max() const noexcept { return umax_; }
     long long rebuilds() const noexcept { return rebuilds_; }
+    long long wall_contacts() const noexcept { return contacts_; }  // contacts applied (see wall_contact_pass)
     int threads() const noexcept { return nt_; }
     void set_threads(int n) noexcept { nt_ = n > 0 ? n : hardware_threads(); }
     const NeighborList& neighbors() const noexcept { return nl_; }
@@ -276,13 +278,13 @@ class Solver {
 
     void viscous_pass() {
         const double t0 = wtime();
-        const std::size_t na = P_.n_active;
+        const std::size_t na = P_.n_active, ns = P_.n_static;
         const std::int8_t* kind = P_.kind.data();
         auto fluid = [kind](std::size_t i) { return kind[i] == kind_code(Kind::Fluid); };
         double* nut = nullptr;
         if (turbulence_on_) {
             const double csl = cfg_.smagorinsky_cs * cfg_.l0;
-            smagorinsky_viscosity(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), na, re_, n0_,
+            smagorinsky_viscosity(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), ns, na, re_, n0_,
                                   csl * csl, P_.nut.data(), fluid);
             nut = P_.nut.data();
             double m = 0.0;
@@ -291,7 +293,7 @@ class Solver {
             for (long long i = 0; i < nn; ++i) m = std::max(m, nut[i]);
             nut_max_ = m;
         }
-        viscous_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), nut, kind, na, re_, n0_,
+        viscous_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), nut, kind, ns, na, re_, n0_,
                              lambda_, cfg_.viscosity, nu_art_, !cfg_.free_slip, P_.ax.data(), P_.ay.data(), fluid);
         timers_[TViscous] += wtime() - t0;
     }
@@ -340,6 +342,7 @@ class Solver {
             surf[i] = s ? 1 : 0;
             p[i] = s ? 0.0 : tait_pressure(n[i], n0, rho, c0, gam, clip);
         }
+        ob_.impose_outflow_pressure(P_, rho, -gy);  // OUTFLOW: hydrostatic under the outlet level
         const double* x = P_.x.data(); const double* y = P_.y.data();
         if (cfg_.wall_pressure_extrapolated) {
             // wall particles: kernel-weighted fluid pressure carried to the wall particle with
@@ -356,7 +359,7 @@ class Solver {
                 double sw = 0.0, sp = 0.0;
                 for (int k = 0; k < cnt; ++k) {
                     const std::int32_t j = row[k];
-                    if (kind[j] != kind_code(Kind::Fluid) && kind[j] != kind_code(Kind::Inflow)) continue;
+                    if (!is_water(kind[j])) continue;
                     const double dx = x[j] - x[i], dy = y[j] - y[i];
                     const double w = kernel_weight(std::sqrt(dx * dx + dy * dy), re);
                     sw += w;
@@ -386,7 +389,7 @@ class Solver {
         const std::int8_t* kind = P_.kind.data();
         auto fluid = [kind](std::size_t i) { return kind[i] == kind_code(Kind::Fluid); };
         const bool shift = cfg_.shifting > 0.0;
-        pressure_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.p.data(), na, re_, n0_, cfg_.rho,
+        pressure_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.p.data(), P_.n_static, na, re_, n0_, cfg_.rho,
                               cfg_.gradient, P_.ax.data(), P_.ay.data(), fluid, P_.surface.data(),
                               shift ? P_.near_surface.data() : nullptr);
         double* x = P_.x.data(); double* y = P_.y.data();
@@ -411,6 +414,7 @@ class Solver {
             else umax2 = std::max(umax2, u2);
         }
         umax_ = std::sqrt(umax2);
+        if (cfg_.wall_contact > 0.0) wall_contact_pass();
         timers_[TCorrect] += wtime() - t0;
         if (overflow_ > 0) {
             res.message = "neighbour list overflow in " + std::to_string(overflow_) +
@@ -442,6 +446,52 @@ class Solver {
             default: res.message = "divergence guard tripped"; break;
         }
         return worst == Status::Ok ? Status::NonFinite : worst;
+    }
+
+    // Wall contact. A free-surface particle (n* < beta n0) has p = 0 and lends none to the
+    // wall particles near it, so no pressure force stops it at a dry wall: a spray particle
+    // falling onto a dry bed passes into the wall layers, where the EOS later throws it out
+    // at many times the flow speed. Such a particle closer than d_c = wall_contact * l0 to
+    // a wall or ghost particle loses its velocity component towards the nearest one and is
+    // put back to distance d_c from it (an inelastic contact). With d_c > l0 / 2 and a
+    // step shorter than C l0, it is caught before it crosses a row of wall particles
+    // spaced l0. Particles inside the fluid (p > 0) never need it: the pressure holds
+    // them at about l0. Rows are independent (walls do not move): deterministic.
+    void wall_contact_pass() {
+        const double dc = cfg_.wall_contact * cfg_.l0;
+        const double dc2 = dc * dc, tiny2 = 1e-24 * cfg_.l0 * cfg_.l0;
+        const std::int32_t ns = static_cast<std::int32_t>(P_.n_static);
+        double* x = P_.x.data(); double* y = P_.y.data();
+        double* u = P_.u.data(); double* v = P_.v.data();
+        const std::int8_t* kind = P_.kind.data();
+        const std::int8_t* surf = P_.surface.data();
+        long long hits = 0;
+        const long long lo = static_cast<long long>(ns), hi = static_cast<long long>(P_.n_active);
+        WCMPS_OMP_FOR_SUM(nt_, hits)
+        for (long long ii = lo; ii < hi; ++ii) {
+            const std::size_t i = static_cast<std::size_t>(ii);
+            if (kind[i] != kind_code(Kind::Fluid) || !surf[i]) continue;
+            const std::int32_t* row = nl_.row(i);
+            const int cnt = nl_.count(i);
+            double best = dc2;
+            std::int32_t jb = -1;
+            for (int k = 0; k < cnt; ++k) {
+                const std::int32_t j = row[k];
+                if (j >= ns) continue;
+                const double dx = x[i] - x[j], dy = y[i] - y[j];
+                const double d2 = dx * dx + dy * dy;
+                if (d2 < best) { best = d2; jb = j; }
+            }
+            if (jb < 0 || best < tiny2) continue;
+            const double d = std::sqrt(best);
+            const double ex = (x[i] - x[jb]) / d, ey = (y[i] - y[jb]) / d;
+            const double vn = u[i] * ex + v[i] * ey;
+            if (vn < 0.0) { u[i] -= vn * ex; v[i] -= vn * ey; }
+            x[i] += (dc - d) * ex;
+            y[i] += (dc - d) * ey;
+            ++hits;
+        }
+        contacts_ += hits;
     }
 
     // Particle shifting (Fickian form, Lind et al. 2012, with the MPS kernel):
@@ -478,6 +528,7 @@ class Solver {
         cp(P_.p, backup_.p); cp(P_.n, backup_.n); cp(P_.xb, backup_.xb); cp(P_.yb, backup_.yb);
         cp(P_.kind, backup_.kind); cp(P_.surface, backup_.surface); cp(P_.id, backup_.id);
         backup_.n_active = na; backup_.t = t_; backup_.dt = dt_; backup_.step = step_;
+        backup_contacts_ = contacts_;
         backup_.valid = true;
         ob_.save_backup();
     }
@@ -485,6 +536,7 @@ class Solver {
     void restore_backup() {
         if (!backup_.valid) return;
         ob_.restore_backup();
+        contacts_ = backup_contacts_;
         set_state(backup_.t, backup_.dt, backup_.step, backup_.n_active, backup_.x.data(), backup_.y.data(),
                   backup_.u.data(), backup_.v.data(), backup_.p.data(), backup_.n.data(), backup_.xb.data(),
                   backup_.yb.data(), backup_.kind.data(), backup_.surface.data(), backup_.id.data());
@@ -511,7 +563,7 @@ class Solver {
     double nu_lam_ = 0.0, nu_art_ = 0.0;
     double re_ = 0.0, skin_ = 0.0, n0_ = 0.0, lambda_ = 0.0;
     double t_ = 0.0, dt_ = 0.0, umax_ = 0.0, nut_max_ = 0.0;
-    long long step_ = 0, rebuilds_ = 0;
+    long long step_ = 0, rebuilds_ = 0, contacts_ = 0, backup_contacts_ = 0;
     std::size_t overflow_ = 0;
     int nt_ = 1;
     bool viscous_on_ = false, turbulence_on_ = false, list_dirty_ = false;

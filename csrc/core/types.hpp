@@ -5,9 +5,14 @@
 namespace wcmps {
 
 // Particle kinds. Static kinds (WALL, GHOST) are stored first in the arrays and never
-// reordered; dynamic kinds (FLUID, INFLOW) follow; STORED particles (the open-boundary
-// reservoir, no physical values) sit beyond the active range.
-enum class Kind : std::int8_t { Fluid = 0, Wall = 1, Ghost = 2, Inflow = 3, Stored = 4 };
+// reordered; dynamic kinds (FLUID, INFLOW, OUTFLOW) follow; STORED particles (the
+// open-boundary reservoir, no physical values) sit beyond the active range. INFLOW and
+// OUTFLOW particles move with a velocity of their own (nothing accelerates them); an
+// OUTFLOW particle's pressure is imposed (the hydrostatic pressure under an outlet level).
+enum class Kind : std::int8_t { Fluid = 0, Wall = 1, Ghost = 2, Inflow = 3, Stored = 4, Outflow = 5 };
+
+// FLUID, INFLOW and OUTFLOW: the kinds that are water (as neighbours).
+inline constexpr bool is_water(std::int8_t k) noexcept { return k == 0 || k == 3 || k == 5; }
 
 inline constexpr std::int8_t kind_code(Kind k) noexcept { return static_cast<std::int8_t>(k); }
 
