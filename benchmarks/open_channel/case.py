@@ -11,8 +11,19 @@ Physics
     (a free overfall would draw the flow down towards critical depth).
 
 Measurements (time-averaged over the second half of the run)
-    q_mid_error, q_out_error   |mean q / q_in - 1| at mid-channel and 0.1 m before the
-                               brink (q from the particles within l0 of the section)
+    q_mid_error, q_out_error   |q / q_in - 1| at mid-channel and 0.1 m before the outlet,
+                               q = l0^2 x the rate of net particle crossings of the
+                               section (slope of a line fitted to the running count over
+                               the window): the discharge through the section in the
+                               inlet's own measure (a particle carries l0^2)
+    q_mid_strip_error, q_out_strip_error
+                               the same from the strip probe ``probes.section`` (sum of u
+                               over the particles within l0 of the section, sampled every
+                               0.01 s). Reported, not the target: in the supercritical
+                               cases the particles move 2 l0 between samples, so every
+                               sample sees the lattice at the same phase and the strip
+                               count is biased (-1 % on the flat bed, where the crossing
+                               count gives the inflow exactly)
     depth_mid                  mean depth at mid-channel [m]
     p_noise_inlet, p_noise_outlet
                                standard deviation of the kernel-interpolated pressure at
@@ -41,6 +52,7 @@ from wcmps import Every, Polygon, Scene, Simulation
 from wcmps import probes
 from wcmps.defaults import default_params
 from wcmps.open_boundary import Inlet, Outlet, open_simulation
+from wcmps.scene import Kind
 from wcmps.validation import Level
 
 NAME = "open_channel"
@@ -51,8 +63,10 @@ DESCRIPTION = (
     "free overfall for the supercritical cases, an imposed level (the inflow depth, held by an outflow "
     "buffer carrying the hydrostatic pressure under it) for the subcritical one; fluid leaving is "
     "returned to the store. Discharge q = sum(u) l0^2 / (2 l0) over "
-    "the particles within l0 of a section, time-averaged over the second half of the run; the target "
-    "is the prescribed q within 1 %. Pressure noise: standard deviation of the kernel-interpolated "
+    "the particles within l0 of a section (strip probe), and from the net number of particles crossing the "
+    "section (l0^2 each), both over the second half of the run; the target is the crossing discharge "
+    "within 1 % of the prescribed q (the strip probe is phase-locked to the particle lattice in the "
+    "supercritical cases: 2 l0 of travel between samples). Pressure noise: standard deviation of the kernel-interpolated "
     "pressure at mid-depth near the inlet and near the outlet, over rho g h."
 )
 TARGETS = [
@@ -76,6 +90,25 @@ CASES = {
     "supercritical 2% slope": {"U": 2.0, "slope": 0.02, "t_end": 1.5},
     "subcritical flat": {"U": 0.5, "slope": 0.0, "t_end": 6.0, "imposed_level": True},
 }
+
+
+class _Crossings:
+    """Net number of water particles (FLUID, OUTFLOW) that crossed the vertical section at
+    x in +x since the first sample, from the ids on either side at consecutive samples."""
+
+    def __init__(self, x: float) -> None:
+        self.x = x
+        self.ids = np.empty(0, dtype=np.int64)
+        self.side = np.empty(0, dtype=bool)
+        self.net = 0
+
+    def update(self, ids: np.ndarray, x: np.ndarray) -> float:
+        order = np.argsort(ids, kind="stable")
+        ids, side = np.asarray(ids)[order].astype(np.int64), np.asarray(x)[order] >= self.x
+        _, ia, ib = np.intersect1d(self.ids, ids, assume_unique=True, return_indices=True)
+        self.net += int(np.count_nonzero(~self.side[ia] & side[ib])) - int(np.count_nonzero(self.side[ia] & ~side[ib]))
+        self.ids, self.side = ids, side
+        return float(self.net)
 
 
 def setup(*, velocity: float = 2.0, slope: float = 0.0, depth: float = DEPTH, resolution: int = 10,
@@ -139,14 +172,19 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
     t_end = c["t_end"] * t_scale
     x_mid, x_out = 0.5 * LENGTH, LENGTH - 0.1
     x_pin, x_pout = 2 * sim.params.re, LENGTH - 2 * sim.params.re
-    rec: list[tuple[float, float, float, float, float, float]] = []
+    rec: list[tuple[float, ...]] = []
+    cross_mid, cross_out = _Crossings(x_mid), _Crossings(x_out)
 
     def observe(s: Simulation) -> None:
         a = probes.section(s, x_mid, bed=-c["slope"] * x_mid)
         b = probes.section(s, x_out, bed=-c["slope"] * x_out)
         pts = [[x_pin, -c["slope"] * x_pin + 0.5 * DEPTH], [x_pout, -c["slope"] * x_pout + 0.3 * DEPTH]]
         pr = probes.pressure_at(s, pts)
-        rec.append((s.time, a["q"], a["depth"], b["q"], float(pr[0]), float(pr[1])))
+        k = s.view("kind")
+        w = (k == Kind.FLUID) | (k == Kind.OUTFLOW)
+        ids, xs = s.view("id")[w], s.view("x")[w]
+        rec.append((s.time, a["q"], a["depth"], b["q"], float(pr[0]), float(pr[1]), cross_mid.update(ids, xs),
+                    cross_out.update(ids, xs)))
 
     sim.add_callback(Every(dt=0.01), observe)
     stable = 1
@@ -157,7 +195,7 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
     except Exception as exc:  # SimulationDiverged: recorded
         stable, message = 0, str(exc)
     wall = time.perf_counter() - w0
-    arr = np.array(rec) if rec else np.full((1, 6), np.nan)
+    arr = np.array(rec) if rec else np.full((1, 8), np.nan)
     late = arr[:, 0] >= 0.5 * t_end
     if not np.any(late):
         late = np.ones(len(arr), bool)
@@ -172,15 +210,26 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
         v = v[np.isfinite(v)]
         return float(np.std(v)) if v.size else math.nan
 
+    def crossing_q(col: int) -> float:
+        # the slope of a straight line fitted to the net crossings over the window: every
+        # sample counts, so the count's granularity (one particle per row) averages out
+        t, n = arr[late, 0], arr[late, col]
+        ok = np.isfinite(n)
+        if np.count_nonzero(ok) < 3:
+            return math.nan
+        return float(np.polyfit(t[ok], n[ok], 1)[0] * l0 * l0)
+
     pgh = RHO * G * DEPTH
+    q_mid, q_out = crossing_q(6), crossing_q(7)
     return {
         "label": case, "case": case, "resolution": resolution, "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts,
         "steps": sim.step, "wall_s": wall, "threads": sim.threads,
         "particle_steps_per_s": sim.stats.particle_steps_per_s, "stable": stable, "message": message,
         "froude": c["U"] / math.sqrt(G * DEPTH), "q_in": q_in, "t_end": t_end,
-        "q_mid": mean(1), "q_out": mean(3), "q_mid_std": std(1), "q_out_std": std(3),
-        "q_mid_error": abs(mean(1) / q_in - 1.0), "q_out_error": abs(mean(3) / q_in - 1.0),
-        "discharge_error": max(abs(mean(1) / q_in - 1.0), abs(mean(3) / q_in - 1.0)),
+        "q_mid": q_mid, "q_out": q_out, "q_mid_error": abs(q_mid / q_in - 1.0), "q_out_error": abs(q_out / q_in - 1.0),
+        "discharge_error": max(abs(q_mid / q_in - 1.0), abs(q_out / q_in - 1.0)),
+        "q_mid_strip": mean(1), "q_out_strip": mean(3), "q_mid_strip_std": std(1), "q_out_strip_std": std(3),
+        "q_mid_strip_error": abs(mean(1) / q_in - 1.0), "q_out_strip_error": abs(mean(3) / q_in - 1.0),
         "depth_mid": mean(2), "p_noise_inlet": std(4) / pgh, "p_noise_outlet": std(5) / pgh,
         "entered": int(sim.core.entered), "removed": int(sim.core.removed),
         "_series": arr,
@@ -201,11 +250,15 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
               "xlabel": "t [s]", "ylabel": "q / q_in [-]", "curves": q_curves,
               "hlines": [{"y": 1.01, "label": "+1 %"}, {"y": 0.99, "label": "-1 %"}]}]
     rows = [[r["label"], f"{r['froude']:.2f}", f"{r['q_in']:.4f}", f"{r['q_mid']:.4f}", f"{r['q_out']:.4f}",
-             f"{100 * r['q_mid_error']:.2f}", f"{100 * r['q_out_error']:.2f}", f"{r['depth_mid']:.4f}",
+             f"{100 * r['q_mid_error']:.2f}", f"{100 * r['q_out_error']:.2f}", f"{100 * r['q_mid_strip_error']:.2f}",
+             f"{100 * r['q_out_strip_error']:.2f}", f"{r['depth_mid']:.4f}",
              f"{r['p_noise_inlet']:.3f}", f"{r['p_noise_outlet']:.3f}"] for r in runs]
     tables = [{"title": "Discharge and pressure noise", "columns": [
         "case", "Fr", "q_in [m2/s]", "q mid [m2/s]", "q out [m2/s]", "mid err [%]", "out err [%]",
+        "strip probe mid err [%]", "strip probe out err [%]",
         "depth mid [m]", "p noise in [-]", "p noise out [-]"], "rows": rows,
-        "note": "time averages over the second half of each run; p noise = std / (rho g h)"}]
+        "note": "second half of each run; q from the net particle crossings of the section (l0^2 each); "
+                "the strip probe (probes.section, sampled every 0.01 s) is phase-locked to the particle "
+                "lattice in the supercritical cases (2 l0 of travel between samples); p noise = std / (rho g h)"}]
     return {"runs": runs, "plots": plots, "tables": tables,
             "pareto": {"error_metric": "q_mid_error", "cost_metric": "wall_s"}}
