@@ -52,7 +52,7 @@ from wcmps import Every, Polygon, Scene, Simulation
 from wcmps import probes
 from wcmps.defaults import default_params
 from wcmps.open_boundary import Inlet, Outlet, open_simulation
-from wcmps.scene import Kind
+from wcmps.section_flux import SectionFlux
 from wcmps.validation import Level
 
 NAME = "open_channel"
@@ -92,25 +92,6 @@ CASES = {
 }
 
 
-class _Crossings:
-    """Net number of water particles (FLUID, OUTFLOW) that crossed the vertical section at
-    x in +x since the first sample, from the ids on either side at consecutive samples."""
-
-    def __init__(self, x: float) -> None:
-        self.x = x
-        self.ids = np.empty(0, dtype=np.int64)
-        self.side = np.empty(0, dtype=bool)
-        self.net = 0
-
-    def update(self, ids: np.ndarray, x: np.ndarray) -> float:
-        order = np.argsort(ids, kind="stable")
-        ids, side = np.asarray(ids)[order].astype(np.int64), np.asarray(x)[order] >= self.x
-        _, ia, ib = np.intersect1d(self.ids, ids, assume_unique=True, return_indices=True)
-        self.net += int(np.count_nonzero(~self.side[ia] & side[ib])) - int(np.count_nonzero(self.side[ia] & ~side[ib]))
-        self.ids, self.side = ids, side
-        return float(self.net)
-
-
 def setup(*, velocity: float = 2.0, slope: float = 0.0, depth: float = DEPTH, resolution: int = 10,
           imposed_level: bool = False, threads: int = 0, **overrides: Any) -> Simulation:
     """The channel at h/l0 = ``resolution``; ``imposed_level`` puts an outlet that imposes
@@ -148,13 +129,14 @@ def _levels(level: Level) -> dict[str, Any]:
 
 
 def _ob_code_hash() -> str:
-    """The open-boundary module builds this rung's inlets and outlets: part of its inputs."""
+    """The open-boundary module builds this rung's inlets and outlets and the section-flux
+    module measures its discharge: both are part of its inputs."""
     import hashlib
     import inspect
 
-    from wcmps import open_boundary
+    from wcmps import open_boundary, section_flux
 
-    return hashlib.sha256(inspect.getsource(open_boundary).encode()).hexdigest()
+    return hashlib.sha256((inspect.getsource(open_boundary) + inspect.getsource(section_flux)).encode()).hexdigest()
 
 
 def inputs(level: Level) -> dict[str, Any]:
@@ -173,18 +155,16 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
     x_mid, x_out = 0.5 * LENGTH, LENGTH - 0.1
     x_pin, x_pout = 2 * sim.params.re, LENGTH - 2 * sim.params.re
     rec: list[tuple[float, ...]] = []
-    cross_mid, cross_out = _Crossings(x_mid), _Crossings(x_out)
+    cross_mid, cross_out = SectionFlux(x_mid), SectionFlux(x_out)
 
     def observe(s: Simulation) -> None:
         a = probes.section(s, x_mid, bed=-c["slope"] * x_mid)
         b = probes.section(s, x_out, bed=-c["slope"] * x_out)
         pts = [[x_pin, -c["slope"] * x_pin + 0.5 * DEPTH], [x_pout, -c["slope"] * x_pout + 0.3 * DEPTH]]
         pr = probes.pressure_at(s, pts)
-        k = s.view("kind")
-        w = (k == Kind.FLUID) | (k == Kind.OUTFLOW)
-        ids, xs = s.view("id")[w], s.view("x")[w]
-        rec.append((s.time, a["q"], a["depth"], b["q"], float(pr[0]), float(pr[1]), cross_mid.update(ids, xs),
-                    cross_out.update(ids, xs)))
+        cross_mid(s)
+        cross_out(s)
+        rec.append((s.time, a["q"], a["depth"], b["q"], float(pr[0]), float(pr[1])))
 
     sim.add_callback(Every(dt=0.01), observe)
     stable = 1
@@ -195,7 +175,7 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
     except Exception as exc:  # SimulationDiverged: recorded
         stable, message = 0, str(exc)
     wall = time.perf_counter() - w0
-    arr = np.array(rec) if rec else np.full((1, 8), np.nan)
+    arr = np.array(rec) if rec else np.full((1, 6), np.nan)
     late = arr[:, 0] >= 0.5 * t_end
     if not np.any(late):
         late = np.ones(len(arr), bool)
@@ -210,17 +190,8 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
         v = v[np.isfinite(v)]
         return float(np.std(v)) if v.size else math.nan
 
-    def crossing_q(col: int) -> float:
-        # the slope of a straight line fitted to the net crossings over the window: every
-        # sample counts, so the count's granularity (one particle per row) averages out
-        t, n = arr[late, 0], arr[late, col]
-        ok = np.isfinite(n)
-        if np.count_nonzero(ok) < 3:
-            return math.nan
-        return float(np.polyfit(t[ok], n[ok], 1)[0] * l0 * l0)
-
     pgh = RHO * G * DEPTH
-    q_mid, q_out = crossing_q(6), crossing_q(7)
+    q_mid, q_out = cross_mid.discharge(t_start=0.5 * t_end), cross_out.discharge(t_start=0.5 * t_end)
     return {
         "label": case, "case": case, "resolution": resolution, "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts,
         "steps": sim.step, "wall_s": wall, "threads": sim.threads,

@@ -1,0 +1,130 @@
+"""Discharge through a section from particle crossings.
+
+A strip probe (:func:`wcmps.probes.section`: the sum of u over the particles near a
+section) is biased when it is sampled in step with the particles: a flow that moves a
+whole number of spacings between samples shows the strip the same particle pattern every
+time (measured: -1 % on a 2 m/s open channel sampled every 0.01 s at l0 = 0.01 m, where the
+particles cross at exactly the inflow rate). :class:`SectionFlux` counts instead the water
+particles (FLUID and OUTFLOW) that cross the vertical section between consecutive samples,
+by id, forward minus backward. Each particle carries l0^2 per metre of width (the inlet's
+measure), so the discharge over a window is l0^2 times the slope of the running count.
+
+Example::
+
+    flux = SectionFlux(x=0.75)
+    sim.add_callback(Every(dt=0.01), flux)
+    sim.run(2.0)
+    q = flux.discharge(t_start=1.0)        # m2/s over t in [1, 2] s
+
+Place sections away from an inlet buffer: inflow particles turn into fluid at the inlet
+section and are not counted as crossing it. The counter keeps no state in checkpoints: a
+restarted run needs a new one (its count starts at 0).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pandas as pd
+
+from .errors import ParameterError
+from .scene import Kind
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .simulation import Simulation
+
+__all__ = ["SectionFlux"]
+
+
+def _real(name: str, v: object, *, allow_none: bool = False) -> float | None:
+    if v is None and allow_none:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise ParameterError(f"{name} must be a number, got {v!r}")
+    f = float(v)
+    if not math.isfinite(f):
+        raise ParameterError(f"{name} must be finite, got {v!r}")
+    return f
+
+
+class SectionFlux:
+    """Net number of water particles crossing the vertical section at ``x`` in +x (only
+    those with ``y_min <= y <= y_max`` when given), sampled each time it is called with a
+    :class:`~wcmps.Simulation` (use it as a callback)."""
+
+    def __init__(self, x: float, *, y_min: float | None = None, y_max: float | None = None) -> None:
+        self.x = _real("SectionFlux x", x)
+        self.y_min = _real("SectionFlux y_min", y_min, allow_none=True)
+        self.y_max = _real("SectionFlux y_max", y_max, allow_none=True)
+        if self.y_min is not None and self.y_max is not None and not self.y_max > self.y_min:
+            raise ParameterError(f"SectionFlux needs y_max > y_min, got {self.y_min} and {self.y_max}")
+        self._ids = np.empty(0, dtype=np.int64)
+        self._side = np.empty(0, dtype=bool)
+        self._net = 0
+        self._t: list[float] = []
+        self._n: list[int] = []
+        self.spacing: float | None = None
+
+    def __call__(self, sim: "Simulation") -> None:
+        from .simulation import Simulation
+
+        if not isinstance(sim, Simulation):
+            raise ParameterError(f"SectionFlux samples a wcmps.Simulation, got {type(sim).__name__}")
+        self.update(sim.time, sim.view("id"), sim.view("x"), sim.view("y"), sim.view("kind"), sim.params.spacing)
+
+    def update(self, t: float, ids: np.ndarray, x: np.ndarray, y: np.ndarray, kind: np.ndarray,
+               spacing: float) -> int:
+        """Add a sample from raw particle arrays; returns the running net count."""
+        if self._t and not t >= self._t[-1]:
+            raise ParameterError(f"SectionFlux samples must come in time order (got t = {t} after {self._t[-1]})")
+        w = (kind == Kind.FLUID) | (kind == Kind.OUTFLOW)
+        if self.y_min is not None:
+            w &= y >= self.y_min
+        if self.y_max is not None:
+            w &= y <= self.y_max
+        i = np.asarray(ids)[w].astype(np.int64)
+        order = np.argsort(i, kind="stable")
+        i = i[order]
+        side = np.asarray(x)[w][order] >= self.x
+        _, ia, ib = np.intersect1d(self._ids, i, assume_unique=True, return_indices=True)
+        self._net += int(np.count_nonzero(~self._side[ia] & side[ib])) - int(np.count_nonzero(self._side[ia] & ~side[ib]))
+        self._ids, self._side = i, side
+        self._t.append(float(t))
+        self._n.append(self._net)
+        self.spacing = float(spacing)
+        return self._net
+
+    @property
+    def times(self) -> np.ndarray:
+        """Sample times [s]."""
+        return np.array(self._t)
+
+    @property
+    def counts(self) -> np.ndarray:
+        """Net particles crossed since the first sample, at each sample."""
+        return np.array(self._n, dtype=np.int64)
+
+    def dataframe(self) -> pd.DataFrame:
+        """The samples: time [s], net count [-] and the cumulative volume per metre [m2]."""
+        l2 = (self.spacing or math.nan) ** 2
+        return pd.DataFrame({"time_s": self.times, "net_crossings": self.counts,
+                             "volume_m2_per_m": self.counts * l2})
+
+    def discharge(self, t_start: float | None = None, t_end: float | None = None) -> float:
+        """Discharge per metre [m2/s] over the samples with t_start <= t <= t_end: l0^2
+        times the slope of a straight line fitted to the running count (every sample
+        counts, so the count's granularity of one particle per row averages out). NaN
+        with fewer than three samples in the window."""
+        t0 = _real("t_start", t_start, allow_none=True)
+        t1 = _real("t_end", t_end, allow_none=True)
+        t, n = self.times, self.counts.astype(float)
+        m = np.ones(t.size, dtype=bool)
+        if t0 is not None:
+            m &= t >= t0
+        if t1 is not None:
+            m &= t <= t1
+        if np.count_nonzero(m) < 3 or self.spacing is None or not np.ptp(t[m]) > 0:
+            return math.nan
+        return float(np.polyfit(t[m], n[m], 1)[0] * self.spacing**2)
