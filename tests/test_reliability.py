@@ -546,3 +546,30 @@ def test_wall_contact_keeps_a_spray_particle_out_of_a_dry_wall() -> None:
     off, lowest_off, message_off = _drop_one_particle(0.0)
     assert lowest_off < 0.0 and off.wall_contacts == 0
     assert "left the domain box" in message_off
+
+
+@settings(max_examples=6, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.floats(min_value=0.5, max_value=5.0), st.floats(min_value=-1.2, max_value=1.2),
+       st.floats(min_value=0.0, max_value=1.0))
+def test_wall_contact_holds_for_any_impact_speed_and_angle(speed: float, angle: float, offset: float) -> None:
+    # a lone particle thrown at the bed at up to 5 m/s (1/6 of c0), up to ~70 degrees off the
+    # normal and anywhere along the wall-particle spacing, never passes the wall row: it stays
+    # well above it (0.33 l0 is the height of a point at d_c = 0.6 l0 from two wall particles
+    # l0 apart; the push-out from the nearest one can leave it a little closer to the next for
+    # a step)
+    l0 = 0.01
+    scene = wcmps.Scene(spacing=l0, domain=(-0.3, -0.2, 0.3, 0.3))
+    # the offset shifts the wall particles along the bed against the particle's lattice column
+    scene.add_wall(np.array([[-0.25 + offset * l0, 0.0], [0.25 + offset * l0, 0.0]]))
+    x0 = -0.0005
+    scene.add_fluid(Rectangle(x0, 0.03, x0 + l0, 0.03 + l0,
+                              velocity=(speed * math.sin(angle), -speed * math.cos(angle))))
+    from wcmps.defaults import default_params
+
+    sim = Simulation(scene, default_params(l0, velocity_scale=3.0, threads=1))
+    y_wall = float(sim.view("y")[sim.view("kind") == Kind.WALL].max())
+    lowest = math.inf
+    for t in np.arange(0.002, 0.06, 0.002):
+        sim.run(float(t), progress=False)
+        lowest = min(lowest, float(sim.view("y")[sim.view("kind") == Kind.FLUID].min()) - y_wall)
+    assert lowest >= 0.25 * l0

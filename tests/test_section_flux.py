@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import wcmps
 from wcmps import Every, Kind
@@ -56,3 +58,21 @@ def test_section_flux_measures_the_inflow_of_a_steady_channel() -> None:
     sim.add_callback(Every(dt=0.005), flux)
     sim.run(0.6)
     assert flux.discharge(t_start=0.3) == pytest.approx(0.05, rel=0.02)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.integers(min_value=1, max_value=40), st.integers(min_value=2, max_value=8), st.integers(0, 2**31 - 1))
+def test_net_crossings_equal_the_change_of_the_downstream_count(n: int, samples: int, seed: int) -> None:
+    # particles that exist at every sample: the net count is exactly the change in how many
+    # lie downstream of the section, whatever they do in between (and in any id order)
+    rng = np.random.default_rng(seed)
+    ids = rng.permutation(10 * n)[:n]
+    c = SectionFlux(0.0)
+    first = last = None
+    for k in range(samples):
+        x = rng.uniform(-1.0, 1.0, n)
+        perm = rng.permutation(n)
+        c.update(float(k), ids[perm], x[perm], np.zeros(n), np.full(n, F), 0.01)
+        first = np.count_nonzero(x >= 0.0) if first is None else first
+        last = np.count_nonzero(x >= 0.0)
+    assert c.counts[-1] == last - first
