@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import ParameterError
+from .open_boundary import _finite
 from .scene import Kind
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -38,15 +39,9 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["SectionFlux"]
 
 
-def _real(name: str, v: object, *, allow_none: bool = False) -> float | None:
-    if v is None and allow_none:
-        return None
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise ParameterError(f"{name} must be a number, got {v!r}")
-    f = float(v)
-    if not math.isfinite(f):
-        raise ParameterError(f"{name} must be finite, got {v!r}")
-    return f
+def _real(name: str, v: object) -> float | None:
+    """None, or a finite number (the open-boundary module's check)."""
+    return None if v is None else _finite(name, v)
 
 
 class SectionFlux:
@@ -55,9 +50,9 @@ class SectionFlux:
     :class:`~wcmps.Simulation` (use it as a callback)."""
 
     def __init__(self, x: float, *, y_min: float | None = None, y_max: float | None = None) -> None:
-        self.x = _real("SectionFlux x", x)
-        self.y_min = _real("SectionFlux y_min", y_min, allow_none=True)
-        self.y_max = _real("SectionFlux y_max", y_max, allow_none=True)
+        self.x = _finite("SectionFlux x", x)
+        self.y_min = _real("SectionFlux y_min", y_min)
+        self.y_max = _real("SectionFlux y_max", y_max)
         if self.y_min is not None and self.y_max is not None and not self.y_max > self.y_min:
             raise ParameterError(f"SectionFlux needs y_max > y_min, got {self.y_min} and {self.y_max}")
         self._ids = np.empty(0, dtype=np.int64)
@@ -117,8 +112,8 @@ class SectionFlux:
         times the slope of a straight line fitted to the running count (every sample
         counts, so the count's granularity of one particle per row averages out). NaN
         with fewer than three samples in the window."""
-        t0 = _real("t_start", t_start, allow_none=True)
-        t1 = _real("t_end", t_end, allow_none=True)
+        t0 = _real("t_start", t_start)
+        t1 = _real("t_end", t_end)
         t, n = self.times, self.counts.astype(float)
         m = np.ones(t.size, dtype=bool)
         if t0 is not None:
