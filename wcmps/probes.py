@@ -155,6 +155,12 @@ def section(sim: "Simulation", x: float, *, bed: float | None = None, width: flo
 
     q = sum(u_i) l0^2 / (2 * half width); depth from the bed elevation (default: the
     lowest fluid particle minus l0/2) to the water level. NaN when dry.
+
+    A sample of q sees the particle lattice at one phase: when the flow moves a whole
+    number of spacings between samples (fast flow, fixed sample interval) every sample
+    sees the same phase and the mean is biased (about -1 % measured on a channel at
+    2 l0 per sample). For a time-averaged discharge count the particles crossing the
+    section instead: :class:`wcmps.section_flux.SectionFlux`.
     """
     sim = _check_sim(sim)
     xv = _number("section x", x)

@@ -102,6 +102,8 @@ class NeighborList {
     int stride() const noexcept { return stride_; }
     int count(std::size_t i) const noexcept { return count_[i]; }
     const std::int32_t* row(std::size_t i) const noexcept { return index_.data() + offset_[i]; }
+    std::size_t offset(std::size_t i) const noexcept { return offset_[i]; }  // first entry of row i
+    std::size_t pair_capacity() const noexcept { return index_.size(); }
 
     // Build rows for points [0, n) (x, y) where want_row(i) is true; rows of the others
     // are emptied. Returns the number of rows that overflowed the stride (0 on success).

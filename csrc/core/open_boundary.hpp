@@ -69,7 +69,6 @@ class OpenBoundaries {
         any_imposed_ = any_imposed_ || out.imposed();
         backup_valid_ = false;
     }
-    bool any_imposed() const noexcept { return any_imposed_; }
 
     // Pressure of OUTFLOW particles: hydrostatic below their outlet's level, with gravity
     // g_down (> 0) along -y; called by the pressure pass after the EOS.

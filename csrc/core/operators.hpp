@@ -19,43 +19,26 @@ namespace wcmps {
 
 inline constexpr double kDim = 2.0;
 
-template <class Want>
-void number_density(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t n,
-                    double re, double* out, Want want) {
-    const long long nn = static_cast<long long>(n);
-    const double inv_re = 1.0 / re;
-    WCMPS_OMP_FOR(nt)
-    for (long long ii = 0; ii < nn; ++ii) {
-        const std::size_t i = static_cast<std::size_t>(ii);
-        if (!want(i)) continue;
-        const std::int32_t* row = nl.row(i);
-        const int cnt = nl.count(i);
-        const double xi = x[i], yi = y[i];
-        double s = 0.0;
-        WCMPS_SIMD(reduction(+ : s))
-        for (int k = 0; k < cnt; ++k) {
-            const std::int32_t j = row[k];
-            const double dx = x[j] - xi, dy = y[j] - yi;
-            s += kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);
-        }
-        out[i] = s;
-    }
-}
-
-// Number density and its gradient in one pass (for particle shifting):
-//   n_i = sum W(r_ij),  (gn)_i = sum -W'(r_ij) (r_j - r_i) / r_ij,  -W'(r) = 3 (1 - r/re)^2 / re.
-template <class Want>
-void number_density_and_gradient(int nt, const NeighborList& nl, const double* x, const double* y,
-                                 std::size_t n, double re, double* out, double* gnx, double* gny,
-                                 Want want) {
+// Number density n_i = sum_j W(r_ij) for rows i in [first, n) with want(i), and the pair
+// term a_ij = W(r_ij) / r_ij^2 of every neighbour-list entry into pair_a (indexed like the
+// list: pair_a[nl.offset(i) + k]), which the pressure gradient at the same positions reuses
+// (pressure_acceleration).
+// With Grad, also the gradient (gn)_i = sum -W'(r_ij) (r_j - r_i) / r_ij,
+// -W'(r) = 3 (1 - r/re)^2 / re (for particle shifting), in the same loop.
+template <bool Grad, class Want>
+void number_density_pass(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
+                         std::size_t n, double re, double* out, double* gnx, double* gny, double* pair_a,
+                         Want want) {
     const long long nn = static_cast<long long>(n);
     const double inv_re = 1.0 / re;
     const double r_floor = 1e-12 * re;
+    const double r2_floor = 1e-24 * re * re;  // coincident particles: a finite pair term
     WCMPS_OMP_FOR(nt)
-    for (long long ii = 0; ii < nn; ++ii) {
+    for (long long ii = static_cast<long long>(first); ii < nn; ++ii) {
         const std::size_t i = static_cast<std::size_t>(ii);
         if (!want(i)) continue;
         const std::int32_t* row = nl.row(i);
+        double* pa = pair_a + nl.offset(i);
         const int cnt = nl.count(i);
         const double xi = x[i], yi = y[i];
         double s = 0.0, gx = 0.0, gy = 0.0;
@@ -63,17 +46,30 @@ void number_density_and_gradient(int nt, const NeighborList& nl, const double* x
         for (int k = 0; k < cnt; ++k) {
             const std::int32_t j = row[k];
             const double dx = x[j] - xi, dy = y[j] - yi;
-            const double r = std::sqrt(dx * dx + dy * dy);
+            const double r2 = dx * dx + dy * dy;
+            const double r = std::sqrt(r2);
             const double q = std::max(0.0, 1.0 - r * inv_re);
-            s += q * q * q;
-            const double a = 3.0 * q * q * inv_re / std::max(r, r_floor);
-            gx += a * dx;
-            gy += a * dy;
+            const double w = q * q * q;
+            s += w;
+            pa[k] = w / std::max(r2, r2_floor);
+            if constexpr (Grad) {
+                const double g = 3.0 * q * q * inv_re / std::max(r, r_floor);
+                gx += g * dx;
+                gy += g * dy;
+            }
         }
         out[i] = s;
-        gnx[i] = gx;
-        gny[i] = gy;
+        if constexpr (Grad) {
+            gnx[i] = gx;
+            gny[i] = gy;
+        }
     }
+}
+
+template <class Want>
+void number_density(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
+                    std::size_t n, double re, double* out, double* pair_a, Want want) {
+    number_density_pass<false>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, want);
 }
 
 template <class Want>
@@ -128,23 +124,22 @@ void laplacian(int nt, const NeighborList& nl, const double* x, const double* y,
 // Writes (ax, ay) = -(1/rho) grad p for rows i in [first, n) with want(i):
 //   -(d/(n0 rho)) sum_j (p_j - p_ref) W / r^2 (r_j - r_i),
 // p_ref = p_i (standard), min(p_i, p_j within re) (Koshizuka's min form: every pair term
-// is exactly >= 0, the force only pushes apart) or -p_i (symmetric). The min (and the
-// near-surface flag) come from a cheap first loop without square roots; both loops are
-// branch-free and vectorised (pairs in the skin have W = 0 and drop out). (Fusing the two
-// as sum p_j a dx - pmin sum a dx was measured: no gain, the second loop is cheap.)
+// is exactly >= 0, the force only pushes apart) or -p_i (symmetric). The pair terms
+// W / r^2 come from pair_a, filled by number_density_pass at the same positions (the
+// pressure pass and the corrector see the same x*): no square root or kernel here. The
+// min (and the near-surface flag) come from a first loop over the same entries (W > 0:
+// within re); both loops are branch-free and vectorised (pairs in the skin have W = 0
+// and drop out). (Fusing the two as sum p_j a dx - pmin sum a dx was measured: no gain.)
 //
 // With near_surface != nullptr, also flags rows that have a free-surface neighbour
 // (surface[j]) within re, or are on the surface themselves (used by particle shifting).
 template <class Want>
 void pressure_acceleration(int nt, const NeighborList& nl, const double* x, const double* y,
-                           const double* p, std::size_t first, std::size_t n, double re, double n0, double rho,
-                           PressureGradient variant, double* ax, double* ay, Want want,
+                           const double* p, const double* pair_a, std::size_t first, std::size_t n, double n0,
+                           double rho, PressureGradient variant, double* ax, double* ay, Want want,
                            const std::int8_t* surface = nullptr, std::int8_t* near_surface = nullptr) {
     const long long nn = static_cast<long long>(n);
     const double c = -kDim / (n0 * rho);
-    const double inv_re = 1.0 / re;
-    const double re2 = re * re;
-    const double r2_floor = 1e-24 * re2;  // coincident particles contribute 0, not NaN
     const double inf = std::numeric_limits<double>::infinity();
     const bool want_min = variant == PressureGradient::Min;
     WCMPS_OMP_FOR(nt)
@@ -152,6 +147,7 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
         const std::size_t i = static_cast<std::size_t>(ii);
         if (!want(i)) continue;
         const std::int32_t* row = nl.row(i);
+        const double* pa = pair_a + nl.offset(i);
         const int cnt = nl.count(i);
         const double xi = x[i], yi = y[i], pi = p[i];
         double pref = variant == PressureGradient::Symmetric ? -pi : pi;
@@ -162,8 +158,7 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
             WCMPS_SIMD(reduction(min : pmin) reduction(| : near))
             for (int k = 0; k < cnt; ++k) {
                 const std::int32_t j = row[k];
-                const double dx = x[j] - xi, dy = y[j] - yi;
-                const bool in = dx * dx + dy * dy < re2;
+                const bool in = pa[k] > 0.0;
                 pmin = std::min(pmin, in ? p[j] : inf);
                 near |= static_cast<int>(flag && in && surface[j] != 0);
             }
@@ -174,11 +169,9 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
         WCMPS_SIMD(reduction(+ : sx, sy))
         for (int k = 0; k < cnt; ++k) {
             const std::int32_t j = row[k];
-            const double dx = x[j] - xi, dy = y[j] - yi;
-            const double r2 = std::max(dx * dx + dy * dy, r2_floor);
-            const double a = (p[j] - pref) * kernel_weight_fast(std::sqrt(r2), inv_re) / r2;
-            sx += a * dx;
-            sy += a * dy;
+            const double a = (p[j] - pref) * pa[k];
+            sx += a * (x[j] - xi);
+            sy += a * (y[j] - yi);
         }
         ax[i] = c * sx;
         ay[i] = c * sy;

@@ -18,6 +18,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "config.hpp"
@@ -94,12 +95,15 @@ class Solver {
         for (std::size_t i = n; i < capacity; ++i) P_.id[i] = static_cast<std::int32_t>(i);
         P_.n_static = ns;
         P_.n_active = n;
+        for (std::size_t i = 0; i < ns; ++i)
+            if (P_.is(i, Kind::Wall)) wall_end_ = i + 1;
         ob_.set_next_id(static_cast<std::int32_t>(n));
 
         grid_.configure(cfg_.xmin, cfg_.ymin, cfg_.xmax, cfg_.ymax, re_ + skin_);
         grid_.reserve(capacity);
         const double expected = M_PI * (re_ + skin_) * (re_ + skin_) / (cfg_.l0 * cfg_.l0);
         nl_.reserve(capacity, static_cast<int>(std::ceil(2.5 * expected)) + 8);
+        pair_a_.assign(nl_.pair_capacity(), 0.0);
         rebuild(true);
         dt_ = next_dt(0.0);
     }
@@ -323,11 +327,18 @@ class Solver {
         const std::size_t na = P_.n_active, ns = P_.n_static;
         const std::int8_t* kind = P_.kind.data();
         auto need_n = [kind](std::size_t i) { return kind[i] != kind_code(Kind::Ghost); };
-        if (cfg_.shifting > 0.0)  // the shifting gradient comes with n at no extra pair work
-            number_density_and_gradient(nt_, nl_, P_.x.data(), P_.y.data(), na, re_, P_.n.data(),
-                                        P_.gnx.data(), P_.gny.data(), need_n);
-        else
-            number_density(nt_, nl_, P_.x.data(), P_.y.data(), na, re_, P_.n.data(), need_n);
+        // two loops, wall rows [0, wall_end) then the dynamic rows [ns, na), so that the
+        // ghost rows (no number density needed) do not leave one thread short of work; the
+        // shifting gradient comes with n at no extra pair work
+        const double *xs = P_.x.data(), *ys = P_.y.data();
+        double* pa = pair_a_.data();
+        for (const auto& [lo, hi] : {std::pair<std::size_t, std::size_t>{0, wall_end_}, {ns, na}}) {
+            if (cfg_.shifting > 0.0)
+                number_density_pass<true>(nt_, nl_, xs, ys, lo, hi, re_, P_.n.data(), P_.gnx.data(), P_.gny.data(),
+                                          pa, need_n);
+            else
+                number_density_pass<false>(nt_, nl_, xs, ys, lo, hi, re_, P_.n.data(), nullptr, nullptr, pa, need_n);
+        }
         const double rho = cfg_.rho, c0 = cfg_.c0, gam = cfg_.gamma, n0 = n0_;
         const double nsurf = cfg_.beta * n0_;
         const bool clip = cfg_.clip_negative_pressure;
@@ -389,8 +400,8 @@ class Solver {
         const std::int8_t* kind = P_.kind.data();
         auto fluid = [kind](std::size_t i) { return kind[i] == kind_code(Kind::Fluid); };
         const bool shift = cfg_.shifting > 0.0;
-        pressure_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.p.data(), P_.n_static, na, re_, n0_, cfg_.rho,
-                              cfg_.gradient, P_.ax.data(), P_.ay.data(), fluid, P_.surface.data(),
+        pressure_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.p.data(), pair_a_.data(), P_.n_static, na, n0_,
+                              cfg_.rho, cfg_.gradient, P_.ax.data(), P_.ay.data(), fluid, P_.surface.data(),
                               shift ? P_.near_surface.data() : nullptr);
         double* x = P_.x.data(); double* y = P_.y.data();
         double* u = P_.u.data(); double* v = P_.v.data();
@@ -557,6 +568,7 @@ class Solver {
     NeighborList nl_;
     OpenBoundaries ob_;
     std::vector<double> tmp_d_;
+    std::vector<double> pair_a_;  // W / r^2 per neighbour-list entry at x* (pressure pass -> corrector)
     std::vector<std::int8_t> tmp_i8_;
     std::vector<std::int32_t> tmp_i32_;
     std::vector<double> timers_ = std::vector<double>(NTimers, 0.0);
@@ -565,6 +577,7 @@ class Solver {
     double t_ = 0.0, dt_ = 0.0, umax_ = 0.0, nut_max_ = 0.0;
     long long step_ = 0, rebuilds_ = 0, contacts_ = 0, backup_contacts_ = 0;
     std::size_t overflow_ = 0;
+    std::size_t wall_end_ = 0;  // one past the last wall particle (static, never reordered)
     int nt_ = 1;
     bool viscous_on_ = false, turbulence_on_ = false, list_dirty_ = false;
 };

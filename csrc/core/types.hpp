@@ -11,10 +11,12 @@ namespace wcmps {
 // OUTFLOW particle's pressure is imposed (the hydrostatic pressure under an outlet level).
 enum class Kind : std::int8_t { Fluid = 0, Wall = 1, Ghost = 2, Inflow = 3, Stored = 4, Outflow = 5 };
 
-// FLUID, INFLOW and OUTFLOW: the kinds that are water (as neighbours).
-inline constexpr bool is_water(std::int8_t k) noexcept { return k == 0 || k == 3 || k == 5; }
-
 inline constexpr std::int8_t kind_code(Kind k) noexcept { return static_cast<std::int8_t>(k); }
+
+// FLUID, INFLOW and OUTFLOW: the kinds that are water (as neighbours).
+inline constexpr bool is_water(std::int8_t k) noexcept {
+    return k == kind_code(Kind::Fluid) || k == kind_code(Kind::Inflow) || k == kind_code(Kind::Outflow);
+}
 
 enum class PressureGradient : int {
     Standard = 0,   // (p_j - p_i)
