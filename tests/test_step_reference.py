@@ -1,0 +1,93 @@
+"""One whole time step of the compiled solver against the same step written in plain
+NumPy from the reference operators (``wcmps.reference``): predictor, number density,
+Tait EOS with the free-surface test, extrapolated wall and ghost pressure, and the
+min-form pressure correction. Checks that the core's fused and cached loops (the pair
+terms W / r^2 kept from the pressure pass for the corrector, the split row ranges)
+compute the scheme they document."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import wcmps
+from wcmps import reference as R
+from wcmps.defaults import default_params
+
+
+def _moving_column(threads: int) -> wcmps.Simulation:
+    """A collapsing water column in a box, a few steps after release (pressure built up,
+    particles off their lattice), with the passes this step reproduces: no viscosity,
+    no shifting, no wall contact, a fixed time step."""
+    l0 = 0.01
+    scene = wcmps.Scene(spacing=l0)
+    scene.add_box(0.0, 0.0, 0.4, 0.3)
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.12, 0.2))
+    params = default_params(l0, velocity_scale=math.sqrt(2 * 9.81 * 0.2), viscosity=0.0, artificial_viscosity=0.0,
+                            shifting=0.0, wall_contact=0.0, fixed_dt=2e-5, threads=threads)
+    sim = wcmps.Simulation(scene, params)
+    sim.run(1e9, max_steps=400)  # t = 8 ms: the column is moving, the pressure is up
+    return sim
+
+
+def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
+    prm = sim.params
+    s = sim.state()
+    dt = prm.fixed_dt
+    gx, gy = prm.gravity
+    rho, c0, n0, re = prm.density, prm.sound_speed, sim.n0, prm.re
+    kind = s.kind
+    fluid = kind == wcmps.Kind.FLUID
+    wall = kind == wcmps.Kind.WALL
+    ghost = kind == wcmps.Kind.GHOST
+    # predictor
+    u, v = s.u.copy(), s.v.copy()
+    u[fluid] += dt * gx
+    v[fluid] += dt * gy
+    x, y = s.x.copy(), s.y.copy()
+    x[fluid] += dt * u[fluid]
+    y[fluid] += dt * v[fluid]
+    # number density, EOS, free surface
+    n = R.number_density(x, y, re)
+    surface = n < prm.beta * n0
+    p = np.where(surface, 0.0, R.tait_pressure(n, n0, rho, c0, prm.gamma))
+    # wall particles: kernel average of the water around them, carried hydrostatically
+    i, j = R.pairs(x, y, re)
+    w = R.kernel(np.hypot(x[j] - x[i], y[j] - y[i]), re)
+    keep = wall[i] & fluid[j]
+    i, j, w = i[keep], j[keep], w[keep]
+    sw = np.bincount(i, weights=w, minlength=x.size)
+    sp = np.bincount(i, weights=w * (p[j] - rho * (gx * (x[j] - x[i]) + gy * (y[j] - y[i]))), minlength=x.size)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        pw = np.where(sw > 0, np.maximum(0.0, sp / sw), 0.0)
+    p[wall] = pw[wall]
+    # ghosts: their wall particle's pressure plus the hydrostatic offset
+    g = np.flatnonzero(ghost)
+    wo = sim.particles.wall_of[s.id[g]]
+    pg = p[wo] + rho * (gx * (x[g] - x[wo]) + gy * (y[g] - y[wo]))
+    p[g] = np.where(p[wo] > 0, np.maximum(0.0, pg), 0.0)
+    # corrector: min-form pressure gradient over every neighbour within re
+    ax, ay = R.pressure_acceleration(x, y, p, re, n0, rho, variant="min")
+    du, dv = dt * ax[fluid], dt * ay[fluid]
+    u[fluid] += du
+    v[fluid] += dv
+    x[fluid] += dt * du
+    y[fluid] += dt * dv
+    return {"x": x, "y": y, "u": u, "v": v, "p": p, "id": s.id, "fluid": fluid, "du": np.hypot(du, dv)}
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_one_step_equals_the_numpy_step(threads: int) -> None:
+    sim = _moving_column(threads)
+    ref = _numpy_step(sim)
+    assert np.max(ref["p"]) > 500.0  # a step with pressure in it
+    sim.run(1e9, max_steps=1)
+    s = sim.state()
+    order = np.argsort(s.id)
+    ro = np.argsort(ref["id"])
+    for k in ("x", "y", "u", "v", "p"):
+        got, want = getattr(s, k)[order], ref[k][ro]
+        scale = {"p": np.max(np.abs(ref["p"])), "u": np.max(ref["du"]), "v": np.max(ref["du"])}.get(k, 1e-3)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * scale, err_msg=k)
