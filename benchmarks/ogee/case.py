@@ -97,8 +97,8 @@ def setup(*, head_ratio: float = 1.0, resolution: float = 10.0, threads: int = 0
     xs = crest[0, 0]
     wall = np.vstack([[xs, depth + 0.1], crest])
     margin = 0.1 * (crest[-1, 0] - xs) + (ncol + 2) * l0  # + the wall and ghost layers
-    scene = Scene(spacing=l0, domain=(xs - margin, crest[:, 1].min() - margin, crest[-1, 0] + margin,
-                                      depth + margin))
+    top = max(depth + margin, wall[0, 1] + l0)  # the upstream wall's top inside the box at any l0
+    scene = Scene(spacing=l0, domain=(xs - margin, crest[:, 1].min() - margin, crest[-1, 0] + margin, top))
     scene.add_wall(wall)
     x_in = xs + ncol * l0
     x_face = -0.2818 * HD
