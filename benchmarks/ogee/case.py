@@ -13,6 +13,11 @@ Physics
 
 Measurements (time-averaged over the last 40 % of the run)
     head_ratio          measured total head He/Hd, He = h + U^2/(2g) 3 Hd upstream of the apex
+    head_drift          He/Hd over the second half of that window less over the first half
+                        (how steady the head is; the runs last 8 s because the head is not
+                        steady by 3 s, measured at Hd/l0 = 6.67: He/Hd = 1.105 over 2-3 s,
+                        1.12-1.13 over every second from 4 s to 10 s, so a 3 s run read the
+                        head about 2 % low and C about 3 % high)
     C                   q / He^1.5 [m^0.5/s] with the measured He
     C_error             |C / C_design(He/Hd) - 1| (C_design from the chart at the measured He/Hd)
     min_crest_pressure  lowest time-averaged wall pressure on the crest between the apex
@@ -68,7 +73,7 @@ TARGETS = [
      "label": "C vs the chart, coarse CI bound (Hd/l0 = 5)"},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
 ]
-RUNTIME = {"quick": "~30 s", "default": "~30 min", "full": "hours"}
+RUNTIME = {"quick": "~30 s", "default": "~8 min", "full": "hours"}
 
 G = 9.81
 RHO = 1000.0
@@ -112,8 +117,8 @@ def _levels(level: Level) -> dict[str, Any]:
     if level == Level.QUICK:
         return {"runs": [(1.0, 5.0)], "t_end": 1.5}
     if level == Level.DEFAULT:
-        return {"runs": [(1.0, 6.67), (0.5, 10.0), (1.0, 10.0), (1.33, 10.0), (1.0, 13.3)], "t_end": 3.0}
-    return {"runs": [(1.0, 10.0), (0.5, 20.0), (1.0, 20.0), (1.33, 20.0), (1.0, 26.7)], "t_end": 4.0}
+        return {"runs": [(1.0, 6.67), (0.5, 10.0), (1.0, 10.0), (1.33, 10.0), (1.0, 13.3)], "t_end": 8.0}
+    return {"runs": [(1.0, 10.0), (0.5, 20.0), (1.0, 20.0), (1.33, 20.0), (1.0, 26.7)], "t_end": 8.0}
 
 
 def inputs(level: Level) -> dict[str, Any]:
@@ -160,12 +165,16 @@ def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int 
     late = arr[:, 0] >= 0.6 * t_end
     lev, vel = arr[late, 1], arr[late, 2]
     ok = np.isfinite(lev) & np.isfinite(vel)
-    if np.any(ok):
-        h = float(np.mean(lev[ok]) - P)
-        U = float(np.mean(vel[ok]))
-        he = h + U * U / (2 * G)
-    else:
-        h = U = he = math.nan
+    def total_head(sel: np.ndarray) -> tuple[float, float, float]:
+        if not np.any(sel):
+            return math.nan, math.nan, math.nan
+        hh, uu = float(np.mean(lev[sel]) - P), float(np.mean(vel[sel]))
+        return hh, uu, hh + uu * uu / (2 * G)
+
+    h, U, he = total_head(ok)
+    t_late = arr[late, 0]
+    t_mid = 0.8 * t_end  # the window is [0.6, 1] t_end
+    drift = (total_head(ok & (t_late >= t_mid))[2] - total_head(ok & (t_late < t_mid))[2]) / HD
     C = q_in / he**1.5 if he > 0 else math.nan
     try:
         c_design = float(ref.ogee_design_coefficient(he / HD, P_OVER_HD)) if he > 0 else math.nan
@@ -185,7 +194,7 @@ def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int 
         "resolution": resolution if head_ratio == 1.0 else resolution - 1e-3,  # 'finest' = He = Hd run
         "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts, "steps": sim.step, "wall_s": wall, "threads": sim.threads,
         "particle_steps_per_s": sim.stats.particle_steps_per_s, "stable": stable, "message": message,
-        "q_in": q_in, "h": h, "approach_velocity": U, "He": he, "head_ratio": he / HD,
+        "q_in": q_in, "h": h, "approach_velocity": U, "He": he, "head_ratio": he / HD, "head_drift": drift,
         "C": C, "C_design": c_design, "C_error": abs(C / c_design - 1) if c_design > 0 else math.nan,
         "C_hager": float(ref.hager_standard_crest_coefficient(he / HD)) if he > 0 else math.nan,
         "min_crest_pressure": pmin,
@@ -219,9 +228,11 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
         {"id": "surface", "kind": "line", "title": "Free surface over the crest", "xlabel": "x / Hd [-]",
          "ylabel": "(y - P) / Hd [-]", "curves": pf},
     ]
-    rows = [[r["label"], f"{r['q_in']:.4f}", f"{r['head_ratio']:.3f}", f"{r['C']:.3f}", f"{r['C_design']:.3f}",
-             f"{100 * r['C_error']:.1f}", f"{r['min_crest_pressure']:.0f}"] for r in runs]
-    tables = [{"title": "Ogee crest", "columns": ["run", "q [m2/s]", "He/Hd", "C [m^0.5/s]", "C chart",
-                                                 "error [%]", "min crest p [Pa]"], "rows": rows}]
+    rows = [[r["label"], f"{r['q_in']:.4f}", f"{r['head_ratio']:.3f}", f"{r['head_drift']:+.3f}", f"{r['C']:.3f}",
+             f"{r['C_design']:.3f}", f"{100 * r['C_error']:.1f}", f"{r['min_crest_pressure']:.0f}"] for r in runs]
+    tables = [{"title": "Ogee crest", "columns": ["run", "q [m2/s]", "He/Hd", "He/Hd drift", "C [m^0.5/s]",
+                                                 "C chart", "error [%]", "min crest p [Pa]"], "rows": rows,
+               "note": f"Time averages over the last 40 % of {lv['t_end']:g} s; drift: the second half of that "
+                       "window less the first half."}]
     return {"runs": runs, "plots": plots, "tables": tables,
             "pareto": {"error_metric": "C_error", "cost_metric": "wall_s"}}
