@@ -10,6 +10,11 @@ Physics
 
 Measurements (time-averaged over the last 40 % of the run)
     head           water level at 2 h_max upstream of the crest, minus P [m]
+    head_drift     head over the second half of that window less over the first half [m]
+                   (how steady it is; the runs last 6 s because the head still rises at
+                   3.5 s, measured at h/L = 0.2, l0 = 10 mm: 0.0611 / 0.0634 / 0.0656 m over
+                   the first three seconds, 0.0662-0.0678 m over every second from 3 s to
+                   10 s)
     C              the coefficient implied by (q, head): C Cv = q / ((2/3) sqrt(2/3 g) h^1.5)
                    with Cv from Bos' approach-velocity curve (C A*/A = C h/(h + P))
     C_error        |C / C_bos - 1|, C_bos = Bos' C at the measured H1/L
@@ -22,7 +27,7 @@ Reference
 
 Runtime (2 cores)
     quick: h/L = 0.5 at h/l0 = 6, about a minute. default: the three heads at l0 = 7.5 mm
-    (h/l0 = 8 to 20), tens of minutes. full: l0 = 5 mm.
+    (h/l0 = 8 to 20) to 6 s, about half an hour on one thread. full: l0 = 5 mm.
 """
 
 from __future__ import annotations
@@ -104,7 +109,7 @@ def _levels(level: Level) -> dict[str, Any]:
         return {"heads": [0.15], "spacing": 0.025, "t_end": 1.5, "alpha_study": None}
     study = {"head": 0.105, "spacing": 0.01, "t_end": 2.5, "alphas": [0.01, 0.02, 0.05]}
     if level == Level.DEFAULT:
-        return {"heads": [0.06, 0.105, 0.15], "spacing": 0.0075, "t_end": 3.5, "alpha_study": study}
+        return {"heads": [0.06, 0.105, 0.15], "spacing": 0.0075, "t_end": 6.0, "alpha_study": study}
     return {"heads": [0.06, 0.105, 0.15], "spacing": 0.005, "t_end": 6.0, "alpha_study": study}
 
 
@@ -149,13 +154,17 @@ def run_one(head: float, spacing: float, t_end: float, *, threads: int = 0,
     lev = arr[late, 1]
     lev = lev[np.isfinite(lev)]
     h_meas = float(np.mean(lev) - P_WEIR) if lev.size else math.nan
+    t_late = arr[late, 0][np.isfinite(arr[late, 1])]
+    first, second = lev[t_late < 0.8 * t_end], lev[t_late >= 0.8 * t_end]
+    drift = float(np.mean(second) - np.mean(first)) if first.size and second.size else math.nan
     qc = arr[late, 2]
     qc = qc[np.isfinite(qc)]
     out: dict[str, Any] = {
         "label": f"h/L={head / L_CREST:.2f}", "resolution": round(head / l0, 2), "head_bos": head,
         "h_over_L": head / L_CREST, "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts, "steps": sim.step, "wall_s": wall,
         "threads": sim.threads, "particle_steps_per_s": sim.stats.particle_steps_per_s, "stable": stable,
-        "message": message, "q_in": q_in, "head": h_meas, "head_std": float(np.std(lev)) if lev.size else math.nan,
+        "message": message, "q_in": q_in, "head": h_meas, "head_drift": drift,
+        "head_std": float(np.std(lev)) if lev.size else math.nan,
         "q_crest": float(np.mean(qc)) if qc.size else math.nan, "t_end": t_end,
     }
     C, C_bos, C_err = math.nan, math.nan, math.nan
@@ -188,10 +197,12 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                     {"label": "wcmps", "x": [r["h_over_L"] for r in runs], "y": [r["C"] for r in runs],
                      "style": "markers"}]},
     ]
-    rows = [[r["label"], f"{r['q_in']:.4f}", f"{r['head_bos']:.4f}", f"{r['head']:.4f}", f"{r['C']:.3f}",
-             f"{r['C_bos']:.3f}", f"{100 * r['C_error']:.1f}"] for r in runs]
-    tables = [{"title": "Broad-crested weir", "columns": ["case", "q [m2/s]", "h Bos [m]", "h measured [m]", "C",
-                                                         "C Bos", "error [%]"], "rows": rows}]
+    rows = [[r["label"], f"{r['q_in']:.4f}", f"{r['head_bos']:.4f}", f"{r['head']:.4f}", f"{1e3 * r['head_drift']:+.1f}",
+             f"{r['C']:.3f}", f"{r['C_bos']:.3f}", f"{100 * r['C_error']:.1f}"] for r in runs]
+    tables = [{"title": "Broad-crested weir", "columns": ["case", "q [m2/s]", "h Bos [m]", "h measured [m]",
+                                                         "head drift [mm]", "C", "C Bos", "error [%]"], "rows": rows,
+               "note": f"Time averages over the last 40 % of {lv['t_end']:g} s; drift: the second half of that "
+                       "window less the first half."}]
     study: list[dict[str, Any]] = []
     st = lv["alpha_study"]
     if st:
@@ -204,8 +215,8 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
             study.append({"artificial_viscosity": a, **{k: r[k] for k in (
                 "head_bos", "head", "C", "C_bos", "C_error", "stable", "wall_s", "steps", "spacing")}})
         tables.append({"title": (f"Numerical viscosity study (h Bos = {st['head']} m, l0 = {st['spacing']} m, "
-                                 f"{st['t_end']} s; nu_art = alpha c0 l0, default alpha = "
-                                 f"{DEFAULTS['artificial_viscosity']})"),
+                                 f"{st['t_end']} s, a comparison between alphas: the head is not yet steady; "
+                                 f"nu_art = alpha c0 l0, default alpha = {DEFAULTS['artificial_viscosity']})"),
                        "columns": ["alpha", "h measured [m]", "h / h Bos", "C", "C Bos", "error [%]"],
                        "rows": [[f"{r['artificial_viscosity']:g}", f"{r['head']:.4f}", f"{r['head'] / r['head_bos']:.3f}",
                                  f"{r['C']:.3f}", f"{r['C_bos']:.3f}", f"{100 * r['C_error']:.1f}"] for r in study]})
