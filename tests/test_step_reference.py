@@ -1,7 +1,7 @@
 """One whole time step of the compiled solver against the same step written in plain
 NumPy from the reference operators (``wcmps.reference``): predictor, number density,
 Tait EOS with the free-surface test, extrapolated wall and ghost pressure, and the
-min-form pressure correction. Checks that the core's fused and cached loops (the pair
+min-form pressure correction, with and without the bulk viscosity. Checks that the core's fused and cached loops (the pair
 terms W / r^2 kept from the pressure pass for the corrector, the split row ranges)
 compute the scheme they document."""
 
@@ -17,7 +17,7 @@ from wcmps import reference as R
 from wcmps.defaults import default_params
 
 
-def _moving_column(threads: int) -> wcmps.Simulation:
+def _moving_column(threads: int, bulk: float = 0.0) -> wcmps.Simulation:
     """A collapsing water column in a box, a few steps after release (pressure built up,
     particles off their lattice), with the passes this step reproduces: no viscosity,
     no shifting, no wall contact, a fixed time step."""
@@ -26,7 +26,7 @@ def _moving_column(threads: int) -> wcmps.Simulation:
     scene.add_box(0.0, 0.0, 0.4, 0.3)
     scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.12, 0.2))
     params = default_params(l0, velocity_scale=math.sqrt(2 * 9.81 * 0.2), viscosity=0.0, artificial_viscosity=0.0,
-                            shifting=0.0, wall_contact=0.0, fixed_dt=2e-5, threads=threads)
+                            shifting=0.0, wall_contact=0.0, fixed_dt=2e-5, bulk_viscosity=bulk, threads=threads)
     sim = wcmps.Simulation(scene, params)
     sim.run(1e9, max_steps=400)  # t = 8 ms: the column is moving, the pressure is up
     return sim
@@ -70,6 +70,18 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
     p[g] = np.where(p[wo] > 0, np.maximum(0.0, pg), 0.0)
     # corrector: min-form pressure gradient over every neighbour within re
     ax, ay = R.pressure_acceleration(x, y, p, re, n0, rho, variant="min")
+    if prm.bulk_viscosity > 0.0:
+        # bulk viscosity: -(1/rho) grad(-rho zeta div u), water neighbours only, at x*, u*
+        zeta = prm.bulk_viscosity * c0 * prm.spacing
+        i, j = R.pairs(x, y, re)
+        dx, dy = x[j] - x[i], y[j] - y[i]
+        r2 = dx * dx + dy * dy
+        a = R.kernel(np.sqrt(r2), re) / r2 * fluid[j]
+        div = np.where(fluid, 2.0 / n0 * np.bincount(i, weights=a * ((u[j] - u[i]) * dx + (v[j] - v[i]) * dy),
+                                                     minlength=x.size), 0.0)
+        t = -rho * zeta * (div[j] + div[i]) * a  # symmetric form: minus the adjoint of the divergence
+        ax += -2.0 / (n0 * rho) * np.bincount(i, weights=t * dx, minlength=x.size)
+        ay += -2.0 / (n0 * rho) * np.bincount(i, weights=t * dy, minlength=x.size)
     du, dv = dt * ax[fluid], dt * ay[fluid]
     u[fluid] += du
     v[fluid] += dv
@@ -78,9 +90,10 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
     return {"x": x, "y": y, "u": u, "v": v, "p": p, "id": s.id, "fluid": fluid, "du": np.hypot(du, dv)}
 
 
+@pytest.mark.parametrize("bulk", [0.0, 0.5])
 @pytest.mark.parametrize("threads", [1, 2])
-def test_one_step_equals_the_numpy_step(threads: int) -> None:
-    sim = _moving_column(threads)
+def test_one_step_equals_the_numpy_step(threads: int, bulk: float) -> None:
+    sim = _moving_column(threads, bulk)
     ref = _numpy_step(sim)
     assert np.max(ref["p"]) > 500.0  # a step with pressure in it
     sim.run(1e9, max_steps=1)

@@ -55,6 +55,7 @@ class Config:
     viscosity: float
     smagorinsky_cs: float
     artificial_viscosity: float
+    bulk_viscosity: float
     shifting: float
     wall_contact: float
     gx: float

@@ -83,7 +83,11 @@ class SolverParams:
         viscosity: laminar kinematic viscosity [m2/s] (0 switches the pass off with cs = 0).
         smagorinsky_cs: Smagorinsky constant Cs of the sub-particle-scale model (0 = off).
         artificial_viscosity: alpha of a numerical viscosity nu_art = alpha c0 l0 added to the
-            viscous pass (damps acoustic noise; 0 = off).
+            viscous pass (damps acoustic noise; 0 = off). It acts on every velocity difference,
+            mean shear included.
+        bulk_viscosity: alpha_b of a numerical bulk (volume) viscosity zeta = alpha_b c0 l0:
+            the pressure gradient uses p - rho zeta div u, which damps compressive (acoustic)
+            motion and leaves a divergence-free shear flow alone (0 = off).
         shifting: particle-shifting coefficient kappa, dr = -kappa l0^2 grad n / n0 per step
             (Fickian shifting; keeps the particle distribution regular; 0 = off).
         wall_contact: contact distance d_c / l0 of free-surface particles at walls (0 = off).
@@ -116,6 +120,7 @@ class SolverParams:
     viscosity: float = 1.0e-6
     smagorinsky_cs: float = 0.0
     artificial_viscosity: float = 0.0
+    bulk_viscosity: float = 0.0
     shifting: float = 0.0
     wall_contact: float = 0.6
     gravity: tuple[float, float] = (0.0, -9.81)
@@ -161,6 +166,10 @@ class SolverParams:
         if not (0.0 <= av <= 1.0):
             raise ParameterError(f"artificial_viscosity must be in [0, 1] (0.01-0.1 usual), got {av}")
         set_(self, "artificial_viscosity", av)
+        bv = _finite("bulk_viscosity", self.bulk_viscosity)
+        if not (0.0 <= bv <= 1.0):
+            raise ParameterError(f"bulk_viscosity must be in [0, 1] (0 = off), got {bv}")
+        set_(self, "bulk_viscosity", bv)
         sh = _finite("shifting", self.shifting)
         if not (0.0 <= sh <= 1.0):
             raise ParameterError(f"shifting must be in [0, 1] (0.001-0.05 usual, 0 = off), got {sh}")

@@ -253,6 +253,7 @@ class Simulation:
         cfg.viscosity = params.viscosity
         cfg.smagorinsky_cs = params.smagorinsky_cs
         cfg.artificial_viscosity = params.artificial_viscosity
+        cfg.bulk_viscosity = params.bulk_viscosity
         cfg.shifting = params.shifting
         cfg.wall_contact = params.wall_contact
         cfg.gx, cfg.gy = params.gravity

@@ -58,6 +58,7 @@ void register_solver(py::module_& m) {
         .def_readwrite("viscosity", &Config::viscosity)
         .def_readwrite("smagorinsky_cs", &Config::smagorinsky_cs)
         .def_readwrite("artificial_viscosity", &Config::artificial_viscosity)
+        .def_readwrite("bulk_viscosity", &Config::bulk_viscosity)
         .def_readwrite("shifting", &Config::shifting)
         .def_readwrite("wall_contact", &Config::wall_contact)
         .def_readwrite("gx", &Config::gx)

@@ -7,7 +7,9 @@
 // becomes FLUID. Every row keeps the distance s_k its particles travelled since the last
 // one entered; when s_k >= l0 a particle is taken from the store and placed at
 // x_start + (s_k - l0) on that row, so the discharge entering is sum_k u_k l0 per unit
-// width: the prescribed one.
+// width: the prescribed one. Above the buffer the section is a wall: fluid that flows back
+// over the buffer's top (the level downstream higher than the inlet depth) is put back
+// downstream of x_end with its upstream velocity dropped.
 // Outlet: fluid particles beyond x_out (or below y_min, a free fall) go back to the store.
 // An outlet with an imposed level (a subcritical outflow) has instead a buffer [x_out,
 // x_out + length]: fluid crossing x_out becomes OUTFLOW, keeps the velocity it had (its
@@ -99,8 +101,21 @@ class OpenBoundaries {
     Status apply(Particles& P, double l0, double dt, std::string& message, bool& changed) {
         changed = false;
         const std::size_t ns = P.n_static;
-        // 1. inflow particles past the inlet section become fluid
+        // 1. inflow particles past the inlet section become fluid; fluid that comes back
+        // upstream of the section (over the buffer's top when the water downstream stands
+        // higher than the inlet depth) meets the section as a wall: mirrored back
+        // downstream of it, its upstream velocity dropped (mass kept)
         for (std::size_t i = ns; i < P.n_active; ++i) {
+            if (P.kind[i] == kind_code(Kind::Fluid)) {
+                for (const auto& in : inlets_) {
+                    if (P.x[i] < in.x_end && P.x[i] > in.x_start - l0 && P.y[i] >= in.y_lo() - 0.5 * l0) {
+                        P.x[i] = std::min(2.0 * in.x_end - P.x[i], in.x_end + 0.5 * l0);
+                        P.u[i] = std::max(P.u[i], 0.0);
+                        break;
+                    }
+                }
+                continue;
+            }
             if (P.kind[i] != kind_code(Kind::Inflow)) continue;
             for (const auto& in : inlets_) {
                 if (P.x[i] >= in.x_end && P.y[i] >= in.y_lo() - 0.5 * l0 && P.y[i] <= in.y_hi() + 0.5 * l0) {

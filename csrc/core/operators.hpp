@@ -25,10 +25,22 @@ inline constexpr double kDim = 2.0;
 // (pressure_acceleration).
 // With Grad, also the gradient (gn)_i = sum -W'(r_ij) (r_j - r_i) / r_ij,
 // -W'(r) = 3 (1 - r/re)^2 / re (for particle shifting), in the same loop.
-template <bool Grad, class Want>
+//
+// With a non-null div (Div), also the velocity divergence between water particles,
+//   (div u)_i = (d/n0) sum_{j water} (u_j - u_i).(r_j - r_i) W / r^2,
+// for the bulk viscosity of the corrector (pressure_acceleration), in the same loop.
+struct DivergenceInput {
+    const double* u;
+    const double* v;
+    const std::int8_t* kind;
+    double n0;
+    double* out;
+};
+
+template <bool Grad, bool Div = false, class Want>
 void number_density_pass(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
                          std::size_t n, double re, double* out, double* gnx, double* gny, double* pair_a,
-                         Want want) {
+                         Want want, const DivergenceInput* div = nullptr) {
     const long long nn = static_cast<long long>(n);
     const double inv_re = 1.0 / re;
     const double r_floor = 1e-12 * re;
@@ -41,8 +53,13 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
         double* pa = pair_a + nl.offset(i);
         const int cnt = nl.count(i);
         const double xi = x[i], yi = y[i];
-        double s = 0.0, gx = 0.0, gy = 0.0;
-        WCMPS_SIMD(reduction(+ : s, gx, gy))
+        double ui = 0.0, vi = 0.0;
+        if constexpr (Div) {
+            ui = div->u[i];
+            vi = div->v[i];
+        }
+        double s = 0.0, gx = 0.0, gy = 0.0, dv = 0.0;
+        WCMPS_SIMD(reduction(+ : s, gx, gy, dv))
         for (int k = 0; k < cnt; ++k) {
             const std::int32_t j = row[k];
             const double dx = x[j] - xi, dy = y[j] - yi;
@@ -51,14 +68,20 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
             const double q = std::max(0.0, 1.0 - r * inv_re);
             const double w = q * q * q;
             s += w;
-            pa[k] = w / std::max(r2, r2_floor);
+            const double a = w / std::max(r2, r2_floor);
+            pa[k] = a;
             if constexpr (Grad) {
                 const double g = 3.0 * q * q * inv_re / std::max(r, r_floor);
                 gx += g * dx;
                 gy += g * dy;
             }
+            if constexpr (Div) {
+                const double f = is_water(div->kind[j]) ? a : 0.0;
+                dv += f * ((div->u[j] - ui) * dx + (div->v[j] - vi) * dy);
+            }
         }
         out[i] = s;
+        if constexpr (Div) div->out[i] = kDim / div->n0 * dv;
         if constexpr (Grad) {
             gnx[i] = gx;
             gny[i] = gy;
@@ -131,13 +154,19 @@ void laplacian(int nt, const NeighborList& nl, const double* x, const double* y,
 // within re); both loops are branch-free and vectorised (pairs in the skin have W = 0
 // and drop out). (Fusing the two as sum p_j a dx - pmin sum a dx was measured: no gain.)
 //
+// With divu != nullptr, the pair term carries a bulk (volume) viscosity: p_j - p_ref becomes
+// p_j - p_ref - bulk ((div u)_j + (div u)_i) for water neighbours j, bulk = rho zeta, i.e.
+// -(1/rho) grad(p - rho zeta div u): it damps compressive (acoustic) motion and leaves a
+// divergence-free shear flow alone (divu from number_density_pass at the same x*, u*).
+//
 // With near_surface != nullptr, also flags rows that have a free-surface neighbour
 // (surface[j]) within re, or are on the surface themselves (used by particle shifting).
 template <class Want>
 void pressure_acceleration(int nt, const NeighborList& nl, const double* x, const double* y,
                            const double* p, const double* pair_a, std::size_t first, std::size_t n, double n0,
                            double rho, PressureGradient variant, double* ax, double* ay, Want want,
-                           const std::int8_t* surface = nullptr, std::int8_t* near_surface = nullptr) {
+                           const std::int8_t* surface = nullptr, std::int8_t* near_surface = nullptr,
+                           const double* divu = nullptr, double bulk = 0.0, const std::int8_t* kind = nullptr) {
     const long long nn = static_cast<long long>(n);
     const double c = -kDim / (n0 * rho);
     const double inf = std::numeric_limits<double>::infinity();
@@ -166,12 +195,28 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
             if (flag) near_surface[i] = static_cast<std::int8_t>(near != 0);
         }
         double sx = 0.0, sy = 0.0;
-        WCMPS_SIMD(reduction(+ : sx, sy))
-        for (int k = 0; k < cnt; ++k) {
-            const std::int32_t j = row[k];
-            const double a = (p[j] - pref) * pa[k];
-            sx += a * (x[j] - xi);
-            sy += a * (y[j] - yi);
+        if (divu == nullptr) {
+            WCMPS_SIMD(reduction(+ : sx, sy))
+            for (int k = 0; k < cnt; ++k) {
+                const std::int32_t j = row[k];
+                const double a = (p[j] - pref) * pa[k];
+                sx += a * (x[j] - xi);
+                sy += a * (y[j] - yi);
+            }
+        } else {
+            // bulk viscosity: p - rho zeta div u in the pair term, water neighbours only, in
+            // the symmetric (sum) form: the negative adjoint of the divergence above, so the
+            // term only takes energy out (sum_i u_i . a_i = -zeta sum_i (div u)_i^2 < 0);
+            // the difference form is not, and it drove the still tank unstable
+            const double di = divu[i];
+            WCMPS_SIMD(reduction(+ : sx, sy))
+            for (int k = 0; k < cnt; ++k) {
+                const std::int32_t j = row[k];
+                const double dd = is_water(kind[j]) ? divu[j] + di : 0.0;
+                const double a = (p[j] - pref - bulk * dd) * pa[k];
+                sx += a * (x[j] - xi);
+                sy += a * (y[j] - yi);
+            }
         }
         ax[i] = c * sx;
         ay[i] = c * sy;

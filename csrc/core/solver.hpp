@@ -61,11 +61,12 @@ class Solver {
         n0_ = lc.n0;
         lambda_ = lc.lambda;
         nu_art_ = cfg_.artificial_viscosity * cfg_.c0 * cfg_.l0;  // fluid-fluid pairs only
-        nu_lam_ = cfg_.viscosity + nu_art_;                          // for the time-step limit
+        zeta_ = cfg_.bulk_viscosity * cfg_.c0 * cfg_.l0;            // bulk viscosity, corrector
+        nu_lam_ = cfg_.viscosity + nu_art_ + zeta_;                  // for the time-step limit
         viscous_on_ = nu_lam_ > 0.0 || cfg_.smagorinsky_cs > 0.0;
         turbulence_on_ = cfg_.smagorinsky_cs > 0.0;
 
-        P_.allocate(capacity, turbulence_on_, cfg_.shifting > 0.0);
+        P_.allocate(capacity, turbulence_on_, cfg_.shifting > 0.0, zeta_ > 0.0);
         backup_.allocate(capacity);
         tmp_d_.resize(capacity);
         tmp_i8_.resize(capacity);
@@ -332,12 +333,19 @@ class Solver {
         // shifting gradient comes with n at no extra pair work
         const double *xs = P_.x.data(), *ys = P_.y.data();
         double* pa = pair_a_.data();
+        // (the bulk viscosity's div u, dynamic rows only: walls keep 0 and are masked out)
+        const DivergenceInput div{P_.u.data(), P_.v.data(), kind, n0_, P_.divu.data()};
         for (const auto& [lo, hi] : {std::pair<std::size_t, std::size_t>{0, wall_end_}, {ns, na}}) {
-            if (cfg_.shifting > 0.0)
-                number_density_pass<true>(nt_, nl_, xs, ys, lo, hi, re_, P_.n.data(), P_.gnx.data(), P_.gny.data(),
-                                          pa, need_n);
+            const bool d = zeta_ > 0.0 && lo == ns;
+            double* gnx = P_.gnx.data(); double* gny = P_.gny.data(); double* nd = P_.n.data();
+            if (cfg_.shifting > 0.0 && d)
+                number_density_pass<true, true>(nt_, nl_, xs, ys, lo, hi, re_, nd, gnx, gny, pa, need_n, &div);
+            else if (cfg_.shifting > 0.0)
+                number_density_pass<true>(nt_, nl_, xs, ys, lo, hi, re_, nd, gnx, gny, pa, need_n);
+            else if (d)
+                number_density_pass<false, true>(nt_, nl_, xs, ys, lo, hi, re_, nd, nullptr, nullptr, pa, need_n, &div);
             else
-                number_density_pass<false>(nt_, nl_, xs, ys, lo, hi, re_, P_.n.data(), nullptr, nullptr, pa, need_n);
+                number_density_pass<false>(nt_, nl_, xs, ys, lo, hi, re_, nd, nullptr, nullptr, pa, need_n);
         }
         const double rho = cfg_.rho, c0 = cfg_.c0, gam = cfg_.gamma, n0 = n0_;
         const double nsurf = cfg_.beta * n0_;
@@ -402,7 +410,8 @@ class Solver {
         const bool shift = cfg_.shifting > 0.0;
         pressure_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.p.data(), pair_a_.data(), P_.n_static, na, n0_,
                               cfg_.rho, cfg_.gradient, P_.ax.data(), P_.ay.data(), fluid, P_.surface.data(),
-                              shift ? P_.near_surface.data() : nullptr);
+                              shift ? P_.near_surface.data() : nullptr, zeta_ > 0.0 ? P_.divu.data() : nullptr,
+                              cfg_.rho * zeta_, kind);
         double* x = P_.x.data(); double* y = P_.y.data();
         double* u = P_.u.data(); double* v = P_.v.data();
         const double* ax = P_.ax.data(); const double* ay = P_.ay.data();
@@ -572,7 +581,7 @@ class Solver {
     std::vector<std::int8_t> tmp_i8_;
     std::vector<std::int32_t> tmp_i32_;
     std::vector<double> timers_ = std::vector<double>(NTimers, 0.0);
-    double nu_lam_ = 0.0, nu_art_ = 0.0;
+    double nu_lam_ = 0.0, nu_art_ = 0.0, zeta_ = 0.0;
     double re_ = 0.0, skin_ = 0.0, n0_ = 0.0, lambda_ = 0.0;
     double t_ = 0.0, dt_ = 0.0, umax_ = 0.0, nut_max_ = 0.0;
     long long step_ = 0, rebuilds_ = 0, contacts_ = 0, backup_contacts_ = 0;
