@@ -3,20 +3,26 @@
 Values chosen by measurement on the ladder (see the validation report): re/l0 = 3.1,
 Courant 0.2, beta = 0.97, c0 = 15 u_scale (the dam-break stability map: with c0 = 10 u_scale
 the default Courant number sits next to runs that diverge at the wall impact; with 15 every
-Courant number and re/l0 tried was stable and the wall-pressure noise halved), the Koshizuka min-pressure gradient and a
-numerical (artificial) viscosity alpha = 0.01 (nu_art = alpha c0 l0, between fluid particles):
-without it the plain scheme's acoustic noise grows until the still-water tank blows up and
-the dam break diverges at the wall impact. alpha was 0.05 until measured on the weirs: with
-c0 = 15 u_scale that viscosity is nu_art = 0.75 u_scale l0, a numerical Reynolds number of
-order 1-10 over a weir crest, and it raised the upstream head (broad-crested weir, h = 0.15 m,
-l0 = 0.01 m, 2.5 s: head +9.9 % / +3.6 % / +1.4 % and C error 13.8 % / 4.3 % / 2.1 % at
-alpha = 0.05 / 0.02 / 0.01). The price of 0.01, also measured: the still tank keeps a bounded
-residual kinetic energy E_k/E_p of about 3e-4 (1.7e-5 at 0.05) and the dam-break stability
-region shrinks (c0 = 10 u_scale with re/l0 = 4.0 diverges at the impact; the default c0 = 15
-u_scale, re/l0 = 3.1 is stable at every Courant number tried). Wall pressure
-is extrapolated from the fluid (``WallPressure.EXTRAPOLATED``, the SolverParams default)
-and Fickian particle shifting kappa = 0.01 keeps the particle distribution regular.
-Measured on the hydrostatic tank at H/l0 = 20 over 10 sqrt(H/g) (1 thread):
+Courant number and re/l0 tried was stable and the wall-pressure noise halved), the Koshizuka
+min-pressure gradient, Fickian particle shifting kappa = 0.01, and the numerical damping as a
+bulk viscosity alpha_b = 0.05 (zeta = alpha_b c0 l0 on div u; the first value tried, not
+tuned) with no artificial viscosity (alpha = 0).
+
+Why a bulk viscosity and not alpha: the artificial viscosity nu_art = alpha c0 l0 acts on
+every velocity difference, mean shear included. With c0 = 15 u_scale it is a numerical
+Reynolds number of order 10-100 over a weir crest, and it raised the upstream head of the
+weirs: broad-crested weir, l0 = 10 mm, 6 s, C error 14.6 / 8.2 % at h/L = 0.2 / 0.35 with
+alpha = 0.01 (the former default; 0.05 before that), 1.9 / 1.1 % with alpha = 0 and the
+bulk term. The bulk term damps only compressive (acoustic) motion (it takes out energy
+zeta sum (div u)^2 and leaves a divergence-free shear alone: tests/test_bulk_viscosity.py).
+What alpha = 0 costs, measured: the subcritical open channel keeps a slow seiche (its rung
+averages over 6-12 s), the still tank's residual kinetic energy stays about 4-6e-4 E_p
+(3e-4 with alpha = 0.01; it is a slow circulation, not acoustic noise, and the bulk term does
+not change it) and the dam-break front runs about 1.4 points further ahead of Martin & Moyce
+(a/l0 = 40: 10.5 % vs 9.1 %). Without any damping (alpha = alpha_b = 0) the plain scheme's
+acoustic noise grows until the still tank blows up. Wall pressure is extrapolated from the
+fluid (``WallPressure.EXTRAPOLATED``, the SolverParams default).
+Measured on the hydrostatic tank at H/l0 = 20 over 10 sqrt(H/g) (1 thread, alpha = 0.01):
 pressure RMS / bottom error 3.2 % / 10.3 % (EOS walls, no shifting), 2.3 % / 3.4 %
 (extrapolated walls), 1.6 % / 1.8 % (extrapolated walls + shifting 0.01).
 """
@@ -34,7 +40,8 @@ DEFAULTS: dict[str, Any] = {
     "courant": 0.2,
     "beta": 0.97,
     "sound_speed_factor": 15.0,
-    "artificial_viscosity": 0.01,
+    "artificial_viscosity": 0.0,
+    "bulk_viscosity": 0.05,
     "viscosity": 1.0e-6,
     "shifting": 0.01,
 }

@@ -12,7 +12,9 @@ Physics
     sqrt(scale); results are converted back to prototype units.
 
 Solver parameters and start-up
-    The ladder defaults (numerical viscosity alpha = 0.01), with two rung-level modelling
+    The ladder defaults (no artificial viscosity, bulk viscosity alpha_b = 0.05; the rung ran
+    with alpha = 0.01 until the ladder's damping changed, when at 0.4 m the toe came out
+    1.61 m deep at 6.29 m/s, against 1.28 m at 7.90 m/s now), with two rung-level modelling
     choices, stated here and in the report:
     - gravity is ramped in over the first ``START_RAMP`` = 3 s (prototype; cosine ramp,
       ``SolverParams.gravity_ramp``): the still reservoir water over the crest then pours

@@ -97,8 +97,9 @@ DESCRIPTION = (
     "re/l0 2.1, 3.1, 4.0 at a/l0 = 40, 60 runs) is run at the full level only; the default "
     "level runs a REDUCED map at a/l0 = 20 (Courant 0.1-0.5 x re/l0 2.1, 3.1, 4.0 at "
     "c0/U = 10, plus c0/U 15, 20, 30 at Courant 0.2 and 0.5, re/l0 3.1), the quick level a "
-    "7-run map at a/l0 = 10. The stabiliser comparison (particle shifting 0 / 0.01 x "
-    "artificial viscosity 0 / 0.01 / 0.05, no-slip walls, plus the defaults with free-slip walls) runs at "
+    "7-run map at a/l0 = 10. The stabiliser comparison (the default particle shifting 0.01 + bulk "
+    "viscosity alpha_b = 0.05, each switched off, the former default artificial viscosity alpha = 0.01 "
+    "without the bulk term, alpha = 0.05, alpha = 0.01 with it, and the defaults with free-slip walls) runs at "
     "one resolution (a/l0 = 40 by default, 10 at the quick level)."
 )
 TARGETS = [
@@ -191,7 +192,14 @@ def _map_grid(level: Level) -> dict[str, Any]:
 
 def _stabilisers(level: Level) -> dict[str, Any]:
     res, t_end = (10, 5.0) if level == Level.QUICK else (40, 6.0)
-    cfgs = [(s, av, FREE_SLIP) for s in (0.0, 0.01) for av in (0.0, 0.01, 0.05)] + [(0.01, 0.01, not FREE_SLIP)]
+    # (shifting, artificial viscosity alpha, bulk viscosity alpha_b, free slip): the default
+    # (0.01, 0, 0.05), each stabiliser off in turn, the former default (alpha = 0.01 without
+    # the bulk term), a stronger alpha, both together, and the default with free-slip walls
+    d = DEFAULTS
+    cfgs = [(d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], FREE_SLIP),
+            (0.01, 0.0, 0.0, FREE_SLIP), (0.0, 0.0, 0.05, FREE_SLIP), (0.0, 0.0, 0.0, FREE_SLIP),
+            (0.01, 0.01, 0.0, FREE_SLIP), (0.01, 0.05, 0.0, FREE_SLIP), (0.01, 0.01, 0.05, FREE_SLIP),
+            (d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], not FREE_SLIP)]
     return {"resolution": res, "T_end": t_end, "configs": cfgs}
 
 
@@ -476,21 +484,21 @@ def stability_map(level: Level, *, threads: int = 0, progress: bool | None = Non
 
 
 def stabiliser_comparison(level: Level, *, threads: int = 0, progress: bool | None = None,
-                          reuse: dict[tuple[float, float, bool, int, float], dict[str, Any]] | None = None,
+                          reuse: dict[tuple[float, float, float, bool, int, float], dict[str, Any]] | None = None,
                           log: Callable[[str], None] | None = None) -> dict[str, Any]:
     cfg = _stabilisers(level)
     res, t_end = cfg["resolution"], cfg["T_end"]
     rows = []
-    for sh, av, fs in cfg["configs"]:
-        r = (reuse or {}).get((sh, av, fs, res, t_end))
+    for sh, av, bv, fs in cfg["configs"]:
+        r = (reuse or {}).get((sh, av, bv, fs, res, t_end))
         if r is None:
             r = run_one(res, t_end, threads=threads, progress=progress, shifting=sh, artificial_viscosity=av,
-                        free_slip=fs)
-        row = {"shifting": sh, "artificial_viscosity": av, "walls": "free-slip" if fs else "no-slip"}
+                        bulk_viscosity=bv, free_slip=fs)
+        row = {"shifting": sh, "artificial_viscosity": av, "bulk_viscosity": bv, "walls": "free-slip" if fs else "no-slip"}
         row.update({k: r[k] for k in _MAP_KEYS + ("front_error_mm_shifted", "front_shift_T", "impact_T")})
         rows.append(row)
         if log:
-            log(f"stabiliser shifting={sh} av={av} free_slip={fs}: stable={r['stable']} front_err={r['front_error_mm']:.3f} "
+            log(f"stabiliser shifting={sh} av={av} bv={bv} free_slip={fs}: stable={r['stable']} front_err={r['front_error_mm']:.3f} "
                 f"hf={r['wall_p_hf_rms_rel']:.3g}")
     return {"resolution": res, "T_end": t_end, "runs": rows}
 
@@ -518,7 +526,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     d = DEFAULTS
     reuse_map = {(d["courant"], d["sound_speed_factor"], d["re_ratio"], r["resolution"], r["T_end"]): r
                  for r in full_runs}
-    reuse_stab = {(d["shifting"], d["artificial_viscosity"], FREE_SLIP, r["resolution"], r["T_end"]): r
+    reuse_stab = {(d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], FREE_SLIP, r["resolution"], r["T_end"]): r
                   for r in full_runs}
     smap = stability_map(level, threads=threads, progress=progress, reuse=reuse_map, log=log)
     _write_json_atomic(results_dir / "dam_break_stability.json", smap)
@@ -610,9 +618,9 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                    m["steps"], _fmt(m["wall_s"], 1)] for m in mrows],
          "note": f"{nst} of {len(mrows)} runs stable. " + smap["note"] + ". Also in dam_break_stability.json."},
         {"title": f"Stabiliser comparison, a/l0 = {stab['resolution']}, to T = {stab['T_end']:g}",
-         "columns": ["shifting", "artificial viscosity", "walls", "result", "front error M&M", "front error KO",
+         "columns": ["shifting", "artificial viscosity", "bulk viscosity", "walls", "result", "front error M&M", "front error KO",
                      "height error M&M", "wall p noise / rho g 2a", "peak p / rho g 2a", "wall s"],
-         "rows": [[m["shifting"], m["artificial_viscosity"], m["walls"], verdict(m), _fmt(m["front_error_mm"], 4),
+         "rows": [[m["shifting"], m["artificial_viscosity"], m["bulk_viscosity"], m["walls"], verdict(m), _fmt(m["front_error_mm"], 4),
                    _fmt(m["front_error_ko"], 4), _fmt(m["height_error_mm"], 4), _fmt(m["wall_p_hf_rms_rel"], 4),
                    _fmt(m["wall_p_peak_rel"], 3), _fmt(m["wall_s"], 1)] for m in stab["runs"]],
          "note": "Errors without time shift; a diverged run's errors cover the part it simulated."},

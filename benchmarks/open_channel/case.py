@@ -88,7 +88,11 @@ DEPTH = 0.1
 CASES = {
     "supercritical flat": {"U": 2.0, "slope": 0.0, "t_end": 1.5},
     "supercritical 2% slope": {"U": 2.0, "slope": 0.02, "t_end": 1.5},
-    "subcritical flat": {"U": 0.5, "slope": 0.0, "t_end": 6.0, "imposed_level": True},
+    # 12 s: the subcritical channel keeps a seiche (depth 0.0975-0.1055 m at mid-channel in
+    # one-second means, alpha = 0) that the numerical viscosity no longer damps; averaged over
+    # 3-6 s the outlet discharge read 4.1 % high (channel draining over that window), over
+    # 6-12 s 0.13 % (h/l0 = 10, default parameters, measured)
+    "subcritical flat": {"U": 0.5, "slope": 0.0, "t_end": 12.0, "imposed_level": True},
 }
 
 

@@ -18,8 +18,9 @@ Measurements (time-averaged over the last 40 % of the run)
     C              the coefficient implied by (q, head): C Cv = q / ((2/3) sqrt(2/3 g) h^1.5)
                    with Cv from Bos' approach-velocity curve (C A*/A = C h/(h + P))
     C_error        |C / C_bos - 1|, C_bos = Bos' C at the measured H1/L
-    alpha_study    default/full levels: C at h = 0.105 m, l0 = 10 mm for numerical viscosity
-                   alpha = 0.01, 0.02, 0.05 (the measurement behind the default alpha)
+    alpha_study    default/full levels: C at h = 0.105 m, l0 = 10 mm for artificial viscosity
+                   alpha = 0 (the default), 0.0025, 0.01 (the former default), each with the
+                   default bulk viscosity (the measurement behind the default alpha)
 
 Reference
     Bos, M.G. (1989) Discharge measurement structures, ILRI Publ. 20, 3rd ed., ch. 4:
@@ -107,7 +108,7 @@ def setup(*, head: float = 0.15, spacing: float = 0.0075, threads: int = 0, **ov
 def _levels(level: Level) -> dict[str, Any]:
     if level == Level.QUICK:
         return {"heads": [0.15], "spacing": 0.025, "t_end": 1.5, "alpha_study": None}
-    study = {"head": 0.105, "spacing": 0.01, "t_end": 2.5, "alphas": [0.01, 0.02, 0.05]}
+    study = {"head": 0.105, "spacing": 0.01, "t_end": 2.5, "alphas": [0.0, 0.0025, 0.01]}
     if level == Level.DEFAULT:
         return {"heads": [0.06, 0.105, 0.15], "spacing": 0.0075, "t_end": 6.0, "alpha_study": study}
     return {"heads": [0.06, 0.105, 0.15], "spacing": 0.005, "t_end": 6.0, "alpha_study": study}
@@ -216,7 +217,8 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                 "head_bos", "head", "C", "C_bos", "C_error", "stable", "wall_s", "steps", "spacing")}})
         tables.append({"title": (f"Numerical viscosity study (h Bos = {st['head']} m, l0 = {st['spacing']} m, "
                                  f"{st['t_end']} s, a comparison between alphas: the head is not yet steady; "
-                                 f"nu_art = alpha c0 l0, default alpha = {DEFAULTS['artificial_viscosity']})"),
+                                 f"nu_art = alpha c0 l0, default alpha = {DEFAULTS['artificial_viscosity']}, "
+                                 f"bulk viscosity alpha_b = {DEFAULTS['bulk_viscosity']} in every run)"),
                        "columns": ["alpha", "h measured [m]", "h / h Bos", "C", "C Bos", "error [%]"],
                        "rows": [[f"{r['artificial_viscosity']:g}", f"{r['head']:.4f}", f"{r['head'] / r['head_bos']:.3f}",
                                  f"{r['C']:.3f}", f"{r['C_bos']:.3f}", f"{100 * r['C_error']:.1f}"] for r in study]})
