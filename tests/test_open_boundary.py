@@ -188,3 +188,25 @@ def test_inlet_buffer_matches_the_fluid_lattice_at_the_section() -> None:
     # the entering discharge is unchanged by the phase
     sim.run(0.2)
     assert abs(sim.core.entered - 5 * 0.2 * 0.2 / L0) <= 5
+
+
+def test_fluid_above_the_inlet_buffer_stays_downstream_of_the_section() -> None:
+    # A 5 cm inlet at 0.2 m/s into water standing 10 cm deep: the water above the buffer's
+    # top presses back against the section, which acts as a wall there (fluid coming back
+    # over the buffer is put back downstream of it, its mass kept).
+    scene = wcmps.Scene(spacing=L0, domain=(-0.45, -0.2, 0.85, 0.6))
+    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.1))
+    params = default_params(L0, velocity_scale=1.5, threads=1)
+    inlet = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.2)
+    sim = open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=0.55, y_min=-0.1)])
+    n_start = sim.n_active
+    above_near_section = 0
+    for _ in range(10):
+        sim.run(sim.time + 0.02)
+        st = sim.state()
+        fl = st.kind == Kind.FLUID
+        assert np.all(st.x[fl] >= 0.0), "fluid upstream of the inlet section"
+        above_near_section += int(np.count_nonzero(fl & (st.y > 0.06) & (st.x < 2 * L0)))
+    assert above_near_section > 0  # the case does put water against the section above the buffer
+    assert sim.n_active == n_start + sim.core.entered - sim.core.removed
