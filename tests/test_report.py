@@ -319,3 +319,21 @@ def test_stopped_runs_are_listed_with_the_solvers_message(tmp_path):
     md_ok = build_report(_write_results(tmp_path / "clean"), tmp_path / "out2", pdf=False).markdown.read_text(
         encoding="utf-8")
     assert "Runs that stopped" not in md_ok
+
+
+def test_pdf_column_widths_stay_positive_with_one_long_cell() -> None:
+    # a narrow two-column data table with one long label: the table is not stretched over
+    # the page, but never to less than its one-line widths (a column got a negative width)
+    pytest.importorskip("reportlab")
+    from wcmps.report._doc import Table
+    from wcmps.report._pdf import FRAME_W, _fit
+
+    t = Table(header=["scene", "Mpart-steps/s"],
+              rows=[["default (laminar + bulk viscosity, no turbulence)", "9.91"],
+                    ["laminar, artificial and bulk viscosity off (viscous pass and divergence skipped)", "17.38"]],
+              numeric=[False, True])
+    fit = _fit(t, FRAME_W)
+    assert fit is not None
+    _, widths = fit
+    assert all(w > 0 for w in widths)
+    assert sum(widths) <= FRAME_W + 1e-6

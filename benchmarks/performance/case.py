@@ -235,8 +235,10 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     steps_skip = lv["skip_steps"]
     base, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"])
     turb, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"], smagorinsky_cs=0.12)
+    # every viscous term off: laminar, artificial and bulk (the core counts the bulk term in its
+    # viscous switch, so with it on the viscous pass would still run, with zero coefficients)
     novisc, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"], viscosity=0.0,
-                        artificial_viscosity=0.0)
+                        artificial_viscosity=0.0, bulk_viscosity=0.0)
     skip = {
         "size": n_skip, "threads": th_skip,
         "default_pps": base["particle_steps_per_s"],
@@ -285,9 +287,10 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
          "columns": ["configuration", "variation"], "rows": [[k, f"{v:.2f}"] for k, v in growth.items()]},
         {"title": "Physics a scene does not need is skipped",
          "columns": ["scene", "Mpart-steps/s"],
-         "rows": [["default (laminar + artificial viscosity, no turbulence)", f"{skip['default_pps'] / 1e6:.2f}"],
+         "rows": [["default (laminar + bulk viscosity, no turbulence)", f"{skip['default_pps'] / 1e6:.2f}"],
                   ["Smagorinsky on (Cs = 0.12)", f"{skip['turbulence_on_pps'] / 1e6:.2f}"],
-                  ["viscosity off (viscous pass skipped)", f"{skip['viscosity_off_pps'] / 1e6:.2f}"]],
+                  ["laminar, artificial and bulk viscosity off (viscous pass and divergence skipped)",
+                   f"{skip['viscosity_off_pps'] / 1e6:.2f}"]],
          "note": skip["open_boundaries"]},
         {"title": "Flow state: the same scene just released and at T = 0.5 (re/l0 = 2.1, 1 thread)",
          "columns": ["fluid particles", "steps to T = 0.5", "ns/part-step released", "ns/part-step at T = 0.5",

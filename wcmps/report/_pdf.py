@@ -272,7 +272,8 @@ def _fit(t: Table, width: float) -> tuple[float, list[float]] | None:
                 target = width
                 if t.kind == "data" and sum(hi) <= width:
                     # a narrow data table is not stretched over the whole page
-                    target = min(width, max(sum(hi) * 1.3, 0.55 * width))
+                    # (never below the one-line widths: a long cell would get a negative share)
+                    target = min(width, max(sum(hi) * 1.3, 0.55 * width, sum(lo)))
                 return size, _distribute(lo, hi, target)
     return None
 
