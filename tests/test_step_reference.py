@@ -103,4 +103,7 @@ def test_one_step_equals_the_numpy_step(threads: int, bulk: float) -> None:
     for k in ("x", "y", "u", "v", "p"):
         got, want = getattr(s, k)[order], ref[k][ro]
         scale = {"p": np.max(np.abs(ref["p"])), "u": np.max(ref["du"]), "v": np.max(ref["du"])}.get(k, 1e-3)
-        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * scale, err_msg=k)
+        # the pair term W / r^2 is cached in float (about 6e-8 relative): the pressure
+        # correction carries that rounding, the rest is double
+        tol = 1e-6 if k in ("u", "v") else 1e-9
+        np.testing.assert_allclose(got, want, rtol=0, atol=tol * scale, err_msg=k)

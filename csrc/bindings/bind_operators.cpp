@@ -105,7 +105,7 @@ void register_operators(py::module_& m) {
         const std::size_t n = static_cast<std::size_t>(x.shape(0));
         build(ps, x.data(), y.data(), n, re);
         Arr out(static_cast<py::ssize_t>(n));
-        std::vector<double> pair_a(ps.nl.pair_capacity());
+        std::vector<wcmps::PairTerm> pair_a(ps.nl.pair_capacity());
         wcmps::number_density(1, ps.nl, x.data(), y.data(), 0, n, re, out.mutable_data(), pair_a.data(), all);
         return out;
     }, py::arg("x"), py::arg("y"), py::arg("re"));
@@ -140,7 +140,8 @@ void register_operators(py::module_& m) {
         const std::size_t n = static_cast<std::size_t>(x.shape(0));
         build(ps, x.data(), y.data(), n, re);
         Arr ax(static_cast<py::ssize_t>(n)), ay(static_cast<py::ssize_t>(n));
-        std::vector<double> nd(n), pair_a(ps.nl.pair_capacity());  // the pair terms W / r^2 first
+        std::vector<double> nd(n);
+        std::vector<wcmps::PairTerm> pair_a(ps.nl.pair_capacity());  // the pair terms W / r^2 first
         wcmps::number_density(1, ps.nl, x.data(), y.data(), 0, n, re, nd.data(), pair_a.data(), all);
         wcmps::pressure_acceleration(1, ps.nl, x.data(), y.data(), p.data(), pair_a.data(), 0, n, n0, rho,
                                      static_cast<wcmps::PressureGradient>(variant), ax.mutable_data(),

@@ -18,6 +18,7 @@
 namespace wcmps {
 
 inline constexpr double kDim = 2.0;
+using PairTerm = float;  // storage of the cached pair term W / r^2
 
 // Number density n_i = sum_j W(r_ij) for rows i in [first, n) with want(i), and the pair
 // term a_ij = W(r_ij) / r_ij^2 of every neighbour-list entry into pair_a (indexed like the
@@ -39,7 +40,7 @@ struct DivergenceInput {
 
 template <bool Grad, bool Div = false, class Want>
 void number_density_pass(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
-                         std::size_t n, double re, double* out, double* gnx, double* gny, double* pair_a,
+                         std::size_t n, double re, double* out, double* gnx, double* gny, PairTerm* pair_a,
                          Want want, const DivergenceInput* div = nullptr) {
     const long long nn = static_cast<long long>(n);
     const double inv_re = 1.0 / re;
@@ -50,7 +51,7 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
         const std::size_t i = static_cast<std::size_t>(ii);
         if (!want(i)) continue;
         const std::int32_t* row = nl.row(i);
-        double* pa = pair_a + nl.offset(i);
+        PairTerm* pa = pair_a + nl.offset(i);
         const int cnt = nl.count(i);
         const double xi = x[i], yi = y[i];
         double ui = 0.0, vi = 0.0;
@@ -69,7 +70,7 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
             const double w = q * q * q;
             s += w;
             const double a = w / std::max(r2, r2_floor);
-            pa[k] = a;
+            pa[k] = static_cast<PairTerm>(a);
             if constexpr (Grad) {
                 const double g = 3.0 * q * q * inv_re / std::max(r, r_floor);
                 gx += g * dx;
@@ -91,7 +92,7 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
 
 template <class Want>
 void number_density(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
-                    std::size_t n, double re, double* out, double* pair_a, Want want) {
+                    std::size_t n, double re, double* out, PairTerm* pair_a, Want want) {
     number_density_pass<false>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, want);
 }
 
@@ -163,7 +164,7 @@ void laplacian(int nt, const NeighborList& nl, const double* x, const double* y,
 // (surface[j]) within re, or are on the surface themselves (used by particle shifting).
 template <class Want>
 void pressure_acceleration(int nt, const NeighborList& nl, const double* x, const double* y,
-                           const double* p, const double* pair_a, std::size_t first, std::size_t n, double n0,
+                           const double* p, const PairTerm* pair_a, std::size_t first, std::size_t n, double n0,
                            double rho, PressureGradient variant, double* ax, double* ay, Want want,
                            const std::int8_t* surface = nullptr, std::int8_t* near_surface = nullptr,
                            const double* divu = nullptr, double bulk = 0.0, const std::int8_t* kind = nullptr) {
@@ -176,7 +177,7 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
         const std::size_t i = static_cast<std::size_t>(ii);
         if (!want(i)) continue;
         const std::int32_t* row = nl.row(i);
-        const double* pa = pair_a + nl.offset(i);
+        const PairTerm* pa = pair_a + nl.offset(i);
         const int cnt = nl.count(i);
         const double xi = x[i], yi = y[i], pi = p[i];
         double pref = variant == PressureGradient::Symmetric ? -pi : pi;
@@ -187,7 +188,7 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
             WCMPS_SIMD(reduction(min : pmin) reduction(| : near))
             for (int k = 0; k < cnt; ++k) {
                 const std::int32_t j = row[k];
-                const bool in = pa[k] > 0.0;
+                const bool in = pa[k] > PairTerm(0);
                 pmin = std::min(pmin, in ? p[j] : inf);
                 near |= static_cast<int>(flag && in && surface[j] != 0);
             }

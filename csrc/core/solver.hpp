@@ -104,7 +104,7 @@ class Solver {
         grid_.reserve(capacity);
         const double expected = M_PI * (re_ + skin_) * (re_ + skin_) / (cfg_.l0 * cfg_.l0);
         nl_.reserve(capacity, static_cast<int>(std::ceil(2.5 * expected)) + 8);
-        pair_a_.assign(nl_.pair_capacity(), 0.0);
+        pair_a_.assign(nl_.pair_capacity(), PairTerm(0));
         rebuild(true);
         dt_ = next_dt(0.0);
     }
@@ -332,7 +332,7 @@ class Solver {
         // ghost rows (no number density needed) do not leave one thread short of work; the
         // shifting gradient comes with n at no extra pair work
         const double *xs = P_.x.data(), *ys = P_.y.data();
-        double* pa = pair_a_.data();
+        PairTerm* pa = pair_a_.data();
         // (the bulk viscosity's div u, dynamic rows only: walls keep 0 and are masked out)
         const DivergenceInput div{P_.u.data(), P_.v.data(), kind, n0_, P_.divu.data()};
         for (const auto& [lo, hi] : {std::pair<std::size_t, std::size_t>{0, wall_end_}, {ns, na}}) {
@@ -577,7 +577,7 @@ class Solver {
     NeighborList nl_;
     OpenBoundaries ob_;
     std::vector<double> tmp_d_;
-    std::vector<double> pair_a_;  // W / r^2 per neighbour-list entry at x* (pressure pass -> corrector)
+    std::vector<PairTerm> pair_a_;  // W / r^2 per neighbour-list entry at x* (pressure pass -> corrector)
     std::vector<std::int8_t> tmp_i8_;
     std::vector<std::int32_t> tmp_i32_;
     std::vector<double> timers_ = std::vector<double>(NTimers, 0.0);
