@@ -63,7 +63,7 @@ class Solver {
         nu_art_ = cfg_.artificial_viscosity * cfg_.c0 * cfg_.l0;  // fluid-fluid pairs only
         zeta_ = cfg_.bulk_viscosity * cfg_.c0 * cfg_.l0;            // bulk viscosity, corrector
         nu_lam_ = cfg_.viscosity + nu_art_ + zeta_;                  // for the time-step limit
-        viscous_on_ = nu_lam_ > 0.0 || cfg_.smagorinsky_cs > 0.0;
+        viscous_on_ = cfg_.viscosity + nu_art_ > 0.0 || cfg_.smagorinsky_cs > 0.0;  // the bulk term lives in the corrector
         turbulence_on_ = cfg_.smagorinsky_cs > 0.0;
 
         P_.allocate(capacity, turbulence_on_, cfg_.shifting > 0.0, zeta_ > 0.0);
