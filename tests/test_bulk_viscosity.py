@@ -60,12 +60,7 @@ def _bulk_acceleration(u, v, bulk: float, jitter=None) -> tuple[np.ndarray, np.n
 def _divergence_at_predicted(sim: wcmps.Simulation) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     s = sim.state()
     x, y = s.x + DT * s.u, s.y + DT * s.v  # the predictor (no gravity, no viscosity)
-    re, n0 = sim.params.re, sim.n0
-    i, j = R.pairs(x, y, re)
-    dx, dy = x[j] - x[i], y[j] - y[i]
-    r2 = dx * dx + dy * dy
-    a = R.kernel(np.sqrt(r2), re) / r2
-    div = 2.0 / n0 * np.bincount(i, weights=a * ((s.u[j] - s.u[i]) * dx + (s.v[j] - s.v[i]) * dy), minlength=x.size)
+    div = R.divergence(x, y, s.u, s.v, sim.params.re, sim.n0)
     return div, s.u, s.v, sim.params.bulk_viscosity * C0 * L0
 
 
@@ -82,6 +77,12 @@ def test_bulk_term_only_dissipates(seed: int) -> None:
     assert power < 0.0
     # the energy identity of the symmetric form: sum u.a = -zeta sum div^2
     assert power == pytest.approx(-zeta * float(np.sum(div**2)), rel=1e-6)
+    # and the core's term is the NumPy reference's, particle by particle
+    s = sim.state()
+    rx, ry = R.bulk_viscous_acceleration(s.x + DT * s.u, s.y + DT * s.v, s.u, s.v, sim.params.re, sim.n0, zeta)
+    scale = float(np.max(np.hypot(rx, ry)))
+    np.testing.assert_allclose(ax, rx, rtol=0, atol=1e-5 * scale)
+    np.testing.assert_allclose(ay, ry, rtol=0, atol=1e-5 * scale)
 
 
 def _interior(sim: wcmps.Simulation, margin: float) -> np.ndarray:

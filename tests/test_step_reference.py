@@ -73,15 +73,9 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
     if prm.bulk_viscosity > 0.0:
         # bulk viscosity: -(1/rho) grad(-rho zeta div u), water neighbours only, at x*, u*
         zeta = prm.bulk_viscosity * c0 * prm.spacing
-        i, j = R.pairs(x, y, re)
-        dx, dy = x[j] - x[i], y[j] - y[i]
-        r2 = dx * dx + dy * dy
-        a = R.kernel(np.sqrt(r2), re) / r2 * fluid[j]
-        div = np.where(fluid, 2.0 / n0 * np.bincount(i, weights=a * ((u[j] - u[i]) * dx + (v[j] - v[i]) * dy),
-                                                     minlength=x.size), 0.0)
-        t = -rho * zeta * (div[j] + div[i]) * a  # symmetric form: minus the adjoint of the divergence
-        ax += -2.0 / (n0 * rho) * np.bincount(i, weights=t * dx, minlength=x.size)
-        ay += -2.0 / (n0 * rho) * np.bincount(i, weights=t * dy, minlength=x.size)
+        bx, by = R.bulk_viscous_acceleration(x, y, u, v, re, n0, zeta, water=fluid)
+        ax += bx
+        ay += by
     du, dv = dt * ax[fluid], dt * ay[fluid]
     u[fluid] += du
     v[fluid] += dv

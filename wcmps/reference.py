@@ -12,6 +12,10 @@ ones, and every sum is written directly from the formula:
 - pressure term     ``-(1/rho) <grad p>_i`` with ``(p_j - p_i)`` (standard),
   ``(p_j - min p)`` (min, the minimum over the neighbours within ``re`` and ``p_i``) or
   ``(p_j + p_i)`` (symmetric)
+- divergence        ``<div u>_i = (d/n0) sum_j (u_j - u_i).(r_j - r_i) / r_ij^2 W(r_ij)``
+- bulk viscosity    ``-(1/rho) <grad (-rho zeta div u)>`` in the symmetric pair form
+  ``-(d/(n0 rho)) sum_j -rho zeta (div_j + div_i) (r_j - r_i) / r_ij^2 W(r_ij)``, which is
+  minus the adjoint of the divergence (it only dissipates)
 - Tait EOS          ``p = (rho c0^2 / gamma) [(n/n0)^gamma - 1]``, negatives clipped
 
 Coincident points (``r_ij = 0``) give non-finite gradients, exactly as in the compiled
@@ -37,6 +41,8 @@ __all__ = [
     "gradient",
     "laplacian",
     "pressure_acceleration",
+    "divergence",
+    "bulk_viscous_acceleration",
     "tait_pressure",
 ]
 
@@ -241,6 +247,60 @@ def pressure_acceleration(x: ArrayLike, y: ArrayLike, p: ArrayLike, re: float, n
         a = (pa[j] - pref[i]) * w / r2
     c = -DIM / (float(n0) * float(rho))
     return c * _row_sum(i, a * dx, n), c * _row_sum(i, a * dy, n)
+
+
+def _mask(name: str, m: ArrayLike | None, n: int) -> NDArray[np.bool_]:
+    if m is None:
+        return np.ones(n, dtype=bool)
+    ma = np.asarray(m, dtype=bool)
+    if ma.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {ma.shape}")
+    return ma
+
+
+def divergence(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: ArrayLike, re: float, n0: float,
+               neighbours: ArrayLike | None = None) -> NDArray[np.float64]:
+    """MPS velocity divergence ``(d/n0) sum_j (u_j - u_i).(r_j - r_i) / r_ij^2 W(r_ij)``.
+
+    Args:
+        neighbours: optional mask; only neighbours ``j`` with ``neighbours[j]`` count (the
+            core counts water neighbours only). Every row ``i`` is computed.
+    """
+    xa, ya = _check_points(x, y)
+    ua, va = _check_field("u", u, xa.size), _check_field("v", v, xa.size)
+    re = _check_radius(re)
+    keep = _mask("neighbours", neighbours, xa.size)
+    i, j, dx, dy, r2, w = _pair_geometry(xa, ya, re)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = np.where(keep[j], w / r2, 0.0)
+    return DIM / float(n0) * _row_sum(i, a * ((ua[j] - ua[i]) * dx + (va[j] - va[i]) * dy), xa.size)
+
+
+def bulk_viscous_acceleration(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: ArrayLike, re: float, n0: float,
+                              zeta: float, water: ArrayLike | None = None
+                              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Bulk-viscosity acceleration of the corrector, ``-(1/rho) <grad (-rho zeta div u)>``.
+
+    The pair form is symmetric, ``(div_j + div_i)``, with the divergence of
+    :func:`divergence` over water neighbours (and zero on rows that are not water), summed
+    over water neighbours only: minus the adjoint of the divergence, so that
+    ``sum_i u_i . a_i = -zeta sum_i (div u)_i^2``. The density cancels.
+
+    Args:
+        zeta: bulk kinematic viscosity [m^2/s] (the core's ``alpha_b c0 l0``).
+        water: mask of the water particles (fluid, inflow); all points when omitted.
+
+    Returns:
+        ``(ax, ay)``, one value per point.
+    """
+    xa, ya = _check_points(x, y)
+    water_m = _mask("water", water, xa.size)
+    div = np.where(water_m, divergence(xa, ya, u, v, re, n0, water_m), 0.0)
+    i, j, dx, dy, r2, w = _pair_geometry(xa, ya, _check_radius(re))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(water_m[j], -float(zeta) * (div[j] + div[i]) * w / r2, 0.0)
+    c = -DIM / float(n0)
+    return c * _row_sum(i, t * dx, xa.size), c * _row_sum(i, t * dy, xa.size)
 
 
 def tait_pressure(n: ArrayLike, n0: float, rho: float, c0: float, gamma: float,

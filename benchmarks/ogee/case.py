@@ -54,6 +54,7 @@ from wcmps.scene import Kind
 from wcmps.validation import Level
 
 from ..weirs import reference as ref
+from ..weirs.steady import WINDOW_START, steady_window, window_drift
 
 NAME = "ogee"
 TITLE = "WES standard ogee crest"
@@ -149,7 +150,7 @@ def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int 
         lev = float(probes.water_level(s, [x_probe], width=1.5 * l0)[0])
         sec = probes.section(s, x_probe, bed=0.0, width=1.5 * l0)
         rec.append((s.time, lev, sec["velocity"]))
-        if s.time >= 0.6 * t_end:
+        if s.time >= WINDOW_START * t_end:
             p_samples.append(np.array(s.view("p")[crest_w]))
             prof_samples.append(probes.water_level(s, xs_prof, width=1.5 * l0))
 
@@ -162,19 +163,16 @@ def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int 
         stable, message = 0, str(exc)
     wall = time.perf_counter() - w0
     arr = np.array(rec) if rec else np.full((1, 3), np.nan)
-    late = arr[:, 0] >= 0.6 * t_end
-    lev, vel = arr[late, 1], arr[late, 2]
-    ok = np.isfinite(lev) & np.isfinite(vel)
+    ok = steady_window(arr[:, 0], t_end) & np.isfinite(arr[:, 1]) & np.isfinite(arr[:, 2])
+
     def total_head(sel: np.ndarray) -> tuple[float, float, float]:
         if not np.any(sel):
             return math.nan, math.nan, math.nan
-        hh, uu = float(np.mean(lev[sel]) - P), float(np.mean(vel[sel]))
+        hh, uu = float(np.mean(arr[sel, 1]) - P), float(np.mean(arr[sel, 2]))
         return hh, uu, hh + uu * uu / (2 * G)
 
     h, U, he = total_head(ok)
-    t_late = arr[late, 0]
-    t_mid = 0.8 * t_end  # the window is [0.6, 1] t_end
-    drift = (total_head(ok & (t_late >= t_mid))[2] - total_head(ok & (t_late < t_mid))[2]) / HD
+    drift = window_drift(arr[:, 0], lambda sel: total_head(sel)[2], ok, t_end) / HD
     C = q_in / he**1.5 if he > 0 else math.nan
     try:
         c_design = float(ref.ogee_design_coefficient(he / HD, P_OVER_HD)) if he > 0 else math.nan

@@ -48,6 +48,7 @@ from wcmps.open_boundary import Inlet, Outlet, open_simulation
 from wcmps.validation import Level
 
 from . import reference as ref
+from .steady import steady_window, window_drift
 
 NAME = "broad_crested"
 TITLE = "Broad-crested weir (Bos 1989)"
@@ -151,13 +152,14 @@ def run_one(head: float, spacing: float, t_end: float, *, threads: int = 0,
         stable, message = 0, str(exc)
     wall = time.perf_counter() - w0
     arr = np.array(rec) if rec else np.full((1, 3), np.nan)
-    late = arr[:, 0] >= 0.6 * t_end
-    lev = arr[late, 1]
-    lev = lev[np.isfinite(lev)]
-    h_meas = float(np.mean(lev) - P_WEIR) if lev.size else math.nan
-    t_late = arr[late, 0][np.isfinite(arr[late, 1])]
-    first, second = lev[t_late < 0.8 * t_end], lev[t_late >= 0.8 * t_end]
-    drift = float(np.mean(second) - np.mean(first)) if first.size and second.size else math.nan
+    late = steady_window(arr[:, 0], t_end)
+    ok = late & np.isfinite(arr[:, 1])
+
+    def mean_level(sel: np.ndarray) -> float:
+        return float(np.mean(arr[sel, 1])) if np.any(sel) else math.nan
+
+    h_meas = mean_level(ok) - P_WEIR
+    drift = window_drift(arr[:, 0], mean_level, ok, t_end)
     qc = arr[late, 2]
     qc = qc[np.isfinite(qc)]
     out: dict[str, Any] = {
@@ -165,7 +167,7 @@ def run_one(head: float, spacing: float, t_end: float, *, threads: int = 0,
         "h_over_L": head / L_CREST, "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts, "steps": sim.step, "wall_s": wall,
         "threads": sim.threads, "particle_steps_per_s": sim.stats.particle_steps_per_s, "stable": stable,
         "message": message, "q_in": q_in, "head": h_meas, "head_drift": drift,
-        "head_std": float(np.std(lev)) if lev.size else math.nan,
+        "head_std": float(np.std(arr[ok, 1])) if np.any(ok) else math.nan,
         "q_crest": float(np.mean(qc)) if qc.size else math.nan, "t_end": t_end,
     }
     C, C_bos, C_err = math.nan, math.nan, math.nan

@@ -90,6 +90,23 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
     }
 }
 
+// The pass with its extras chosen at run time: the shifting gradient when gnx and gny are
+// given, the divergence when div is (the one place that picks an instantiation).
+template <class Want>
+void number_density_with(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
+                         std::size_t n, double re, double* out, double* gnx, double* gny, PairTerm* pair_a,
+                         Want want, const DivergenceInput* div) {
+    const bool grad = gnx != nullptr && gny != nullptr;
+    if (grad && div)
+        number_density_pass<true, true>(nt, nl, x, y, first, n, re, out, gnx, gny, pair_a, want, div);
+    else if (grad)
+        number_density_pass<true>(nt, nl, x, y, first, n, re, out, gnx, gny, pair_a, want);
+    else if (div)
+        number_density_pass<false, true>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, want, div);
+    else
+        number_density_pass<false>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, want);
+}
+
 template <class Want>
 void number_density(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
                     std::size_t n, double re, double* out, PairTerm* pair_a, Want want) {

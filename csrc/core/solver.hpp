@@ -335,17 +335,12 @@ class Solver {
         PairTerm* pa = pair_a_.data();
         // (the bulk viscosity's div u, dynamic rows only: walls keep 0 and are masked out)
         const DivergenceInput div{P_.u.data(), P_.v.data(), kind, n0_, P_.divu.data()};
+        const bool grad = cfg_.shifting > 0.0;
+        double* gnx = grad ? P_.gnx.data() : nullptr;
+        double* gny = grad ? P_.gny.data() : nullptr;
         for (const auto& [lo, hi] : {std::pair<std::size_t, std::size_t>{0, wall_end_}, {ns, na}}) {
-            const bool d = zeta_ > 0.0 && lo == ns;
-            double* gnx = P_.gnx.data(); double* gny = P_.gny.data(); double* nd = P_.n.data();
-            if (cfg_.shifting > 0.0 && d)
-                number_density_pass<true, true>(nt_, nl_, xs, ys, lo, hi, re_, nd, gnx, gny, pa, need_n, &div);
-            else if (cfg_.shifting > 0.0)
-                number_density_pass<true>(nt_, nl_, xs, ys, lo, hi, re_, nd, gnx, gny, pa, need_n);
-            else if (d)
-                number_density_pass<false, true>(nt_, nl_, xs, ys, lo, hi, re_, nd, nullptr, nullptr, pa, need_n, &div);
-            else
-                number_density_pass<false>(nt_, nl_, xs, ys, lo, hi, re_, nd, nullptr, nullptr, pa, need_n);
+            const DivergenceInput* d = zeta_ > 0.0 && lo == ns ? &div : nullptr;
+            number_density_with(nt_, nl_, xs, ys, lo, hi, re_, P_.n.data(), gnx, gny, pa, need_n, d);
         }
         const double rho = cfg_.rho, c0 = cfg_.c0, gam = cfg_.gamma, n0 = n0_;
         const double nsurf = cfg_.beta * n0_;
