@@ -67,6 +67,23 @@ def test_laplacian_of_quadratic_exact_on_lattice(n_side: int) -> None:
         np.testing.assert_allclose(lap[m], 6.0, rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("n_side", RESOLUTIONS)
+def test_reference_divergence_of_linear_field_exact_on_lattice(n_side: int) -> None:
+    """div (0.7 x - 0.2 y, 0.4 x - 1.3 y) = -0.6 in the interior of a lattice (the bulk
+    viscosity's divergence; the core's term is checked against this reference in
+    test_bulk_viscosity.py), and only the masked neighbours count."""
+    x, y, l0 = lattice(n_side)
+    re = 3.1 * l0
+    n0, _ = _core.lattice_constants(re, l0)
+    u, v = 0.7 * x - 0.2 * y, 0.4 * x - 1.3 * y
+    m = interior(x, y, re)
+    np.testing.assert_allclose(R.divergence(x, y, u, v, re, n0)[m], -0.6, rtol=0, atol=1e-12)
+    # masking out every neighbour leaves nothing; a mask of the wrong shape is an error
+    assert np.all(R.divergence(x, y, u, v, re, n0, np.zeros(x.size, bool)) == 0.0)
+    with pytest.raises(ValueError, match="neighbours"):
+        R.divergence(x, y, u, v, re, n0, np.ones(3, bool))
+
+
 def test_smooth_field_errors_shrink_second_order_on_lattice() -> None:
     """f = sin(pi x) sin(pi y) on a fixed domain at three resolutions, re = 3.1 l0: the
     interior error of the gradient and of the Laplacian falls ~4x per halving of l0."""
