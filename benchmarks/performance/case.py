@@ -235,8 +235,8 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     steps_skip = lv["skip_steps"]
     base, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"])
     turb, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"], smagorinsky_cs=0.12)
-    # every viscous term off: laminar, artificial and bulk (the core counts the bulk term in its
-    # viscous switch, so with it on the viscous pass would still run, with zero coefficients)
+    # every viscous term off: laminar and artificial (the viscous pass is skipped) and bulk
+    # (the number-density pass then skips the divergence)
     novisc, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"], viscosity=0.0,
                         artificial_viscosity=0.0, bulk_viscosity=0.0)
     skip = {
