@@ -44,8 +44,7 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
                          Want want, const DivergenceInput* div = nullptr) {
     const long long nn = static_cast<long long>(n);
     const double inv_re = 1.0 / re;
-    const double r_floor = 1e-12 * re;
-    const double r2_floor = 1e-24 * re * re;  // coincident particles: a finite pair term
+    const double r_floor = 1e-12 * re;  // coincident particles: a finite pair term
     WCMPS_OMP_FOR(nt)
     for (long long ii = static_cast<long long>(first); ii < nn; ++ii) {
         const std::size_t i = static_cast<std::size_t>(ii);
@@ -64,15 +63,15 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
         for (int k = 0; k < cnt; ++k) {
             const std::int32_t j = row[k];
             const double dx = x[j] - xi, dy = y[j] - yi;
-            const double r2 = dx * dx + dy * dy;
-            const double r = std::sqrt(r2);
+            const double r = std::sqrt(dx * dx + dy * dy);
             const double q = std::max(0.0, 1.0 - r * inv_re);
             const double w = q * q * q;
             s += w;
-            const double a = w / std::max(r2, r2_floor);
+            const double inv_r = 1.0 / std::max(r, r_floor);  // the pass's one division
+            const double a = w * inv_r * inv_r;
             pa[k] = static_cast<PairTerm>(a);
             if constexpr (Grad) {
-                const double g = 3.0 * q * q * inv_re / std::max(r, r_floor);
+                const double g = 3.0 * q * q * inv_re * inv_r;
                 gx += g * dx;
                 gy += g * dy;
             }
@@ -301,7 +300,20 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
         const int cnt = nl.count(i);
         const double xi = x[i], yi = y[i], ui = u[i], vi = v[i];
         double ax_all = 0.0, ay_all = 0.0, ax_f = 0.0, ay_f = 0.0;
-        if (nut == nullptr) {
+        if (nut == nullptr && no_slip && nu_art == 0.0) {
+            // one viscosity for every pair (the default: no-slip walls, no numerical
+            // viscosity): no fluid-only sum, no kind lookup
+            WCMPS_SIMD(reduction(+ : ax_all, ay_all))
+            for (int k = 0; k < cnt; ++k) {
+                const std::int32_t j = row[k];
+                const double dx = x[j] - xi, dy = y[j] - yi;
+                const double w = kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);
+                ax_all += (u[j] - ui) * w;
+                ay_all += (v[j] - vi) * w;
+            }
+            ax_all *= nu;
+            ay_all *= nu;
+        } else if (nut == nullptr) {
             WCMPS_SIMD(reduction(+ : ax_all, ay_all, ax_f, ay_f))
             for (int k = 0; k < cnt; ++k) {
                 const std::int32_t j = row[k];
