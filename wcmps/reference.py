@@ -258,6 +258,12 @@ def _mask(name: str, m: ArrayLike | None, n: int) -> NDArray[np.bool_]:
     return ma
 
 
+def _divergence_of_pairs(i, j, dx, dy, r2, w, ua, va, keep, n: int, n0: float) -> NDArray[np.float64]:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = np.where(keep[j], w / r2, 0.0)
+    return DIM / float(n0) * _row_sum(i, a * ((ua[j] - ua[i]) * dx + (va[j] - va[i]) * dy), n)
+
+
 def divergence(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: ArrayLike, re: float, n0: float,
                neighbours: ArrayLike | None = None) -> NDArray[np.float64]:
     """MPS velocity divergence ``(d/n0) sum_j (u_j - u_i).(r_j - r_i) / r_ij^2 W(r_ij)``.
@@ -268,12 +274,8 @@ def divergence(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: ArrayLike, re: float
     """
     xa, ya = _check_points(x, y)
     ua, va = _check_field("u", u, xa.size), _check_field("v", v, xa.size)
-    re = _check_radius(re)
     keep = _mask("neighbours", neighbours, xa.size)
-    i, j, dx, dy, r2, w = _pair_geometry(xa, ya, re)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a = np.where(keep[j], w / r2, 0.0)
-    return DIM / float(n0) * _row_sum(i, a * ((ua[j] - ua[i]) * dx + (va[j] - va[i]) * dy), xa.size)
+    return _divergence_of_pairs(*_pair_geometry(xa, ya, _check_radius(re)), ua, va, keep, xa.size, n0)
 
 
 def bulk_viscous_acceleration(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: ArrayLike, re: float, n0: float,
@@ -294,9 +296,10 @@ def bulk_viscous_acceleration(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: Array
         ``(ax, ay)``, one value per point.
     """
     xa, ya = _check_points(x, y)
+    ua, va = _check_field("u", u, xa.size), _check_field("v", v, xa.size)
     water_m = _mask("water", water, xa.size)
-    div = np.where(water_m, divergence(xa, ya, u, v, re, n0, water_m), 0.0)
-    i, j, dx, dy, r2, w = _pair_geometry(xa, ya, _check_radius(re))
+    i, j, dx, dy, r2, w = pg = _pair_geometry(xa, ya, _check_radius(re))  # one pair search for both sums
+    div = np.where(water_m, _divergence_of_pairs(*pg, ua, va, water_m, xa.size, n0), 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(water_m[j], -float(zeta) * (div[j] + div[i]) * w / r2, 0.0)
     c = -DIM / float(n0)
