@@ -4,6 +4,13 @@
 //   Laplacian       <lap f>_i  = (2d/(lambda n0)) sum_j (f_j - f_i) W(r_ij)
 // Each function fills rows i in [0, n) for which want(i) holds, iterating over the
 // neighbour list (which may contain pairs beyond re: the skin; W = 0 there).
+//
+// The water flag of a neighbour j (FLUID, INFLOW, OUTFLOW) comes to the number-density and
+// viscous loops as a 32-bit int (`water[j]`, filled by the solver from kind once per pass),
+// not as the int8 kind: there the vectorised int8 gather was measured 2.1x slower per row once
+// the particles had left their lattice (number-density pass with the divergence, 5k dam break
+// at T = 0.5: 129 -> 61 ns per row). The corrector's loops keep the int8 arrays: an int32 copy
+// measured no faster there (54 vs 57 ns per particle-step developed, 41 vs 38 just released).
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -33,7 +40,7 @@ using PairTerm = float;  // storage of the cached pair term W / r^2
 struct DivergenceInput {
     const double* u;
     const double* v;
-    const std::int8_t* kind;
+    const std::int32_t* water;  // 1 for water particles (see the note at the top)
     double n0;
     double* out;
 };
@@ -76,7 +83,7 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
                 gy += g * dy;
             }
             if constexpr (Div) {
-                const double f = is_water(div->kind[j]) ? a : 0.0;
+                const double f = div->water[j] != 0 ? a : 0.0;
                 dv += f * ((div->u[j] - ui) * dx + (div->v[j] - vi) * dy);
             }
         }
@@ -283,10 +290,10 @@ void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, cons
 // with the pair viscosity nu_ij = nu + (nu_t,i + nu_t,j)/2 (nut may be null: laminar),
 // wall_set = every neighbour (no-slip walls) or the fluid ones (free-slip walls), and the
 // numerical viscosity nu_art acting between fluid particles only: it damps acoustic noise
-// in the fluid but adds no wall friction. is_fluid(j) is is_water(kind[j]): FLUID, INFLOW, OUTFLOW.
+// in the fluid but adds no wall friction. water[j] != 0: FLUID, INFLOW, OUTFLOW.
 template <class Want>
 void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const double* y,
-                          const double* u, const double* v, const double* nut, const std::int8_t* kind,
+                          const double* u, const double* v, const double* nut, const std::int32_t* water,
                           std::size_t first, std::size_t n, double re, double n0, double lambda, double nu,
                           double nu_art, bool no_slip, double* ax, double* ay, Want want) {
     const long long nn = static_cast<long long>(n);
@@ -302,7 +309,7 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
         double ax_all = 0.0, ay_all = 0.0, ax_f = 0.0, ay_f = 0.0;
         if (nut == nullptr && no_slip && nu_art == 0.0) {
             // one viscosity for every pair (the default: no-slip walls, no numerical
-            // viscosity): no fluid-only sum, no kind lookup
+            // viscosity): no fluid-only sum, no flag lookup
             WCMPS_SIMD(reduction(+ : ax_all, ay_all))
             for (int k = 0; k < cnt; ++k) {
                 const std::int32_t j = row[k];
@@ -320,7 +327,7 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
                 const double dx = x[j] - xi, dy = y[j] - yi;
                 const double w = kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);
                 const double du = (u[j] - ui) * w, dv = (v[j] - vi) * w;
-                const double f = is_water(kind[j]) ? 1.0 : 0.0;
+                const double f = water[j] != 0 ? 1.0 : 0.0;
                 ax_all += du;
                 ay_all += dv;
                 ax_f += f * du;
@@ -333,7 +340,7 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
             const double nuti = nut[i];
             for (int k = 0; k < cnt; ++k) {
                 const std::int32_t j = row[k];
-                const bool fl = is_water(kind[j]);
+                const bool fl = water[j] != 0;
                 if (!no_slip && !fl) continue;
                 const double dx = x[j] - xi, dy = y[j] - yi;
                 const double w = kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);

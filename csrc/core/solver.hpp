@@ -71,6 +71,7 @@ class Solver {
         tmp_d_.resize(capacity);
         tmp_i8_.resize(capacity);
         tmp_i32_.resize(capacity);
+        water_.assign(capacity, 0);
         std::size_t ns = 0;
         bool seen_dynamic = false;
         for (std::size_t i = 0; i < n; ++i) {
@@ -298,9 +299,21 @@ class Solver {
             for (long long i = 0; i < nn; ++i) m = std::max(m, nut[i]);
             nut_max_ = m;
         }
-        viscous_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), nut, kind, ns, na, re_, n0_,
+        refresh_water_flags();
+        viscous_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), nut, water_.data(), ns, na, re_, n0_,
                              lambda_, cfg_.viscosity, nu_art_, !cfg_.free_slip, P_.ax.data(), P_.ay.data(), fluid);
         timers_[TViscous] += wtime() - t0;
+    }
+
+    // water_[i] = is_water(kind[i]) for the pair loops (int32: see operators.hpp), filled
+    // from kind before each pass that reads it (kinds change with the open boundaries and
+    // the order with every reorder; refilling costs far less than tracking either)
+    void refresh_water_flags() {
+        const std::int8_t* kind = P_.kind.data();
+        std::int32_t* w = water_.data();
+        const long long nn = static_cast<long long>(P_.n_active);
+        WCMPS_OMP_FOR(nt_)
+        for (long long i = 0; i < nn; ++i) w[i] = is_water(kind[i]) ? 1 : 0;
     }
 
     void predictor(double dt, double gx, double gy) {
@@ -334,7 +347,8 @@ class Solver {
         const double *xs = P_.x.data(), *ys = P_.y.data();
         PairTerm* pa = pair_a_.data();
         // (the bulk viscosity's div u, dynamic rows only: walls keep 0 and are masked out)
-        const DivergenceInput div{P_.u.data(), P_.v.data(), kind, n0_, P_.divu.data()};
+        if (zeta_ > 0.0) refresh_water_flags();  // the list may have been rebuilt since the viscous pass
+        const DivergenceInput div{P_.u.data(), P_.v.data(), water_.data(), n0_, P_.divu.data()};
         const bool grad = cfg_.shifting > 0.0;
         double* gnx = grad ? P_.gnx.data() : nullptr;
         double* gny = grad ? P_.gny.data() : nullptr;
@@ -575,6 +589,7 @@ class Solver {
     std::vector<PairTerm> pair_a_;  // W / r^2 per neighbour-list entry at x* (pressure pass -> corrector)
     std::vector<std::int8_t> tmp_i8_;
     std::vector<std::int32_t> tmp_i32_;
+    std::vector<std::int32_t> water_;  // is_water(kind) as int32 for the pair loops (operators.hpp)
     std::vector<double> timers_ = std::vector<double>(NTimers, 0.0);
     double nu_lam_ = 0.0, nu_art_ = 0.0, zeta_ = 0.0;
     double re_ = 0.0, skin_ = 0.0, n0_ = 0.0, lambda_ = 0.0;
