@@ -174,22 +174,18 @@ void laplacian(int nt, const NeighborList& nl, const double* x, const double* y,
 // is exactly >= 0, the force only pushes apart) or -p_i (symmetric). The pair terms
 // W / r^2 come from pair_a, filled by number_density_pass at the same positions (the
 // pressure pass and the corrector see the same x*): no square root or kernel here. The
-// min (and the near-surface flag) come from a first loop over the same entries (W > 0:
-// within re); both loops are branch-free and vectorised (pairs in the skin have W = 0
-// and drop out). (Fusing the two as sum p_j a dx - pmin sum a dx was measured: no gain.)
+// min comes from a first loop over the same entries (W > 0: within re); both loops are
+// branch-free and vectorised (pairs in the skin have W = 0 and drop out). (Fusing the two
+// as sum p_j a dx - pmin sum a dx was measured: no gain.)
 //
 // With divu != nullptr, the pair term carries a bulk (volume) viscosity: p_j - p_ref becomes
 // p_j - p_ref - bulk ((div u)_j + (div u)_i) for water neighbours j, bulk = rho zeta, i.e.
 // -(1/rho) grad(p - rho zeta div u): it damps compressive (acoustic) motion and leaves a
 // divergence-free shear flow alone (divu from number_density_pass at the same x*, u*).
-//
-// With near_surface != nullptr, also flags rows that have a free-surface neighbour
-// (surface[j]) within re, or are on the surface themselves (used by particle shifting).
 template <class Want>
 void pressure_acceleration(int nt, const NeighborList& nl, const double* x, const double* y,
                            const double* p, const PairTerm* pair_a, std::size_t first, std::size_t n, double n0,
                            double rho, PressureGradient variant, double* ax, double* ay, Want want,
-                           const std::int8_t* surface = nullptr, std::int8_t* near_surface = nullptr,
                            const double* divu = nullptr, double bulk = 0.0, const std::int8_t* kind = nullptr) {
     const long long nn = static_cast<long long>(n);
     const double c = -kDim / (n0 * rho);
@@ -204,19 +200,16 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
         const int cnt = nl.count(i);
         const double xi = x[i], yi = y[i], pi = p[i];
         double pref = variant == PressureGradient::Symmetric ? -pi : pi;
-        if (want_min || near_surface != nullptr) {
+        if (want_min) {
             double pmin = pi;
-            int near = near_surface != nullptr ? surface[i] : 0;
-            const bool flag = near_surface != nullptr;
-            WCMPS_SIMD(reduction(min : pmin) reduction(| : near))
+            WCMPS_SIMD(reduction(min : pmin))
             for (int k = 0; k < cnt; ++k) {
                 const std::int32_t j = row[k];
-                const bool in = pa[k] > PairTerm(0);
-                pmin = std::min(pmin, in ? p[j] : inf);
-                near |= static_cast<int>(flag && in && surface[j] != 0);
+                // an unconditional gather and an additive mask (+inf beyond re): as fast
+                // just released as in a developed flow (a masked gather was not)
+                pmin = std::min(pmin, p[j] + (pa[k] > PairTerm(0) ? 0.0 : inf));
             }
-            if (want_min) pref = pmin;
-            if (flag) near_surface[i] = static_cast<std::int8_t>(near != 0);
+            pref = pmin;
         }
         double sx = 0.0, sy = 0.0;
         if (divu == nullptr) {
@@ -244,6 +237,28 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
         }
         ax[i] = c * sx;
         ay[i] = c * sy;
+    }
+}
+
+// Near-surface flags for particle shifting: near[i] = 1 when particle i is on the free
+// surface or has a free-surface particle within re (W > 0), for i in [0, n). Scattered from
+// the surface particles' own rows, which holds the same set: the list is symmetric (both
+// rows of a pair come from the same build positions) and so is the pair term at the same
+// positions (r_ij = r_ji bitwise); ghosts have no rows but carry no surface flag either (the
+// EOS skips them). This reads the surface flags once per particle instead of once per pair:
+// the vectorised int8 gather in the corrector's min loop cost 19 -> 54 ns per row once the
+// particles had left their lattice (5k dam break at T = 0.5, standalone loop). Serial, so
+// the same for any thread count (an OR); a few percent of the particles are on the surface.
+inline void near_surface_flags(const NeighborList& nl, const PairTerm* pair_a, const std::int8_t* surface,
+                               std::size_t n, std::int8_t* near) {
+    for (std::size_t i = 0; i < n; ++i) near[i] = surface[i] != 0 ? 1 : 0;
+    for (std::size_t s = 0; s < n; ++s) {
+        if (surface[s] == 0) continue;
+        const std::int32_t* row = nl.row(s);
+        const PairTerm* pa = pair_a + nl.offset(s);
+        const int cnt = nl.count(s);
+        for (int k = 0; k < cnt; ++k)
+            if (pa[k] > PairTerm(0)) near[row[k]] = 1;
     }
 }
 

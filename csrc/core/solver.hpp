@@ -417,10 +417,10 @@ class Solver {
         const std::int8_t* kind = P_.kind.data();
         auto fluid = [kind](std::size_t i) { return kind[i] == kind_code(Kind::Fluid); };
         const bool shift = cfg_.shifting > 0.0;
+        if (shift) near_surface_flags(nl_, pair_a_.data(), P_.surface.data(), na, P_.near_surface.data());
         pressure_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.p.data(), pair_a_.data(), P_.n_static, na, n0_,
-                              cfg_.rho, cfg_.gradient, P_.ax.data(), P_.ay.data(), fluid, P_.surface.data(),
-                              shift ? P_.near_surface.data() : nullptr, zeta_ > 0.0 ? P_.divu.data() : nullptr,
-                              cfg_.rho * zeta_, kind);
+                              cfg_.rho, cfg_.gradient, P_.ax.data(), P_.ay.data(), fluid,
+                              zeta_ > 0.0 ? P_.divu.data() : nullptr, cfg_.rho * zeta_, kind);
         double* x = P_.x.data(); double* y = P_.y.data();
         double* u = P_.u.data(); double* v = P_.v.data();
         const double* ax = P_.ax.data(); const double* ay = P_.ay.data();
