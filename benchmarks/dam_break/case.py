@@ -103,9 +103,11 @@ DESCRIPTION = (
     "one resolution (a/l0 = 40 by default, 10 at the quick level)."
 )
 TARGETS = [
-    {"metric": "front_error_mm", "op": "<=", "value": 0.05, "where": "finest",
+    # the resolution (the default level's finest; the quick level has no such run,
+    # so `pytest benchmarks` checks only the quick bound below there)
+    {"metric": "front_error_mm", "op": "<=", "value": 0.05, "where": "a/l0=80",
      "label": "front error vs Martin & Moyce Table 2 (no time shift)"},
-    {"metric": "height_error_mm", "op": "<=", "value": 0.05, "where": "finest",
+    {"metric": "height_error_mm", "op": "<=", "value": 0.05, "where": "a/l0=80",
      "label": "height error vs Martin & Moyce Table 6 (no time shift)"},
     {"metric": "front_error_mm", "op": "<=", "value": 0.10, "where": "all",
      "label": "front error at every resolution (quick CI bound)"},

@@ -25,7 +25,7 @@ Measurements (per configuration: fluid particle target N, re/l0, threads)
                             timed steps (the loops are deterministic and thread-count
                             independent by construction: this checks it)
     developed               ns per particle-step at T = 0.5 (column collapsed, surge running)
-                            for the small sizes, against the same size just released
+                            for 5k to 80k, against the same size just released
     Also: the 2-thread speedup per size and re/l0; the variation of the cost per
     particle-step over the sizes (same flow state); the skip of physics a scene does not need (same
     scene with the Smagorinsky model on / off, viscosity on / off); and the compiled
@@ -94,7 +94,7 @@ TARGETS = [
 ]
 
 A = 0.146
-RUNTIME = {"quick": "~30 s", "default": "~5 min", "full": "~10 min"}
+RUNTIME = {"quick": "~30 s", "default": "~7 min", "full": "~12 min"}
 G = 9.81
 _PASSES = ("neighbors", "viscous", "predict", "pressure", "correct", "shift", "open")
 
@@ -117,7 +117,7 @@ def _levels(level: Level) -> dict[str, Any]:
                 "skip_steps": 40, "developed": [5000]}
     if level == Level.DEFAULT:
         return {"sizes": [5000, 20000, 80000, 320000], "res": [2.1, 3.1], "threads": [1, 2], "repeats": 3,
-                "steps": 60, "skip_steps": 250, "developed": [5000, 20000]}
+                "steps": 60, "skip_steps": 250, "developed": [5000, 20000, 80000]}
     return {"sizes": [5000, 20000, 80000, 320000], "res": [2.1, 3.1], "threads": [1, 2], "repeats": 5,
             "steps": 120, "skip_steps": 500, "developed": [5000, 20000, 80000]}
 
@@ -175,7 +175,8 @@ def _developed(n: int, steps: int, repeats: int, released: dict[str, Any]) -> di
     best = min(_time_steps(sim, steps)[0] for _ in range(repeats))
     ns = 1e9 * best / (sim.n_active * steps)
     return {"fluid_particles": sim.n_fluid, "steps_to_state": steps_to_state, "ns_released": released["ns_per_particle_step"],
-            "ns_developed": ns, "ratio": ns / released["ns_per_particle_step"]}
+            "ns_developed": ns, "ns_developed_fluid": 1e9 * best / (sim.n_fluid * steps),
+            "ratio": ns / released["ns_per_particle_step"]}
 
 
 def _operators_vs_reference(n_side: int = 40, re_ratio: float = 3.1) -> dict[str, Any]:
@@ -326,17 +327,20 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                    f"{skip['viscosity_off_pps'] / 1e6:.2f}"]],
          "note": skip["open_boundaries"]},
         {"title": "Flow state: the same scene just released and at T = 0.5 (re/l0 = 2.1, 1 thread)",
-         "columns": ["fluid particles", "steps to T = 0.5", "ns/part-step released", "ns/part-step at T = 0.5",
-                     "ratio"],
+         "columns": ["fluid particles", "steps to T = 0.5", "ns/active part-step released",
+                     "ns/active part-step at T = 0.5", "ratio", "ns/fluid part-step at T = 0.5"],
          "rows": [[d["fluid_particles"], d["steps_to_state"], f"{d['ns_released']:.0f}", f"{d['ns_developed']:.0f}",
-                   f"{d['ratio']:.2f}"] for d in developed],
+                   f"{d['ratio']:.2f}", f"{d['ns_developed_fluid']:.0f}"] for d in developed],
          "note": ("same particle count, same neighbour-list size (pairs per row within re + skin: lattice 20, "
                   "collapsed 17-19), same code. The cause, found by a standalone loop on a jittered lattice: "
                   "std::sqrt with errno semantics (without -fno-math-errno the vectorised loops took a slow, "
                   "value-dependent path once the distances left their lattice values: 35 -> 148 ns per row "
-                  "at 10 % jitter). The core is built with -fno-math-errno since; the remaining ratio is what "
-                  "this table shows. Not the cause (measured): the cell ordering, denormal numbers, row-length "
-                  "variation. The cost-growth target compares sizes in the same (released) state.")},
+                  "at 10 % jitter). The core is built with -fno-math-errno since. The second cause (2026-12-15): "
+                  "vectorised int8 gathers of the particle flags (kind in the divergence term, the surface flag "
+                  "in the corrector), which ran 2-3x slower per row off the lattice; the pair loops no longer "
+                  "gather int8 flags there (operators.hpp). The remaining ratio is what this table shows. Not the "
+                  "cause (measured): the cell ordering, denormal numbers, row-length variation. The cost-growth "
+                  "target compares sizes in the same (released) state.")},
         {"title": "Compiled operators vs the NumPy reference",
          "columns": ["points", "compiled [ms]", "NumPy [ms]", "ratio", "max |diff| Laplacian"],
          "rows": [[ops["points"], f"{ops['compiled_s'] * 1e3:.2f}", f"{ops['numpy_s'] * 1e3:.1f}",
