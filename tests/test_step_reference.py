@@ -1,9 +1,12 @@
 """One whole time step of the compiled solver against the same step written in plain
 NumPy from the reference operators (``wcmps.reference``): predictor, number density,
-Tait EOS with the free-surface test, extrapolated wall and ghost pressure, and the
-min-form pressure correction, with and without the bulk viscosity. Checks that the core's fused and cached loops (the pair
-terms W / r^2 kept from the pressure pass for the corrector, the split row ranges)
-compute the scheme they document."""
+Tait EOS with the free-surface test, extrapolated wall and ghost pressure, the min-form
+pressure correction, with and without the bulk viscosity, and with and without particle
+shifting (its number-density gradient at x* and the near-surface rule: no shift for a
+particle on the free surface or within re of one). Checks that the core's fused and cached
+loops (the pair terms W / r^2 kept from the pressure pass for the corrector, the split row
+ranges, the near-surface flags scattered from the surface particles' rows) compute the
+scheme they document."""
 
 from __future__ import annotations
 
@@ -17,16 +20,17 @@ from wcmps import reference as R
 from wcmps.defaults import default_params
 
 
-def _moving_column(threads: int, bulk: float = 0.0) -> wcmps.Simulation:
+def _moving_column(threads: int, bulk: float = 0.0, shifting: float = 0.0) -> wcmps.Simulation:
     """A collapsing water column in a box, a few steps after release (pressure built up,
     particles off their lattice), with the passes this step reproduces: no viscosity,
-    no shifting, no wall contact, a fixed time step."""
+    no wall contact, a fixed time step (shifting off unless asked)."""
     l0 = 0.01
     scene = wcmps.Scene(spacing=l0)
     scene.add_box(0.0, 0.0, 0.4, 0.3)
     scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.12, 0.2))
     params = default_params(l0, velocity_scale=math.sqrt(2 * 9.81 * 0.2), viscosity=0.0, artificial_viscosity=0.0,
-                            shifting=0.0, wall_contact=0.0, fixed_dt=2e-5, bulk_viscosity=bulk, threads=threads)
+                            shifting=shifting, wall_contact=0.0, fixed_dt=2e-5, bulk_viscosity=bulk,
+                            threads=threads)
     sim = wcmps.Simulation(scene, params)
     sim.run(1e9, max_steps=400)  # t = 8 ms: the column is moving, the pressure is up
     return sim
@@ -49,9 +53,10 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
     x, y = s.x.copy(), s.y.copy()
     x[fluid] += dt * u[fluid]
     y[fluid] += dt * v[fluid]
-    # number density, EOS, free surface
+    # number density, EOS, free surface (ghosts get no flag: the core's EOS skips them)
+    xs, ys = x.copy(), y.copy()
     n = R.number_density(x, y, re)
-    surface = n < prm.beta * n0
+    surface = (n < prm.beta * n0) & ~ghost
     p = np.where(surface, 0.0, R.tait_pressure(n, n0, rho, c0, prm.gamma))
     # wall particles: kernel average of the water around them, carried hydrostatically
     i, j = R.pairs(x, y, re)
@@ -81,15 +86,42 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
     v[fluid] += dv
     x[fluid] += dt * du
     y[fluid] += dt * dv
-    return {"x": x, "y": y, "u": u, "v": v, "p": p, "id": s.id, "fluid": fluid, "du": np.hypot(du, dv)}
+    moved = 0
+    if prm.shifting > 0.0:
+        # dr = -kappa l0^2 grad(n) / n0 from the gradient at x*, capped at 0.05 l0, for fluid
+        # particles neither on the surface nor with a surface particle (walls included) within re
+        i, j = R.pairs(xs, ys, re)
+        dx, dy = xs[j] - xs[i], ys[j] - ys[i]
+        r = np.hypot(dx, dy)
+        q = np.clip(1.0 - r / re, 0.0, None)
+        g = 3.0 * q * q / re / r
+        gnx = np.bincount(i, weights=g * dx, minlength=x.size)
+        gny = np.bincount(i, weights=g * dy, minlength=x.size)
+        near = surface.copy()
+        hit = (q > 0.0) & surface[j]
+        near[i[hit]] = True
+        move = fluid & ~near
+        l0 = prm.spacing
+        sx, sy = -prm.shifting * l0 * l0 / n0 * gnx, -prm.shifting * l0 * l0 / n0 * gny
+        d = np.hypot(sx, sy)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f = np.where(d > 0.05 * l0, 0.05 * l0 / d, 1.0)
+        x[move] += (f * sx)[move]
+        y[move] += (f * sy)[move]
+        moved = int(np.count_nonzero(move & (d > 0)))
+        assert np.count_nonzero(fluid & near & ~surface) > 0  # the rule has particles to act on
+    return {"x": x, "y": y, "u": u, "v": v, "p": p, "id": s.id, "fluid": fluid, "du": np.hypot(du, dv),
+            "moved": moved}
 
 
-@pytest.mark.parametrize("bulk", [0.0, 0.5])
+@pytest.mark.parametrize(("bulk", "shifting"), [(0.0, 0.0), (0.5, 0.0), (0.05, 0.01)])
 @pytest.mark.parametrize("threads", [1, 2])
-def test_one_step_equals_the_numpy_step(threads: int, bulk: float) -> None:
-    sim = _moving_column(threads, bulk)
+def test_one_step_equals_the_numpy_step(threads: int, bulk: float, shifting: float) -> None:
+    sim = _moving_column(threads, bulk, shifting)
     ref = _numpy_step(sim)
     assert np.max(ref["p"]) > 500.0  # a step with pressure in it
+    if shifting > 0.0:
+        assert ref["moved"] > 50  # the shift acts on the interior (109 particles here)
     sim.run(1e9, max_steps=1)
     s = sim.state()
     order = np.argsort(s.id)

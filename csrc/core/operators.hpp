@@ -9,8 +9,9 @@
 // viscous loops as a 32-bit int (`water[j]`, filled by the solver from kind once per pass),
 // not as the int8 kind: there the vectorised int8 gather was measured 2.1x slower per row once
 // the particles had left their lattice (number-density pass with the divergence, 5k dam break
-// at T = 0.5: 129 -> 61 ns per row). The corrector's loops keep the int8 arrays: an int32 copy
-// measured no faster there (54 vs 57 ns per particle-step developed, 41 vs 38 just released).
+// at T = 0.5: 129 -> 61 ns per row). The corrector's bulk term keeps the int8 kind (an int32
+// copy measured no faster there); its near-surface flags are scattered, not gathered
+// (near_surface_flags below).
 #pragma once
 #include <algorithm>
 #include <cmath>

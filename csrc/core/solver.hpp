@@ -526,7 +526,7 @@ class Solver {
     // Particle shifting (Fickian form, Lind et al. 2012, with the MPS kernel):
     //   dr_i = -kappa l0^2 grad(n)_i / n0, capped at 0.05 l0 per step,
     // with grad n from the pressure pass (at x*, fused with n) and no shift for particles
-    // on or next to the free surface (flag from the corrector's pressure-gradient loop),
+    // on or next to the free surface (flags from near_surface_flags in the corrector),
     // which keeps the surface from expanding. No pair loop of its own.
     void shifting_pass() {
         const double t0 = wtime();
