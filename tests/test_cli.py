@@ -184,7 +184,11 @@ def test_bench(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
                  "--json", str(tmp_path / "b.json")]) == 0
     assert "particle-steps/s" in capsys.readouterr().out
     b = json.loads((tmp_path / "b.json").read_text())
-    assert b["runs"][0]["steps"] == 3 and b["runs"][0]["particle_steps_per_s"] > 0
+    r = b["runs"][0]
+    assert r["steps"] == 3 and r["particle_steps_per_s"] > 0
+    # fluid particle-steps: the same wall time over the fluid particles only
+    assert 0 < r["fluid_particles"] < r["particles"]
+    assert r["fluid_particle_steps_per_s"] == pytest.approx(r["particle_steps_per_s"] * r["fluid_particles"] / r["particles"])
     assert main(["bench", "--sizes", "x"]) == 2
 
 

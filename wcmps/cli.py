@@ -419,10 +419,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
         steps = sim.stats.steps - s0
         wall = sim.stats.wall_s - w0
         pps = (sim.stats.particle_steps - p0) / wall if wall > 0 else math.nan
-        rows.append([size, sim.n_active, sim.threads, steps, wall, pps])
-        results.append({"a_over_l0": size, "particles": sim.n_active, "threads": sim.threads, "steps": steps,
-                        "wall_s": wall, "particle_steps_per_s": pps})
-    _info(_table(["a/l0", "particles", "threads", "steps", "wall [s]", "particle-steps/s"], rows))
+        fluid_pps = pps * sim.n_fluid / sim.n_active  # the particles advanced (walls and ghosts are cost)
+        rows.append([size, sim.n_fluid, sim.n_active, sim.threads, steps, wall, fluid_pps, pps])
+        results.append({"a_over_l0": size, "fluid_particles": sim.n_fluid, "particles": sim.n_active,
+                        "threads": sim.threads, "steps": steps, "wall_s": wall,
+                        "fluid_particle_steps_per_s": fluid_pps, "particle_steps_per_s": pps})
+    _info(_table(["a/l0", "fluid particles", "particles", "threads", "steps", "wall [s]",
+                  "fluid particle-steps/s", "particle-steps/s"], rows))
     if args.json:
         from .sweep import write_json_atomic
 
