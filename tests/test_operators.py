@@ -294,12 +294,10 @@ def test_min_variant_is_repulsive_and_uses_neighbours_within_re() -> None:
     bx, _ = _core.pressure_gradient(x, y, p, re, n0, rho, VARIANTS["min"])
     np.testing.assert_array_equal(ax[:-1], bx)
     # repulsive: every pair term (p_j - p_min,i) W / r^2 (r_j - r_i) has p_j - p_min,i >= 0,
-    # so a particle alone with one higher-pressure neighbour is pushed away from it, and the
-    # other one feels nothing (to round-off: the core sums p_j a r - p_min sum a r)
+    # so a particle alone with one higher-pressure neighbour is pushed away from it
     px, py = np.array([0.0, 0.3 * re]), np.array([0.0, 0.4 * re])
     qx, qy = _core.pressure_gradient(px, py, np.array([10.0, 50.0]), re, n0, rho, VARIANTS["min"])
-    assert qx[0] < 0 and qy[0] < 0
-    assert abs(qx[1]) < 1e-12 * abs(qx[0]) and abs(qy[1]) < 1e-12 * abs(qy[0])
+    assert qx[0] < 0 and qy[0] < 0 and qx[1] == 0.0 and qy[1] == 0.0
 
 
 def test_symmetric_variant_conserves_momentum() -> None:
@@ -315,17 +313,11 @@ def test_symmetric_variant_conserves_momentum() -> None:
 
 
 def test_uniform_pressure_gives_no_standard_or_min_force() -> None:
-    """No force from a uniform pressure, to round-off: against the acceleration p / (rho l0)
-    of that pressure dropping over one spacing (the symmetric form, which does push a
-    uniform-pressure lattice with a jitter, shows the check can fail)."""
     x, y, l0 = lattice(8, jitter=0.1, seed=1)
     p = np.full(x.size, 1234.5)
-    scale = 1234.5 / (1000.0 * l0)
     for v in ("standard", "min"):
         ax, ay = _core.pressure_gradient(x, y, p, 3.1 * l0, 5.0, 1000.0, VARIANTS[v])
-        assert np.max(np.abs(ax)) < 1e-12 * scale and np.max(np.abs(ay)) < 1e-12 * scale
-    sx, _ = _core.pressure_gradient(x, y, p, 3.1 * l0, 5.0, 1000.0, VARIANTS["symmetric"])
-    assert np.max(np.abs(sx)) > 1e-3 * scale
+        assert np.all(ax == 0.0) and np.all(ay == 0.0)
 
 
 # ---------------------------------------------------------------------------- EOS

@@ -174,13 +174,10 @@ void laplacian(int nt, const NeighborList& nl, const double* x, const double* y,
 // p_ref = p_i (standard), min(p_i, p_j within re) (Koshizuka's min form: every pair term
 // is exactly >= 0, the force only pushes apart) or -p_i (symmetric). The pair terms
 // W / r^2 come from pair_a, filled by number_density_pass at the same positions (the
-// pressure pass and the corrector see the same x*): no square root or kernel here. One
-// branch-free vectorised loop per row sums p_j a r and a r and takes the min of p_j within
-// re (W > 0; pairs in the skin have W = 0 and drop out), then subtracts p_ref sum a r. For
-// the min form every pair term is >= 0 up to rounding (relative eps times p / (l0 |grad p|),
-// below 1e-12 in the ladder's flows). Two loops (the min first, then (p_j - p_ref) a r)
-// measured slower: corrector 66-68 -> 38-40 ns per particle-step on the just-released 80k
-// dam break, 45-49 -> 30-34 ns at 5k (1 thread, the same session, builds alternated).
+// pressure pass and the corrector see the same x*): no square root or kernel here. The
+// min comes from a first loop over the same entries (W > 0: within re); both loops are
+// branch-free and vectorised (pairs in the skin have W = 0 and drop out). (Fusing the two
+// as sum p_j a dx - pmin sum a dx was measured: no gain.)
 //
 // With divu != nullptr, the pair term carries a bulk (volume) viscosity: p_j - p_ref becomes
 // p_j - p_ref - bulk ((div u)_j + (div u)_i) for water neighbours j, bulk = rho zeta, i.e.
@@ -203,21 +200,26 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
         const PairTerm* pa = pair_a + nl.offset(i);
         const int cnt = nl.count(i);
         const double xi = x[i], yi = y[i], pi = p[i];
-        // one loop: sum_j (p_j - p_ref) a_ij r_ij = sum_j p_j a_ij r_ij - p_ref sum_j a_ij r_ij,
-        // with the min over the neighbours within re (W > 0; an additive +inf mask beyond,
-        // no masked gather) taken in the same pass over the entries
-        double s1x = 0.0, s1y = 0.0, s2x = 0.0, s2y = 0.0, pmin = pi;
-        if (divu == nullptr) {
-            WCMPS_SIMD(reduction(min : pmin) reduction(+ : s1x, s1y, s2x, s2y))
+        double pref = variant == PressureGradient::Symmetric ? -pi : pi;
+        if (want_min) {
+            double pmin = pi;
+            WCMPS_SIMD(reduction(min : pmin))
             for (int k = 0; k < cnt; ++k) {
                 const std::int32_t j = row[k];
-                const double a = pa[k], pj = p[j];
-                pmin = std::min(pmin, pj + (a > 0.0 ? 0.0 : inf));
-                const double dx = x[j] - xi, dy = y[j] - yi, b = pj * a;
-                s1x += b * dx;
-                s1y += b * dy;
-                s2x += a * dx;
-                s2y += a * dy;
+                // an unconditional gather and an additive mask (+inf beyond re): as fast
+                // just released as in a developed flow (a masked gather was not)
+                pmin = std::min(pmin, p[j] + (pa[k] > PairTerm(0) ? 0.0 : inf));
+            }
+            pref = pmin;
+        }
+        double sx = 0.0, sy = 0.0;
+        if (divu == nullptr) {
+            WCMPS_SIMD(reduction(+ : sx, sy))
+            for (int k = 0; k < cnt; ++k) {
+                const std::int32_t j = row[k];
+                const double a = (p[j] - pref) * pa[k];
+                sx += a * (x[j] - xi);
+                sy += a * (y[j] - yi);
             }
         } else {
             // bulk viscosity: p - rho zeta div u in the pair term, water neighbours only, in
@@ -225,21 +227,15 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
             // term only takes energy out (sum_i u_i . a_i = -zeta sum_i (div u)_i^2 < 0);
             // the difference form is not, and it drove the still tank unstable
             const double di = divu[i];
-            WCMPS_SIMD(reduction(min : pmin) reduction(+ : s1x, s1y, s2x, s2y))
+            WCMPS_SIMD(reduction(+ : sx, sy))
             for (int k = 0; k < cnt; ++k) {
                 const std::int32_t j = row[k];
-                const double a = pa[k], pj = p[j];
-                pmin = std::min(pmin, pj + (a > 0.0 ? 0.0 : inf));
                 const double dd = is_water(kind[j]) ? divu[j] + di : 0.0;
-                const double dx = x[j] - xi, dy = y[j] - yi, b = (pj - bulk * dd) * a;
-                s1x += b * dx;
-                s1y += b * dy;
-                s2x += a * dx;
-                s2y += a * dy;
+                const double a = (p[j] - pref - bulk * dd) * pa[k];
+                sx += a * (x[j] - xi);
+                sy += a * (y[j] - yi);
             }
         }
-        const double pref = want_min ? pmin : (variant == PressureGradient::Symmetric ? -pi : pi);
-        const double sx = s1x - pref * s2x, sy = s1y - pref * s2y;
         ax[i] = c * sx;
         ay[i] = c * sy;
     }
