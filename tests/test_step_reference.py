@@ -59,7 +59,8 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
     surface = (n < prm.beta * n0) & ~ghost
     p = np.where(surface, 0.0, R.tait_pressure(n, n0, rho, c0, prm.gamma))
     # wall particles: kernel average of the water around them, carried hydrostatically
-    i, j = R.pairs(x, y, re)
+    pairs_star = R.pairs(x, y, re)  # at x*: the wall sums here, the shifting gradient below
+    i, j = pairs_star
     w = R.kernel(np.hypot(x[j] - x[i], y[j] - y[i]), re)
     keep = wall[i] & fluid[j]
     i, j, w = i[keep], j[keep], w[keep]
@@ -90,7 +91,7 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
     if prm.shifting > 0.0:
         # dr = -kappa l0^2 grad(n) / n0 from the gradient at x*, capped at 0.05 l0, for fluid
         # particles neither on the surface nor with a surface particle (walls included) within re
-        i, j = R.pairs(xs, ys, re)
+        i, j = pairs_star
         dx, dy = xs[j] - xs[i], ys[j] - ys[i]
         r = np.hypot(dx, dy)
         q = np.clip(1.0 - r / re, 0.0, None)
