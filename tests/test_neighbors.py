@@ -157,3 +157,74 @@ def test_pair_just_inside_radius_across_two_cell_faces() -> None:
     y = np.zeros(3)
     assert (xj - xi) ** 2 < h * h  # the pair is inside the radius
     assert sorted(compiled_pairs(x, y, h)) == [(1, 2), (2, 1)]
+
+
+# ------------------------------------------------------------- row order and prefixes
+# The solver's list is built with a skin (search radius re + skin) and reused while the
+# particles move less than skin / 2; its rows are nearest first, and a pair loop with
+# interaction radius re visits only the prefix of each row that can be within re now
+# (NeighborList::prefix). These check that contract on its own binding.
+def _rows(I: np.ndarray, J: np.ndarray) -> dict[int, list[int]]:
+    rows: dict[int, list[int]] = {}
+    for i, j in zip(I.tolist(), J.tolist()):
+        rows.setdefault(i, []).append(j)
+    return rows
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 150), skin_frac=st.floats(0.02, 0.6))
+def test_prefixes_grow_with_reach_and_end_as_the_whole_row(seed: int, n: int, skin_frac: float) -> None:
+    """Unmoved points: the prefix for reach r holds every pair within inner + r, prefixes
+    grow with r (each the start of the row), and a reach of the whole skin gives every pair."""
+    rng = np.random.default_rng(seed)
+    x, y = rng.uniform(0, 5, n), rng.uniform(0, 5, n)
+    inner = 1.0
+    skin = skin_frac * inner
+    radius = inner + skin
+    I, J = _core.neighbor_prefix_pairs(x, y, radius, inner, np.inf)
+    assert set(zip(I.tolist(), J.tolist())) == brute_pairs(x, y, radius)
+    full = _rows(I, J)
+    for reach in np.linspace(0.0, skin, 9):
+        Ir, Jr = _core.neighbor_prefix_pairs(x, y, radius, inner, reach)
+        assert brute_pairs(x, y, inner + reach) <= set(zip(Ir.tolist(), Jr.tolist()))
+        for i, row in _rows(Ir, Jr).items():
+            assert row == full[i][: len(row)], f"row {i}: the prefix is not the start of the row"
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 150), skin_frac=st.floats(0.05, 0.6),
+       move_frac=st.floats(0.0, 1.0))
+def test_prefix_holds_every_pair_now_within_the_radius(seed: int, n: int, skin_frac: float,
+                                                       move_frac: float) -> None:
+    """Points built at (xb, yb), then moved by at most d <= skin / 2: every pair now within
+    the interaction radius is in the prefix for reach = 2 d, and the prefix is part of the row."""
+    rng = np.random.default_rng(seed)
+    xb, yb = rng.uniform(0, 4, n), rng.uniform(0, 4, n)
+    inner = 1.0
+    skin = skin_frac * inner
+    d = move_frac * skin / 2
+    ang = rng.uniform(0, 2 * np.pi, n)
+    mag = d * np.sqrt(rng.uniform(0, 1, n))
+    mag[rng.integers(n)] = d  # one point moves the whole bound
+    x, y = xb + mag * np.cos(ang), yb + mag * np.sin(ang)
+    moved = float(np.max(np.hypot(x - xb, y - yb)))
+    I, J = _core.neighbor_prefix_pairs(xb, yb, inner + skin, inner, 2 * moved)
+    prefix = set(zip(I.tolist(), J.tolist()))
+    assert prefix <= brute_pairs(xb, yb, inner + skin)
+    assert brute_pairs(x, y, inner) <= prefix
+
+
+def test_prefix_at_zero_reach_is_the_pairs_within_the_radius() -> None:
+    rng = np.random.default_rng(7)
+    x, y = rng.uniform(0, 6, 400), rng.uniform(0, 6, 400)
+    I, J = _core.neighbor_prefix_pairs(x, y, 1.3, 1.0, 0.0)
+    assert set(zip(I.tolist(), J.tolist())) == brute_pairs(x, y, 1.0)
+    # a reach short of the skin trims the rows; the skin's worth gives them whole
+    assert len(_core.neighbor_prefix_pairs(x, y, 1.3, 1.0, 0.1)[0]) < len(_core.neighbor_pairs(x, y, 1.3)[0])
+    assert len(_core.neighbor_prefix_pairs(x, y, 1.3, 1.0, 0.3)[0]) == len(_core.neighbor_pairs(x, y, 1.3)[0])
+
+
+@pytest.mark.parametrize("args", [(1.0, 1.5, 0.0), (1.0, 0.0, 0.0), (1.0, 0.5, -1.0), (1.0, 0.5, np.nan)])
+def test_prefix_pairs_bad_arguments_raise(args: tuple[float, float, float]) -> None:
+    with pytest.raises(ValueError):
+        _core.neighbor_prefix_pairs(np.zeros(3), np.arange(3.0), *args)

@@ -28,8 +28,9 @@ void check_same(const Arr& a, const Arr& b, const char* what) {
         throw std::invalid_argument(std::string(what) + ": expected 1-D arrays of equal length");
 }
 
-void build(PointSet& ps, const double* x, const double* y, std::size_t n, double radius) {
+void build(PointSet& ps, const double* x, const double* y, std::size_t n, double radius, double inner = -1.0) {
     if (!(radius > 0.0) || !std::isfinite(radius)) throw std::invalid_argument("radius must be positive");
+    if (inner < 0.0) inner = radius;
     double xmin = 0, xmax = 0, ymin = 0, ymax = 0;
     for (std::size_t i = 0; i < n; ++i) {
         if (!std::isfinite(x[i]) || !std::isfinite(y[i])) throw std::invalid_argument("non-finite coordinate");
@@ -59,7 +60,7 @@ void build(PointSet& ps, const double* x, const double* y, std::size_t n, double
         stride = std::max(stride, cnt);
     }
     ps.nl.reserve(std::max<std::size_t>(n, 1), stride);
-    ps.nl.build(1, ps.grid, x, y, n, radius, [](std::size_t) { return true; });
+    ps.nl.build(1, ps.grid, x, y, n, radius, inner, [](std::size_t) { return true; });
 }
 
 auto all = [](std::size_t) { return true; };
@@ -99,6 +100,29 @@ void register_operators(py::module_& m) {
     }, py::arg("x"), py::arg("y"), py::arg("radius"),
        "All ordered pairs (i, j), i != j, with |r_i - r_j| < radius, by the cell-linked search.");
 
+    m.def("neighbor_prefix_pairs", [](Arr x, Arr y, double radius, double inner, double reach) {
+        check_same(x, y, "neighbor_prefix_pairs");
+        if (!(inner > 0.0) || !(inner <= radius)) throw std::invalid_argument("need 0 < inner <= radius");
+        if (!(reach >= 0.0)) throw std::invalid_argument("reach must be >= 0");
+        PointSet ps;
+        const std::size_t n = static_cast<std::size_t>(x.shape(0));
+        build(ps, x.data(), y.data(), n, radius, inner);
+        std::size_t total = 0;
+        for (std::size_t i = 0; i < n; ++i) total += static_cast<std::size_t>(ps.nl.prefix(i, reach));
+        py::array_t<std::int32_t> I(static_cast<py::ssize_t>(total)), J(static_cast<py::ssize_t>(total));
+        auto* pi = I.mutable_data();
+        auto* pj = J.mutable_data();
+        std::size_t k = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            const auto* row = ps.nl.row(i);
+            for (int c = 0; c < ps.nl.prefix(i, reach); ++c, ++k) { pi[k] = static_cast<std::int32_t>(i); pj[k] = row[c]; }
+        }
+        return py::make_tuple(I, J);
+    }, py::arg("x"), py::arg("y"), py::arg("radius"), py::arg("inner"), py::arg("reach"),
+       "The entries (i, j) of each row, in row order (nearest first), that a pair loop with\n"
+       "interaction radius inner visits when the points have moved by at most reach / 2 since\n"
+       "this build at (x, y) with search radius radius (the solver's list and skin).");
+
     m.def("number_density", [](Arr x, Arr y, double re) {
         check_same(x, y, "number_density");
         PointSet ps;
@@ -106,7 +130,7 @@ void register_operators(py::module_& m) {
         build(ps, x.data(), y.data(), n, re);
         Arr out(static_cast<py::ssize_t>(n));
         std::vector<wcmps::PairTerm> pair_a(ps.nl.pair_capacity());
-        wcmps::number_density(1, ps.nl, x.data(), y.data(), 0, n, re, out.mutable_data(), pair_a.data(), all);
+        wcmps::number_density(1, ps.nl, x.data(), y.data(), 0, n, re, out.mutable_data(), pair_a.data(), nullptr, all);
         return out;
     }, py::arg("x"), py::arg("y"), py::arg("re"));
 
@@ -142,8 +166,9 @@ void register_operators(py::module_& m) {
         Arr ax(static_cast<py::ssize_t>(n)), ay(static_cast<py::ssize_t>(n));
         std::vector<double> nd(n);
         std::vector<wcmps::PairTerm> pair_a(ps.nl.pair_capacity());  // the pair terms W / r^2 first
-        wcmps::number_density(1, ps.nl, x.data(), y.data(), 0, n, re, nd.data(), pair_a.data(), all);
-        wcmps::pressure_acceleration(1, ps.nl, x.data(), y.data(), p.data(), pair_a.data(), 0, n, n0, rho,
+        std::vector<std::int32_t> live(n);  // and the row cuts, as the solver passes them
+        wcmps::number_density(1, ps.nl, x.data(), y.data(), 0, n, re, nd.data(), pair_a.data(), live.data(), all);
+        wcmps::pressure_acceleration(1, ps.nl, x.data(), y.data(), p.data(), pair_a.data(), live.data(), 0, n, n0, rho,
                                      static_cast<wcmps::PressureGradient>(variant), ax.mutable_data(),
                                      ay.mutable_data(), all);
         return py::make_tuple(ax, ay);

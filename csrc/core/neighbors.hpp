@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -85,7 +86,7 @@ class CellGrid {
 };
 
 // Compact (CSR) neighbour list: row i holds count(i) indices j != i with r_ij < radius,
-// stored back to back (row(i) = index + offset(i)). The build fills a fixed-stride scratch
+// by distance level (bucket_row), stored back to back (row(i) = index + offset(i)). The build fills a fixed-stride scratch
 // list row by row (one thread per row, 3x3 cells in a fixed order), then packs it; the
 // pair loops then stream only the entries they use (at 320k particles the padded rows
 // cost two cache lines per row instead of about one). Both buffers are allocated by
@@ -93,11 +94,13 @@ class CellGrid {
 class NeighborList {
   public:
     void reserve(std::size_t capacity, int stride) {
+        if (stride < 1 || stride > 65535) throw std::invalid_argument("neighbour list stride out of range (1 to 65535)");
         stride_ = stride;
         count_.assign(capacity, 0);
         offset_.assign(capacity + 1, 0);
         scratch_.assign(capacity * static_cast<std::size_t>(stride), 0);
         index_.assign(capacity * static_cast<std::size_t>(stride), 0);
+        levels_.assign(capacity * kLevels, 0);
     }
     int stride() const noexcept { return stride_; }
     int count(std::size_t i) const noexcept { return count_[i]; }
@@ -107,9 +110,17 @@ class NeighborList {
 
     // Build rows for points [0, n) (x, y) where want_row(i) is true; rows of the others
     // are emptied. Returns the number of rows that overflowed the stride (0 on success).
+    // inner: the interaction radius re within the search radius (radius - inner: the skin),
+    // for prefix(); inner = radius for a list without a skin.
     template <class WantRow>
     std::size_t build(int nthreads, const CellGrid& grid, const double* x, const double* y, std::size_t n,
-                      double radius, WantRow want_row) {
+                      double radius, double inner, WantRow want_row) {
+        level_step_ = inner < radius ? (radius - inner) / (kLevels - 1) : 0.0;
+        double r2l[kLevels - 1];  // squared level radii, a hair generous against rounding
+        for (int m = 0; m < kLevels - 1; ++m) {
+            const double rl = inner + m * level_step_;
+            r2l[m] = rl * rl * (1.0 + 1e-9);
+        }
         const double r2max = radius * radius;
         const long long nn = static_cast<long long>(n);
         std::size_t overflow = 0;
@@ -122,6 +133,7 @@ class NeighborList {
                 const int cx = grid.cell_x(c), cy = grid.cell_y(c);
                 std::int32_t* out = scratch_.data() + i * static_cast<std::size_t>(stride_);
                 const double xi = x[i], yi = y[i];
+                double key[kSortCap];  // r^2 of the first kSortCap entries, for bucket_row
                 for (int oy = -1; oy <= 1; ++oy) {
                     const int yy = cy + oy;
                     if (yy < 0 || yy >= grid.ny()) continue;
@@ -133,8 +145,10 @@ class NeighborList {
                             const std::int32_t j = grid.sorted(k);
                             if (static_cast<std::size_t>(j) == i) continue;
                             const double dx = x[j] - xi, dy = y[j] - yi;
-                            if (dx * dx + dy * dy < r2max) {
+                            const double d2 = dx * dx + dy * dy;
+                            if (d2 < r2max) {
                                 if (cnt < stride_) out[cnt] = j;
+                                if (cnt < kSortCap) key[cnt] = d2;
                                 ++cnt;
                             }
                         }
@@ -144,6 +158,14 @@ class NeighborList {
                     ++overflow;
                     cnt = stride_;
                 }
+                std::uint16_t* lev = levels_.data() + i * kLevels;
+                if (cnt <= kSortCap && level_step_ > 0.0) {
+                    bucket_row(out, key, cnt, r2l, lev);
+                } else {  // no skin, or a row too long to bucket: whole rows at every level
+                    std::fill(lev, lev + kLevels, static_cast<std::uint16_t>(std::min(cnt, 65535)));
+                }
+            } else {
+                std::fill(levels_.data() + i * kLevels, levels_.data() + (i + 1) * kLevels, std::uint16_t(0));
             }
             count_[i] = cnt;
         }
@@ -159,12 +181,52 @@ class NeighborList {
         return overflow;
     }
 
+    // The leading entries of row i that a pair loop needs when every particle moved at most
+    // d since the build: a pair now within re (= inner) was within re + 2 d then, and rows
+    // are ordered by distance level (bucket_row), so the entries past the levels up to
+    // re + 2 d contribute nothing (W = 0). reach = 2 d, rounded up to the next level;
+    // reach >= the skin (or no skin): the whole row.
+    int prefix(std::size_t i, double reach) const noexcept {
+        const int m = level_step_ > 0.0 && reach < (kLevels - 1) * level_step_
+                          ? static_cast<int>(std::ceil(reach / level_step_)) : kLevels - 1;
+        return levels_[i * kLevels + static_cast<std::size_t>(m)];
+    }
+
   private:
+    // Rows are ordered by distance level at the build (within a level, the scan order), so
+    // that the pair loops need only a prefix of each row (prefix()): level 0 holds the
+    // entries within inner (re), level m those within inner + m * level_step_, level
+    // kLevels - 1 the rest of the skin; lev[m] = the entries of levels 0..m. A counting sort
+    // over kLevels buckets: rows are short (about 20 entries at re/l0 = 2.1). Rows longer than
+    // kSortCap (re/l0 above about 5) stay whole at every level: the order is a speed matter.
+    static constexpr int kSortCap = 256;
+    static constexpr int kLevels = 8;
+    static void bucket_row(std::int32_t* idx, const double* key, int cnt, const double* r2l,
+                           std::uint16_t* lev) noexcept {
+        std::int8_t b[kSortCap];
+        std::int32_t tmp[kSortCap];
+        int start[kLevels + 1] = {0};
+        for (int k = 0; k < cnt; ++k) {
+            int m = 0;
+            for (int l = 0; l < kLevels - 1; ++l) m += key[k] >= r2l[l] ? 1 : 0;
+            b[k] = static_cast<std::int8_t>(m);
+            ++start[m + 1];
+            tmp[k] = idx[k];
+        }
+        for (int m = 0; m < kLevels; ++m) {
+            start[m + 1] += start[m];
+            lev[m] = static_cast<std::uint16_t>(start[m + 1]);
+        }
+        for (int k = 0; k < cnt; ++k) idx[start[b[k]]++] = tmp[k];
+    }
+
     int stride_ = 0;
     std::vector<int> count_;
     std::vector<std::size_t> offset_;
     std::vector<std::int32_t> scratch_;
     std::vector<std::int32_t> index_;
+    std::vector<std::uint16_t> levels_;  // per row, kLevels prefix lengths (prefix())
+    double level_step_ = 0.0;
 };
 
 }  // namespace wcmps

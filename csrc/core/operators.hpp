@@ -31,7 +31,10 @@ using PairTerm = float;  // storage of the cached pair term W / r^2
 // Number density n_i = sum_j W(r_ij) for rows i in [first, n) with want(i), and the pair
 // term a_ij = W(r_ij) / r_ij^2 of every neighbour-list entry into pair_a (indexed like the
 // list: pair_a[nl.offset(i) + k]), which the pressure gradient at the same positions reuses
-// (pressure_acceleration).
+// (pressure_acceleration). With a non-null live, also live[i] = 1 + the last k with W > 0
+// (0 for none): the later loops at the same positions stop there, since the entries after
+// it contribute exactly nothing. Rows are nearest first (NeighborList), so that cut drops
+// most of the skin: on the resting lattice at re/l0 = 2.1, 12 of 20 entries are within re.
 // With Grad, also the gradient (gn)_i = sum -W'(r_ij) (r_j - r_i) / r_ij,
 // -W'(r) = 3 (1 - r/re)^2 / re (for particle shifting), in the same loop.
 //
@@ -49,7 +52,7 @@ struct DivergenceInput {
 template <bool Grad, bool Div = false, class Want>
 void number_density_pass(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
                          std::size_t n, double re, double* out, double* gnx, double* gny, PairTerm* pair_a,
-                         Want want, const DivergenceInput* div = nullptr) {
+                         std::int32_t* live, double reach, Want want, const DivergenceInput* div = nullptr) {
     const long long nn = static_cast<long long>(n);
     const double inv_re = 1.0 / re;
     const double r_floor = 1e-12 * re;  // coincident particles: a finite pair term
@@ -59,7 +62,7 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
         if (!want(i)) continue;
         const std::int32_t* row = nl.row(i);
         PairTerm* pa = pair_a + nl.offset(i);
-        const int cnt = nl.count(i);
+        const int cnt = nl.prefix(i, reach);  // the entries after it are beyond re
         const double xi = x[i], yi = y[i];
         double ui = 0.0, vi = 0.0;
         if constexpr (Div) {
@@ -67,7 +70,8 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
             vi = div->v[i];
         }
         double s = 0.0, gx = 0.0, gy = 0.0, dv = 0.0;
-        WCMPS_SIMD(reduction(+ : s, gx, gy, dv))
+        int last = 0;
+        WCMPS_SIMD(reduction(+ : s, gx, gy, dv) reduction(max : last))
         for (int k = 0; k < cnt; ++k) {
             const std::int32_t j = row[k];
             const double dx = x[j] - xi, dy = y[j] - yi;
@@ -75,6 +79,7 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
             const double q = std::max(0.0, 1.0 - r * inv_re);
             const double w = q * q * q;
             s += w;
+            last = std::max(last, w > 0.0 ? k + 1 : 0);
             const double inv_r = 1.0 / std::max(r, r_floor);  // the pass's one division
             const double a = w * inv_r * inv_r;
             pa[k] = static_cast<PairTerm>(a);
@@ -89,6 +94,7 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
             }
         }
         out[i] = s;
+        if (live != nullptr) live[i] = last;
         if constexpr (Div) div->out[i] = kDim / div->n0 * dv;
         if constexpr (Grad) {
             gnx[i] = gx;
@@ -102,22 +108,23 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
 template <class Want>
 void number_density_with(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
                          std::size_t n, double re, double* out, double* gnx, double* gny, PairTerm* pair_a,
-                         Want want, const DivergenceInput* div) {
+                         std::int32_t* live, double reach, Want want, const DivergenceInput* div) {
     const bool grad = gnx != nullptr && gny != nullptr;
     if (grad && div)
-        number_density_pass<true, true>(nt, nl, x, y, first, n, re, out, gnx, gny, pair_a, want, div);
+        number_density_pass<true, true>(nt, nl, x, y, first, n, re, out, gnx, gny, pair_a, live, reach, want, div);
     else if (grad)
-        number_density_pass<true>(nt, nl, x, y, first, n, re, out, gnx, gny, pair_a, want);
+        number_density_pass<true>(nt, nl, x, y, first, n, re, out, gnx, gny, pair_a, live, reach, want);
     else if (div)
-        number_density_pass<false, true>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, want, div);
+        number_density_pass<false, true>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, live, reach, want, div);
     else
-        number_density_pass<false>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, want);
+        number_density_pass<false>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, live, reach, want);
 }
 
 template <class Want>
 void number_density(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
-                    std::size_t n, double re, double* out, PairTerm* pair_a, Want want) {
-    number_density_pass<false>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, want);
+                    std::size_t n, double re, double* out, PairTerm* pair_a, std::int32_t* live, Want want) {
+    number_density_pass<false>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, live,
+                               std::numeric_limits<double>::infinity(), want);
 }
 
 template <class Want>
@@ -176,7 +183,8 @@ void laplacian(int nt, const NeighborList& nl, const double* x, const double* y,
 // W / r^2 come from pair_a, filled by number_density_pass at the same positions (the
 // pressure pass and the corrector see the same x*): no square root or kernel here. The
 // min comes from a first loop over the same entries (W > 0: within re); both loops are
-// branch-free and vectorised (pairs in the skin have W = 0 and drop out). (Fusing the two
+// branch-free and vectorised (pairs in the skin have W = 0 and drop out); with live (from
+// number_density_pass) they stop after the row's last entry within re. (Fusing the two
 // as sum p_j a dx - pmin sum a dx was measured: no gain.)
 //
 // With divu != nullptr, the pair term carries a bulk (volume) viscosity: p_j - p_ref becomes
@@ -185,7 +193,8 @@ void laplacian(int nt, const NeighborList& nl, const double* x, const double* y,
 // divergence-free shear flow alone (divu from number_density_pass at the same x*, u*).
 template <class Want>
 void pressure_acceleration(int nt, const NeighborList& nl, const double* x, const double* y,
-                           const double* p, const PairTerm* pair_a, std::size_t first, std::size_t n, double n0,
+                           const double* p, const PairTerm* pair_a, const std::int32_t* live, std::size_t first,
+                           std::size_t n, double n0,
                            double rho, PressureGradient variant, double* ax, double* ay, Want want,
                            const double* divu = nullptr, double bulk = 0.0, const std::int8_t* kind = nullptr) {
     const long long nn = static_cast<long long>(n);
@@ -198,7 +207,7 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
         if (!want(i)) continue;
         const std::int32_t* row = nl.row(i);
         const PairTerm* pa = pair_a + nl.offset(i);
-        const int cnt = nl.count(i);
+        const int cnt = live != nullptr ? live[i] : nl.count(i);  // entries past live[i]: W = 0
         const double xi = x[i], yi = y[i], pi = p[i];
         double pref = variant == PressureGradient::Symmetric ? -pi : pi;
         if (want_min) {
@@ -250,14 +259,14 @@ void pressure_acceleration(int nt, const NeighborList& nl, const double* x, cons
 // the vectorised int8 gather in the corrector's min loop cost 19 -> 54 ns per row once the
 // particles had left their lattice (5k dam break at T = 0.5, standalone loop). Serial, so
 // the same for any thread count (an OR); a few percent of the particles are on the surface.
-inline void near_surface_flags(const NeighborList& nl, const PairTerm* pair_a, const std::int8_t* surface,
-                               std::size_t n, std::int8_t* near) {
+inline void near_surface_flags(const NeighborList& nl, const PairTerm* pair_a, const std::int32_t* live,
+                               const std::int8_t* surface, std::size_t n, std::int8_t* near) {
     for (std::size_t i = 0; i < n; ++i) near[i] = surface[i] != 0 ? 1 : 0;
     for (std::size_t s = 0; s < n; ++s) {
         if (surface[s] == 0) continue;
         const std::int32_t* row = nl.row(s);
         const PairTerm* pa = pair_a + nl.offset(s);
-        const int cnt = nl.count(s);
+        const int cnt = live != nullptr ? live[s] : nl.count(s);
         for (int k = 0; k < cnt; ++k)
             if (pa[k] > PairTerm(0)) near[row[k]] = 1;
     }
@@ -268,7 +277,8 @@ inline void near_surface_flags(const NeighborList& nl, const PairTerm* pair_a, c
 template <class Want>
 void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, const double* y,
                            const double* u, const double* v, std::size_t first, std::size_t n, double re, double n0,
-                           double cs_l0_sq, double* nut, Want want) {
+                           double cs_l0_sq, double* nut, Want want,
+                           double reach = std::numeric_limits<double>::infinity()) {
     const long long nn = static_cast<long long>(n);
     const double c = kDim / n0;
     WCMPS_OMP_FOR(nt)
@@ -279,7 +289,7 @@ void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, cons
             continue;
         }
         const std::int32_t* row = nl.row(i);
-        const int cnt = nl.count(i);
+        const int cnt = nl.prefix(i, reach);  // the entries after it are beyond re
         double uxx = 0, uxy = 0, vxx = 0, vxy = 0;  // du/dx, du/dy, dv/dx, dv/dy
         for (int k = 0; k < cnt; ++k) {
             const std::int32_t j = row[k];
@@ -301,6 +311,12 @@ void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, cons
     }
 }
 
+// Whether viscous_acceleration reads the water flags: not in its default case (no-slip
+// walls, no numerical viscosity, no eddy viscosity), where every pair has one viscosity.
+inline bool viscous_reads_water(bool eddy, bool no_slip, double nu_art) noexcept {
+    return eddy || !no_slip || nu_art != 0.0;
+}
+
 // Viscous acceleration div(nu_eff grad u) by the MPS Laplacian:
 //   a_i = c [ sum_{j in wall_set} nu_ij (u_j - u_i) W + nu_art sum_{j fluid} (u_j - u_i) W ],
 // with the pair viscosity nu_ij = nu + (nu_t,i + nu_t,j)/2 (nut may be null: laminar),
@@ -311,7 +327,8 @@ template <class Want>
 void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const double* y,
                           const double* u, const double* v, const double* nut, const std::int32_t* water,
                           std::size_t first, std::size_t n, double re, double n0, double lambda, double nu,
-                          double nu_art, bool no_slip, double* ax, double* ay, Want want) {
+                          double nu_art, bool no_slip, double* ax, double* ay, Want want,
+                          double reach = std::numeric_limits<double>::infinity()) {
     const long long nn = static_cast<long long>(n);
     const double c = 2.0 * kDim / (lambda * n0);
     const double inv_re = 1.0 / re;
@@ -320,10 +337,10 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
         const std::size_t i = static_cast<std::size_t>(ii);
         if (!want(i)) continue;
         const std::int32_t* row = nl.row(i);
-        const int cnt = nl.count(i);
+        const int cnt = nl.prefix(i, reach);  // the entries after it are beyond re
         const double xi = x[i], yi = y[i], ui = u[i], vi = v[i];
         double ax_all = 0.0, ay_all = 0.0, ax_f = 0.0, ay_f = 0.0;
-        if (nut == nullptr && no_slip && nu_art == 0.0) {
+        if (!viscous_reads_water(nut != nullptr, no_slip, nu_art)) {
             // one viscosity for every pair (the default: no-slip walls, no numerical
             // viscosity): no fluid-only sum, no flag lookup
             WCMPS_SIMD(reduction(+ : ax_all, ay_all))

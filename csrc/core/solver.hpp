@@ -106,6 +106,7 @@ class Solver {
         const double expected = M_PI * (re_ + skin_) * (re_ + skin_) / (cfg_.l0 * cfg_.l0);
         nl_.reserve(capacity, static_cast<int>(std::ceil(2.5 * expected)) + 8);
         pair_a_.assign(nl_.pair_capacity(), PairTerm(0));
+        live_.assign(capacity, 0);
         rebuild(true);
         dt_ = next_dt(0.0);
     }
@@ -217,6 +218,7 @@ class Solver {
     bool is_dynamic(std::size_t i) const noexcept { return i >= P_.n_static; }
 
     void ensure_neighbors() {
+        moved_ = 0.0;  // after a rebuild the build positions are the positions
         if (list_dirty_) {
             rebuild(true);
             return;
@@ -234,7 +236,13 @@ class Solver {
         // A pair closer than re now was closer than re + skin at the build if neither
         // particle moved more than skin/2.
         if (!(4.0 * d2max < skin_ * skin_)) rebuild(true);
+        else moved_ = std::sqrt(d2max);
     }
+
+    // How far a pair may have closed since the build: every particle moved at most moved_
+    // (static ones not at all), so a pair now within re was within re + 2 moved_ then; the
+    // pair loops run over that prefix of each row only (NeighborList::prefix).
+    double pair_reach() const noexcept { return 2.0 * moved_; }
 
     // Reorder the dynamic range by cell, then build the list from the build positions.
     void rebuild(bool reorder) {
@@ -253,7 +261,7 @@ class Solver {
         const std::size_t na = P_.n_active;
         grid_.bin(P_.xb.data(), P_.yb.data(), na);
         const std::int8_t* kind = P_.kind.data();
-        const std::size_t over = nl_.build(nt_, grid_, P_.xb.data(), P_.yb.data(), na, re_ + skin_,
+        const std::size_t over = nl_.build(nt_, grid_, P_.xb.data(), P_.yb.data(), na, re_ + skin_, re_,
                                            [kind](std::size_t i) { return kind[i] != kind_code(Kind::Ghost); });
         overflow_ = over;
     }
@@ -291,7 +299,7 @@ class Solver {
         if (turbulence_on_) {
             const double csl = cfg_.smagorinsky_cs * cfg_.l0;
             smagorinsky_viscosity(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), ns, na, re_, n0_,
-                                  csl * csl, P_.nut.data(), fluid);
+                                  csl * csl, P_.nut.data(), fluid, pair_reach());
             nut = P_.nut.data();
             double m = 0.0;
             const long long nn = static_cast<long long>(na);
@@ -299,9 +307,10 @@ class Solver {
             for (long long i = 0; i < nn; ++i) m = std::max(m, nut[i]);
             nut_max_ = m;
         }
-        refresh_water_flags();
+        if (viscous_reads_water(turbulence_on_, !cfg_.free_slip, nu_art_)) refresh_water_flags();
         viscous_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), nut, water_.data(), ns, na, re_, n0_,
-                             lambda_, cfg_.viscosity, nu_art_, !cfg_.free_slip, P_.ax.data(), P_.ay.data(), fluid);
+                             lambda_, cfg_.viscosity, nu_art_, !cfg_.free_slip, P_.ax.data(), P_.ay.data(), fluid,
+                             pair_reach());
         timers_[TViscous] += wtime() - t0;
     }
 
@@ -350,11 +359,12 @@ class Solver {
         if (zeta_ > 0.0) refresh_water_flags();  // the list may have been rebuilt since the viscous pass
         const DivergenceInput div{P_.u.data(), P_.v.data(), water_.data(), n0_, P_.divu.data()};
         const bool grad = cfg_.shifting > 0.0;
+        const double reach = pair_reach();
         double* gnx = grad ? P_.gnx.data() : nullptr;
         double* gny = grad ? P_.gny.data() : nullptr;
         for (const auto& [lo, hi] : {std::pair<std::size_t, std::size_t>{0, wall_end_}, {ns, na}}) {
             const DivergenceInput* d = zeta_ > 0.0 && lo == ns ? &div : nullptr;
-            number_density_with(nt_, nl_, xs, ys, lo, hi, re_, P_.n.data(), gnx, gny, pa, need_n, d);
+            number_density_with(nt_, nl_, xs, ys, lo, hi, re_, P_.n.data(), gnx, gny, pa, live_.data(), reach, need_n, d);
         }
         const double rho = cfg_.rho, c0 = cfg_.c0, gam = cfg_.gamma, n0 = n0_;
         const double nsurf = cfg_.beta * n0_;
@@ -383,7 +393,7 @@ class Solver {
                 const std::size_t i = static_cast<std::size_t>(ii);
                 if (kind[i] != kind_code(Kind::Wall)) continue;
                 const std::int32_t* row = nl_.row(i);
-                const int cnt = nl_.count(i);
+                const int cnt = live_[i];  // entries within re at these positions (x*)
                 double sw = 0.0, sp = 0.0;
                 for (int k = 0; k < cnt; ++k) {
                     const std::int32_t j = row[k];
@@ -417,8 +427,8 @@ class Solver {
         const std::int8_t* kind = P_.kind.data();
         auto fluid = [kind](std::size_t i) { return kind[i] == kind_code(Kind::Fluid); };
         const bool shift = cfg_.shifting > 0.0;
-        if (shift) near_surface_flags(nl_, pair_a_.data(), P_.surface.data(), na, P_.near_surface.data());
-        pressure_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.p.data(), pair_a_.data(), P_.n_static, na, n0_,
+        if (shift) near_surface_flags(nl_, pair_a_.data(), live_.data(), P_.surface.data(), na, P_.near_surface.data());
+        pressure_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.p.data(), pair_a_.data(), live_.data(), P_.n_static, na, n0_,
                               cfg_.rho, cfg_.gradient, P_.ax.data(), P_.ay.data(), fluid,
                               zeta_ > 0.0 ? P_.divu.data() : nullptr, cfg_.rho * zeta_, kind);
         double* x = P_.x.data(); double* y = P_.y.data();
@@ -587,6 +597,7 @@ class Solver {
     OpenBoundaries ob_;
     std::vector<double> tmp_d_;
     std::vector<PairTerm> pair_a_;  // W / r^2 per neighbour-list entry at x* (pressure pass -> corrector)
+    std::vector<std::int32_t> live_;  // per row: entries up to the last within re at x* (same passes)
     std::vector<std::int8_t> tmp_i8_;
     std::vector<std::int32_t> tmp_i32_;
     std::vector<std::int32_t> water_;  // is_water(kind) as int32 for the pair loops (operators.hpp)
@@ -594,6 +605,7 @@ class Solver {
     double nu_lam_ = 0.0, nu_art_ = 0.0, zeta_ = 0.0;
     double re_ = 0.0, skin_ = 0.0, n0_ = 0.0, lambda_ = 0.0;
     double t_ = 0.0, dt_ = 0.0, umax_ = 0.0, nut_max_ = 0.0;
+    double moved_ = 0.0;  // largest displacement since the list build, at the last check
     long long step_ = 0, rebuilds_ = 0, contacts_ = 0, backup_contacts_ = 0;
     std::size_t overflow_ = 0;
     std::size_t wall_end_ = 0;  // one past the last wall particle (static, never reordered)
