@@ -9,6 +9,7 @@ parameters that define its results) and ``run(level, progress) -> dict`` (the ru
 from __future__ import annotations
 
 import datetime as _dt
+import ast
 import enum
 import hashlib
 import importlib
@@ -89,11 +90,30 @@ def _json_default(o: Any) -> Any:
 # The Python modules whose code changes the numbers a rung produces (the CLI, report,
 # io and sweep layers do not, so editing them does not make results stale).
 _PHYSICS_MODULES = ("params.py", "defaults.py", "scene.py", "geometry.py", "builders.py",
-                    "simulation.py", "probes.py", "reference.py")
+                    "simulation.py", "probes.py", "reference.py", "open_boundary.py", "section_flux.py")
+
+
+def _rung_folders(mod_file: Path) -> list[Path]:
+    """The rung's own folder and the sibling benchmark folders its modules import from
+    (``from ..weirs import reference``), found by parsing the imports, transitively."""
+    root = mod_file.parent.parent
+    seen: list[Path] = []
+    todo = [mod_file.parent]
+    while todo:
+        folder = todo.pop()
+        if folder in seen or not folder.is_dir():
+            continue
+        seen.append(folder)
+        for f in sorted(folder.glob("*.py")):
+            for node in ast.walk(ast.parse(f.read_text())):
+                if isinstance(node, ast.ImportFrom) and node.level == 2 and node.module:
+                    todo.append(root / node.module.split(".")[0])
+    return sorted(seen)
 
 
 def _code_hash(mod: ModuleType) -> str:
-    """Hash of the rung's package sources, the physics modules and the compiled core's sources."""
+    """Hash of the rung's package sources (with the benchmark folders it imports from), the
+    physics modules and the compiled core's sources."""
     from . import _core
 
     h = hashlib.sha256()
@@ -104,9 +124,10 @@ def _code_hash(mod: ModuleType) -> str:
             h.update(f.read_bytes())
     mod_file = getattr(mod, "__file__", None)
     if mod_file:
-        for f in sorted(Path(mod_file).parent.glob("*.py")):
-            if not f.name.startswith("test_"):
-                h.update(f.read_bytes())
+        for folder in _rung_folders(Path(mod_file)):
+            for f in sorted(folder.glob("*.py")):
+                if not f.name.startswith("test_"):
+                    h.update(f.read_bytes())
     h.update(str(getattr(_core, "core_source_hash", "unknown")).encode())
     return h.hexdigest()
 

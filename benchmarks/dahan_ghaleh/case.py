@@ -213,17 +213,8 @@ def _levels(level: Level) -> dict[str, Any]:
                      (461.0, 0.1, 1.0), (904.0, 0.1, 1.0)], "t_end": 60.0}
 
 
-def _ob_code_hash() -> str:
-    import hashlib
-    import inspect
-
-    from wcmps import open_boundary
-
-    return hashlib.sha256(inspect.getsource(open_boundary).encode()).hexdigest()
-
-
 def inputs(level: Level) -> dict[str, Any]:
-    return {"open_boundary_code": _ob_code_hash(), "levels": _levels(level),
+    return {"levels": _levels(level),
             "params": setup(spacing=1.0).params.to_dict() | {"spacing": None, "sound_speed": None}}
 
 

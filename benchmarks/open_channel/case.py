@@ -132,19 +132,8 @@ def _levels(level: Level) -> dict[str, Any]:
     return {"resolution": 20, "cases": list(CASES), "t_scale": 1.0}
 
 
-def _ob_code_hash() -> str:
-    """The open-boundary module builds this rung's inlets and outlets and the section-flux
-    module measures its discharge: both are part of its inputs."""
-    import hashlib
-    import inspect
-
-    from wcmps import open_boundary, section_flux
-
-    return hashlib.sha256((inspect.getsource(open_boundary) + inspect.getsource(section_flux)).encode()).hexdigest()
-
-
 def inputs(level: Level) -> dict[str, Any]:
-    return {"open_boundary_code": _ob_code_hash(), "levels": _levels(level), "cases": CASES, "length": LENGTH, "depth": DEPTH,
+    return {"levels": _levels(level), "cases": CASES, "length": LENGTH, "depth": DEPTH,
             "params": setup(resolution=4).params.to_dict() | {"spacing": None}}
 
 

@@ -115,18 +115,8 @@ def _levels(level: Level) -> dict[str, Any]:
     return {"heads": [0.06, 0.105, 0.15], "spacing": 0.005, "t_end": 6.0, "alpha_study": study}
 
 
-def _ob_code_hash() -> str:
-    """The open-boundary module builds this rung's inlets and outlets: part of its inputs."""
-    import hashlib
-    import inspect
-
-    from wcmps import open_boundary
-
-    return hashlib.sha256(inspect.getsource(open_boundary).encode()).hexdigest()
-
-
 def inputs(level: Level) -> dict[str, Any]:
-    return {"open_boundary_code": _ob_code_hash(), "levels": _levels(level), "L": L_CREST, "P": P_WEIR,
+    return {"levels": _levels(level), "L": L_CREST, "P": P_WEIR,
             "params": setup(spacing=0.05).params.to_dict() | {"spacing": None}}
 
 
