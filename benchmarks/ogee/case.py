@@ -31,13 +31,12 @@ Reference
 
 Runtime (2 cores)
     quick: He = Hd at Hd/l0 = 5. default: the three heads at Hd/l0 = 10 and He = Hd also
-    at Hd/l0 = 6.67 and 13.3. full: Hd/l0 = 20.
+    at Hd/l0 = 6.67, 13.3 and 20 (the finest, about 6 000 particles, ~8 min of the ~20).
+    full: the three heads at Hd/l0 = 20 and He = Hd also at 10 and 26.7.
 """
 
 from __future__ import annotations
 
-import hashlib
-import inspect
 import math
 import time
 from pathlib import Path
@@ -46,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from wcmps import Every, Rectangle, Scene, Simulation
-from wcmps import open_boundary, probes
+from wcmps import probes
 from wcmps.builders import wes_ogee_crest
 from wcmps.defaults import default_params
 from wcmps.open_boundary import Inlet, Outlet, open_simulation
@@ -74,7 +73,7 @@ TARGETS = [
      "label": "C vs the chart, coarse CI bound (Hd/l0 = 5)"},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
 ]
-RUNTIME = {"quick": "~30 s", "default": "~8 min", "full": "hours"}
+RUNTIME = {"quick": "~30 s", "default": "~20 min", "full": "hours"}
 
 G = 9.81
 RHO = 1000.0
@@ -118,13 +117,12 @@ def _levels(level: Level) -> dict[str, Any]:
     if level == Level.QUICK:
         return {"runs": [(1.0, 5.0)], "t_end": 1.5}
     if level == Level.DEFAULT:
-        return {"runs": [(1.0, 6.67), (0.5, 10.0), (1.0, 10.0), (1.33, 10.0), (1.0, 13.3)], "t_end": 8.0}
+        return {"runs": [(1.0, 6.67), (0.5, 10.0), (1.0, 10.0), (1.33, 10.0), (1.0, 13.3), (1.0, 20.0)], "t_end": 8.0}
     return {"runs": [(1.0, 10.0), (0.5, 20.0), (1.0, 20.0), (1.33, 20.0), (1.0, 26.7)], "t_end": 8.0}
 
 
 def inputs(level: Level) -> dict[str, Any]:
-    return {"open_boundary_code": hashlib.sha256(inspect.getsource(open_boundary).encode()).hexdigest(),
-            "levels": _levels(level), "Hd": HD, "P_over_Hd": P_OVER_HD,
+    return {"levels": _levels(level), "Hd": HD, "P_over_Hd": P_OVER_HD,
             "params": setup(resolution=3.0).params.to_dict() | {"spacing": None}}
 
 
