@@ -32,12 +32,18 @@ set(WCMPS_FP_OPTIONS -O3 -fopenmp-simd -fno-math-errno)
 
 # Hash of the numerical core's sources and its floating-point options, so stored results
 # can tell which core made them (results are marked stale when it changes; the binary
-# itself differs per machine).
+# itself differs per machine). The // comments are stripped first (whole comment lines with
+# their line break, then trailing comments and trailing blanks), so editing a comment does
+# not make every stored result stale; the core has no // inside string literals and no
+# /* */ comments (tests/test_core_hash.py checks both and recomputes the hash).
 file(GLOB WCMPS_CORE_HEADERS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/csrc/core/*.hpp")
 list(SORT WCMPS_CORE_HEADERS)
 set(WCMPS_CORE_TEXT "")
 foreach(f IN LISTS WCMPS_CORE_HEADERS)
   file(READ "${f}" _txt)
+  string(REGEX REPLACE "\n[ \t]*//[^\n]*" "" _txt "${_txt}")
+  string(REGEX REPLACE "//[^\n]*" "" _txt "${_txt}")
+  string(REGEX REPLACE "[ \t]+\n" "\n" _txt "${_txt}")
   string(APPEND WCMPS_CORE_TEXT "${_txt}")
 endforeach()
 string(APPEND WCMPS_CORE_TEXT "${WCMPS_FP_OPTIONS}")

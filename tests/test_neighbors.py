@@ -161,7 +161,7 @@ def test_pair_just_inside_radius_across_two_cell_faces() -> None:
 
 # ------------------------------------------------------------- row order and prefixes
 # The solver's list is built with a skin (search radius re + skin) and reused while the
-# particles move less than skin / 2; its rows are nearest first, and a pair loop with
+# particles move less than skin / 2; its rows are ordered by distance level, and a pair loop with
 # interaction radius re visits only the prefix of each row that can be within re now
 # (NeighborList::prefix). These check that contract on its own binding.
 def _rows(I: np.ndarray, J: np.ndarray) -> dict[int, list[int]]:

@@ -119,7 +119,7 @@ void register_operators(py::module_& m) {
         }
         return py::make_tuple(I, J);
     }, py::arg("x"), py::arg("y"), py::arg("radius"), py::arg("inner"), py::arg("reach"),
-       "The entries (i, j) of each row, in row order (nearest first), that a pair loop with\n"
+       "The entries (i, j) of each row, in row order (by distance level), that a pair loop with\n"
        "interaction radius inner visits when the points have moved by at most reach / 2 since\n"
        "this build at (x, y) with search radius radius (the solver's list and skin).");
 

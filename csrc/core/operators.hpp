@@ -33,8 +33,9 @@ using PairTerm = float;  // storage of the cached pair term W / r^2
 // list: pair_a[nl.offset(i) + k]), which the pressure gradient at the same positions reuses
 // (pressure_acceleration). With a non-null live, also live[i] = 1 + the last k with W > 0
 // (0 for none): the later loops at the same positions stop there, since the entries after
-// it contribute exactly nothing. Rows are nearest first (NeighborList), so that cut drops
-// most of the skin: on the resting lattice at re/l0 = 2.1, 12 of 20 entries are within re.
+// it contribute exactly nothing. Rows are ordered by distance level (NeighborList), so that
+// cut drops most of the skin: on the resting lattice at re/l0 = 2.1, 12 of 20 entries are
+// within re.
 // With Grad, also the gradient (gn)_i = sum -W'(r_ij) (r_j - r_i) / r_ij,
 // -W'(r) = 3 (1 - r/re)^2 / re (for particle shifting), in the same loop.
 //
