@@ -225,6 +225,14 @@ def test_pressure_gradient_matches_reference(ps, variant: str) -> None:
     x, y, p, re = ps
     p = np.abs(p)  # pressures are >= 0 in the solver (clipped EOS); signs are tested below
     n0, rho = 4.7, 998.0
+    if variant == "min":
+        # A pair exactly at re (a lattice with re a whole number of spacings) is within re
+        # or not by rounding, and the min form's reference pressure min(p_i, p_j) jumps with
+        # it: the core (W / r^2 > 0 in float) and the reference (r < re) may round it apart.
+        # Move re off such a tie; every other variant is continuous there (W -> 0).
+        i, j = R.pairs(x, y, 1.01 * re)
+        if np.any(np.abs(np.hypot(x[j] - x[i], y[j] - y[i]) / re - 1.0) < 1e-9):
+            re *= 1.0 + 1e-6
     ax, ay = _core.pressure_gradient(x, y, p, re, n0, rho, VARIANTS[variant])
     rx, ry = R.pressure_acceleration(x, y, p, re, n0, rho, variant)
     scale = _gradient_scale(x, y, p, re, n0) / rho
