@@ -31,7 +31,8 @@ Reference
 
 Runtime (2 cores)
     quick: He = Hd at Hd/l0 = 5. default: the three heads at Hd/l0 = 10 and He = Hd also
-    at Hd/l0 = 6.67, 13.3 and 20 (the finest, about 6 000 particles, ~8 min of the ~20).
+    at Hd/l0 = 6.67, 13.3, 20 and 26.7 (the finest, about 9 500 particles, ~20 min of
+    the ~35).
     full: the three heads at Hd/l0 = 20 and He = Hd also at 10 and 26.7.
 """
 
@@ -73,7 +74,7 @@ TARGETS = [
      "label": "C vs the chart, coarse CI bound (Hd/l0 = 5)"},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
 ]
-RUNTIME = {"quick": "~30 s", "default": "~20 min", "full": "hours"}
+RUNTIME = {"quick": "~30 s", "default": "~35 min", "full": "hours"}
 
 G = 9.81
 RHO = 1000.0
@@ -117,7 +118,8 @@ def _levels(level: Level) -> dict[str, Any]:
     if level == Level.QUICK:
         return {"runs": [(1.0, 5.0)], "t_end": 1.5}
     if level == Level.DEFAULT:
-        return {"runs": [(1.0, 6.67), (0.5, 10.0), (1.0, 10.0), (1.33, 10.0), (1.0, 13.3), (1.0, 20.0)], "t_end": 8.0}
+        return {"runs": [(1.0, 6.67), (0.5, 10.0), (1.0, 10.0), (1.33, 10.0), (1.0, 13.3), (1.0, 20.0),
+                         (1.0, 26.7)], "t_end": 8.0}
     return {"runs": [(1.0, 10.0), (0.5, 20.0), (1.0, 20.0), (1.33, 20.0), (1.0, 26.7)], "t_end": 8.0}
 
 
