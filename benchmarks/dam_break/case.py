@@ -8,7 +8,9 @@ Physics
     and the water runs up the right wall.
 
 Set-up
-    Tank: walls x = 0, x = 4a, bed y = 0, side walls 4a high (open top) with one wall
+    Tank: walls x = 0, x = 4a, bed y = 0, side walls 8a high (open top; with 4a, spray
+    thrown up the right wall after the impact reached 5.7a and flew over the left wall at
+    T = 5.1 in the a/l0 = 40 run of 2026-12-15, which the domain guard stopped) with one wall
     layer and ghost layers covering the kernel (``Scene.add_box``), no-slip
     (``FREE_SLIP``, see the note there). Fluid: a/l0 x 2a/l0
     particles on the lattice, at rest, p = 0, gravity on at once. Solver defaults
@@ -69,7 +71,7 @@ from wcmps.validation import Level
 NAME = "dam_break"
 TITLE = "Dam break (Martin & Moyce 1952; Koshizuka & Oka 1996)"
 DESCRIPTION = (
-    "Water column a x 2a (a = 0.146 m) at the left of a tank 4a wide (side walls 4a high, "
+    "Water column a x 2a (a = 0.146 m) at the left of a tank 4a wide (side walls 8a high, "
     "wall + ghost layers), released at t = 0 without a gate. Solver defaults with velocity "
     "scale U = sqrt(2 g 2a) = 2.39 m/s, so c0 = 15 U = 35.9 m/s (the ladder default, chosen from the stability map); no-slip walls (the "
     "default; the numerical viscosity acts between fluid particles only).\n\n"
@@ -120,7 +122,7 @@ G = 9.81
 RHO = 1000.0
 A = 0.146                         # column width [m]
 TANK_W = 4.0 * A
-TANK_H = 4.0 * A
+TANK_H = 8.0 * A                  # tall enough that the spray after the impact stays in
 PROBE = (TANK_W, 0.2 * A)         # right-wall pressure probe [m]
 U_SCALE = math.sqrt(2.0 * G * 2.0 * A)
 T_SCALE = math.sqrt(2.0 * G / A)  # T = t * T_SCALE
@@ -160,7 +162,7 @@ def setup(*, resolution: int = 20, threads: int = 0, **overrides: Any) -> Simula
     """The dam break at a/l0 = ``resolution``; ``overrides`` change the solver defaults."""
     l0 = A / resolution
     m = 0.1 * A + 6 * l0
-    scene = Scene(spacing=l0, domain=(-m, -m, TANK_W + m, 10.0 * A))
+    scene = Scene(spacing=l0, domain=(-m, -m, TANK_W + m, 12.0 * A))
     scene.add_box(0.0, 0.0, TANK_W, TANK_H)
     scene.add_fluid(Rectangle(0.0, 0.0, A, 2.0 * A))
     overrides.setdefault("free_slip", FREE_SLIP)
