@@ -86,7 +86,8 @@ class CellGrid {
 };
 
 // Compact (CSR) neighbour list: row i holds count(i) indices j != i with r_ij < radius,
-// by distance level (bucket_row), stored back to back (row(i) = index + offset(i)). The build fills a fixed-stride scratch
+// ordered by distance level (bucket_row), stored back to back (row(i) = index +
+// offset(i)). The build fills a fixed-stride scratch
 // list row by row (one thread per row, 3x3 cells in a fixed order), then packs it; the
 // pair loops then stream only the entries they use (at 320k particles the padded rows
 // cost two cache lines per row instead of about one). Both buffers are allocated by
