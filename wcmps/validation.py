@@ -8,8 +8,8 @@ parameters that define its results) and ``run(level, progress) -> dict`` (the ru
 
 from __future__ import annotations
 
-import datetime as _dt
 import ast
+import datetime as _dt
 import enum
 import hashlib
 import importlib
