@@ -65,6 +65,23 @@ void build(PointSet& ps, const double* x, const double* y, std::size_t n, double
 
 auto all = [](std::size_t) { return true; };
 
+// The first row_len(i) entries of every row as pair arrays (I, J), in row order.
+template <class RowLen>
+py::tuple row_pairs(const PointSet& ps, RowLen row_len) {
+    std::size_t total = 0;
+    for (std::size_t i = 0; i < ps.n; ++i) total += static_cast<std::size_t>(row_len(i));
+    py::array_t<std::int32_t> I(static_cast<py::ssize_t>(total)), J(static_cast<py::ssize_t>(total));
+    auto* pi = I.mutable_data();
+    auto* pj = J.mutable_data();
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < ps.n; ++i) {
+        const auto* row = ps.nl.row(i);
+        const int len = row_len(i);
+        for (int c = 0; c < len; ++c, ++k) { pi[k] = static_cast<std::int32_t>(i); pj[k] = row[c]; }
+    }
+    return py::make_tuple(I, J);
+}
+
 }  // namespace
 
 void register_operators(py::module_& m) {
@@ -86,17 +103,7 @@ void register_operators(py::module_& m) {
         PointSet ps;
         const std::size_t n = static_cast<std::size_t>(x.shape(0));
         build(ps, x.data(), y.data(), n, radius);
-        std::size_t total = 0;
-        for (std::size_t i = 0; i < n; ++i) total += static_cast<std::size_t>(ps.nl.count(i));
-        py::array_t<std::int32_t> I(static_cast<py::ssize_t>(total)), J(static_cast<py::ssize_t>(total));
-        auto* pi = I.mutable_data();
-        auto* pj = J.mutable_data();
-        std::size_t k = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-            const auto* row = ps.nl.row(i);
-            for (int c = 0; c < ps.nl.count(i); ++c, ++k) { pi[k] = static_cast<std::int32_t>(i); pj[k] = row[c]; }
-        }
-        return py::make_tuple(I, J);
+        return row_pairs(ps, [&](std::size_t i) { return ps.nl.count(i); });
     }, py::arg("x"), py::arg("y"), py::arg("radius"),
        "All ordered pairs (i, j), i != j, with |r_i - r_j| < radius, by the cell-linked search.");
 
@@ -107,17 +114,7 @@ void register_operators(py::module_& m) {
         PointSet ps;
         const std::size_t n = static_cast<std::size_t>(x.shape(0));
         build(ps, x.data(), y.data(), n, radius, inner);
-        std::size_t total = 0;
-        for (std::size_t i = 0; i < n; ++i) total += static_cast<std::size_t>(ps.nl.prefix(i, reach));
-        py::array_t<std::int32_t> I(static_cast<py::ssize_t>(total)), J(static_cast<py::ssize_t>(total));
-        auto* pi = I.mutable_data();
-        auto* pj = J.mutable_data();
-        std::size_t k = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-            const auto* row = ps.nl.row(i);
-            for (int c = 0; c < ps.nl.prefix(i, reach); ++c, ++k) { pi[k] = static_cast<std::int32_t>(i); pj[k] = row[c]; }
-        }
-        return py::make_tuple(I, J);
+        return row_pairs(ps, [&](std::size_t i) { return ps.nl.prefix(i, reach); });
     }, py::arg("x"), py::arg("y"), py::arg("radius"), py::arg("inner"), py::arg("reach"),
        "The entries (i, j) of each row, in row order (by distance level), that a pair loop with\n"
        "interaction radius inner visits when the points have moved by at most reach / 2 since\n"
