@@ -236,10 +236,16 @@ def test_pressure_gradient_matches_reference(ps, variant: str) -> None:
     ax, ay = _core.pressure_gradient(x, y, p, re, n0, rho, VARIANTS[variant])
     rx, ry = R.pressure_acceleration(x, y, p, re, n0, rho, variant)
     scale = _gradient_scale(x, y, p, re, n0) / rho
-    if variant == "symmetric":  # terms (p_j + p_i) W / r
+    if variant != "standard":  # terms (p_j + p_i) W / r (symmetric), (p_j - min p) W / r (min)
         i, j = R.pairs(x, y, re)
         r = np.hypot(x[j] - x[i], y[j] - y[i])
-        scale = 2.0 / (n0 * rho) * np.bincount(i, weights=(p[j] + p[i]) * R.kernel(r, re) / r, minlength=x.size)
+        if variant == "symmetric":
+            dp = p[j] + p[i]
+        else:
+            pmin = p.copy()
+            np.minimum.at(pmin, i, p[j])
+            dp = p[j] - pmin[i]
+        scale = 2.0 / (n0 * rho) * np.bincount(i, weights=dp * R.kernel(r, re) / r, minlength=x.size)
     tol = 1e-6 * scale + 1e-300  # the pair term W / r^2 is cached in float (about 6e-8 relative)
     assert np.all(np.abs(ax - rx) <= tol)
     assert np.all(np.abs(ay - ry) <= tol)
