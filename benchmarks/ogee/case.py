@@ -19,9 +19,17 @@ Measurements (time-averaged over the last 40 % of the run)
                         1.12-1.13 over every second from 4 s to 10 s, so a 3 s run read the
                         head about 2 % low and C about 3 % high)
     C                   q / He^1.5 [m^0.5/s] with the measured He
+    C_piezometer        the same with the water depth read from the pressure one spacing
+                        above the bed at the probe (He_piezometer): a cross-check of the
+                        surface reading (top of the highest particle + l0/2), not the target
     C_error             |C / C_design(He/Hd) - 1| (C_design from the chart at the measured He/Hd)
     min_crest_pressure  lowest time-averaged wall pressure on the crest between the apex
                         region x in [-0.28 Hd, 1.5 Hd] [Pa] (and over rho g Hd)
+
+Studies
+    inlet_study         default/full levels: He = Hd at Hd/l0 = 10 with the inlet depth
+                        P + f He, f = 0.8, 1 (the main run), 1.2: the inlet is given both q
+                        and a depth, and this shows the weir, not the inlet, sets the head
 
 Reference
     USBR (1987) Design of Small Dams, 3rd ed., Figs. 9-23/9-24 (read from the charts,
@@ -32,7 +40,7 @@ Reference
 Runtime (2 cores)
     quick: He = Hd at Hd/l0 = 5. default: the three heads at Hd/l0 = 10 and He = Hd also
     at Hd/l0 = 6.67, 13.3, 20 and 26.7 (the finest, about 9 500 particles, ~20 min of
-    the ~35).
+    the ~35), and the inlet study (two more runs at Hd/l0 = 10, ~2 min).
     full: the three heads at Hd/l0 = 20 and He = Hd also at 10 and 26.7.
 """
 
@@ -87,8 +95,16 @@ def design_q(he: float) -> float:
     return float(ref.ogee_design_coefficient(he / HD, P_OVER_HD)) * he**1.5
 
 
-def setup(*, head_ratio: float = 1.0, resolution: float = 10.0, threads: int = 0, **overrides: Any) -> Simulation:
-    """The crest fed with the chart discharge for He = head_ratio Hd, at Hd/l0 = resolution."""
+def setup(*, head_ratio: float = 1.0, resolution: float = 10.0, threads: int = 0, inlet_depth_factor: float = 1.0,
+          **overrides: Any) -> Simulation:
+    """The crest fed with the chart discharge for He = head_ratio Hd, at Hd/l0 = resolution.
+
+    The inlet delivers that discharge over a depth P + inlet_depth_factor * He (1: the
+    chart's total head as the water depth; the inlet study varies it to show that the weir,
+    not the inlet, sets the head)."""
+    if not (isinstance(inlet_depth_factor, (int, float)) and math.isfinite(inlet_depth_factor)
+            and inlet_depth_factor > 0):
+        raise ValueError(f"inlet_depth_factor must be a positive number, got {inlet_depth_factor!r}")
     l0 = HD / resolution
     he = head_ratio * HD
     P = P_OVER_HD * HD
@@ -109,18 +125,23 @@ def setup(*, head_ratio: float = 1.0, resolution: float = 10.0, threads: int = 0
     x_in = xs + ncol * l0
     x_face = -0.2818 * HD
     scene.add_fluid(Rectangle(x_in, 0.0, x_face - 0.5 * l0, depth))
-    inlet = Inlet.from_discharge(x=x_in, bed=0.0, depth=depth, discharge=q)
+    inlet = Inlet.from_discharge(x=x_in, bed=0.0, depth=P + inlet_depth_factor * he, discharge=q)
     outlet = Outlet(x=crest[-1, 0] - l0, y_min=P - 0.1, y_min_from_x=0.0)
     return open_simulation(scene, params, inlets=[inlet], outlets=[outlet])
 
 
 def _levels(level: Level) -> dict[str, Any]:
     if level == Level.QUICK:
-        return {"runs": [(1.0, 5.0)], "t_end": 1.5}
+        return {"runs": [(1.0, 5.0)], "t_end": 1.5, "inlet_study": None}
+    # inlet study: He = Hd at Hd/l0 = 10 with the inlet depth P + f He for these f (the
+    # main run is f = 1); 0.8 and 1.2 put the depth on whole lattice rows (23 and 27 at
+    # l0 = 0.01 m), so every run of the study delivers the same discharge
+    study = {"resolution": 10.0, "factors": [0.8, 1.2]}
     if level == Level.DEFAULT:
         return {"runs": [(1.0, 6.67), (0.5, 10.0), (1.0, 10.0), (1.33, 10.0), (1.0, 13.3), (1.0, 20.0),
-                         (1.0, 26.7)], "t_end": 8.0}
-    return {"runs": [(1.0, 10.0), (0.5, 20.0), (1.0, 20.0), (1.33, 20.0), (1.0, 26.7)], "t_end": 8.0}
+                         (1.0, 26.7)], "t_end": 8.0, "inlet_study": study}
+    return {"runs": [(1.0, 10.0), (0.5, 20.0), (1.0, 20.0), (1.33, 20.0), (1.0, 26.7)], "t_end": 8.0,
+            "inlet_study": study}
 
 
 def inputs(level: Level) -> dict[str, Any]:
@@ -129,8 +150,9 @@ def inputs(level: Level) -> dict[str, Any]:
 
 
 def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int = 0,
-            progress: bool | None = None) -> dict[str, Any]:
-    sim = setup(head_ratio=head_ratio, resolution=resolution, threads=threads)
+            progress: bool | None = None, inlet_depth_factor: float = 1.0) -> dict[str, Any]:
+    sim = setup(head_ratio=head_ratio, resolution=resolution, threads=threads,
+                inlet_depth_factor=inlet_depth_factor)
     l0 = sim.params.spacing
     P = P_OVER_HD * HD
     q_in = sim.inlets[0].discharge(l0)  # type: ignore[attr-defined]
@@ -142,14 +164,16 @@ def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int 
     crest_w = np.nonzero((kind == Kind.WALL) & (xw > -0.28 * HD) & (xw < 1.5 * HD) & (yw > P - 0.3 * HD))[0]
     crest_ids = np.array(ids[crest_w])  # static particles keep their index and id
     crest_x = np.array(xw[crest_w])
-    rec: list[tuple[float, float, float]] = []
+    rec: list[tuple[float, float, float, float]] = []
     p_samples: list[np.ndarray] = []
     prof_samples: list[np.ndarray] = []
 
     def observe(s: Simulation) -> None:
         lev = float(probes.water_level(s, [x_probe], width=1.5 * l0)[0])
         sec = probes.section(s, x_probe, bed=0.0, width=1.5 * l0)
-        rec.append((s.time, lev, sec["velocity"]))
+        # piezometer: the depth the pressure one spacing above the bed implies
+        pz = float(probes.pressure_at(s, [[x_probe, l0]])[0]) / (RHO * G) + l0
+        rec.append((s.time, lev, sec["velocity"], pz))
         if s.time >= WINDOW_START * t_end:
             p_samples.append(np.array(s.view("p")[crest_w]))
             prof_samples.append(probes.water_level(s, xs_prof, width=1.5 * l0))
@@ -162,7 +186,7 @@ def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int 
     except Exception as exc:  # SimulationDiverged: recorded
         stable, message = 0, str(exc)
     wall = time.perf_counter() - w0
-    arr = np.array(rec) if rec else np.full((1, 3), np.nan)
+    arr = np.array(rec) if rec else np.full((1, 4), np.nan)
     ok = steady_window(arr[:, 0], t_end) & np.isfinite(arr[:, 1]) & np.isfinite(arr[:, 2])
 
     def total_head(sel: np.ndarray) -> tuple[float, float, float]:
@@ -172,6 +196,8 @@ def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int 
         return hh, uu, hh + uu * uu / (2 * G)
 
     h, U, he = total_head(ok)
+    okp = ok & np.isfinite(arr[:, 3])
+    he_pz = float(np.mean(arr[okp, 3]) - P + U * U / (2 * G)) if np.any(okp) else math.nan
     drift = window_drift(arr[:, 0], lambda sel: total_head(sel)[2], ok, t_end) / HD
     C = q_in / he**1.5 if he > 0 else math.nan
     try:
@@ -188,11 +214,14 @@ def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int 
     else:
         prof = np.full(len(xs_prof), np.nan)
     return {
-        "label": f"He/Hd={head_ratio:g} Hd/l0={resolution:g}", "head_ratio_set": head_ratio,
+        "label": f"He/Hd={head_ratio:g} Hd/l0={resolution:g}" + (
+            f" inlet {inlet_depth_factor:g}" if inlet_depth_factor != 1.0 else ""), "head_ratio_set": head_ratio,
         "resolution": resolution if head_ratio == 1.0 else resolution - 1e-3,  # 'finest' = He = Hd run
         "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts, "steps": sim.step, "wall_s": wall, "threads": sim.threads,
         "particle_steps_per_s": sim.stats.particle_steps_per_s, "stable": stable, "message": message,
         "q_in": q_in, "h": h, "approach_velocity": U, "He": he, "head_ratio": he / HD, "head_drift": drift,
+        "He_piezometer": he_pz, "C_piezometer": q_in / he_pz**1.5 if he_pz > 0 else math.nan,
+        "inlet_depth_factor": inlet_depth_factor,
         "C": C, "C_design": c_design, "C_error": abs(C / c_design - 1) if c_design > 0 else math.nan,
         "C_hager": float(ref.hager_standard_crest_coefficient(he / HD)) if he > 0 else math.nan,
         "min_crest_pressure": pmin,
@@ -232,5 +261,33 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                                                  "C chart", "error [%]", "min crest p [Pa]"], "rows": rows,
                "note": f"Time averages over the last 40 % of {lv['t_end']:g} s; drift: the second half of that "
                        "window less the first half."}]
-    return {"runs": runs, "plots": plots, "tables": tables,
+    tables[0]["columns"].append("C piezometer")
+    for row, r in zip(rows, runs):
+        row.append(f"{r['C_piezometer']:.3f}")
+    tables[0]["note"] += (" C piezometer: the same C with the head from the pressure one spacing above the bed at"
+                          " the probe (a cross-check of the surface reading, not the target).")
+    study: list[dict[str, Any]] = []
+    st = lv["inlet_study"]
+    if st:
+        # The inlet delivers q over a depth it is given; does that depth set the head? Rerun He = Hd
+        # at one resolution with the inlet depth P + f He: the weir sets the head if He stays put.
+        base = next((r for r in runs if r["head_ratio_set"] == 1.0 and r["resolution"] == st["resolution"]), None)
+        extra = [run_one(1.0, st["resolution"], lv["t_end"], threads=threads, progress=progress,
+                         inlet_depth_factor=f) for f in st["factors"]]
+        for r in ([base] if base else []) + extra:
+            r.pop("_crest", None)
+            r.pop("_profile", None)
+            study.append({k: r[k] for k in ("label", "inlet_depth_factor", "q_in", "He", "head_ratio", "head_drift",
+                                            "C", "C_design", "C_error", "stable", "wall_s", "steps")})
+        study.sort(key=lambda r: r["inlet_depth_factor"])
+        tables.append({"title": (f"Inlet-depth study (He = Hd, Hd/l0 = {st['resolution']:g}): the inlet delivers "
+                                 "the chart discharge over a depth P + f He"),
+                       "columns": ["f", "inlet depth [m]", "q [m2/s]", "He/Hd", "He/Hd drift", "C", "error [%]"],
+                       "rows": [[f"{r['inlet_depth_factor']:g}", f"{P_OVER_HD * HD + r['inlet_depth_factor'] * HD:.3f}",
+                                 f"{r['q_in']:.4f}", f"{r['head_ratio']:.3f}", f"{r['head_drift']:+.3f}",
+                                 f"{r['C']:.3f}", f"{100 * r['C_error']:.1f}"] for r in study],
+                       "note": ("Every inlet depth here is a whole number of lattice rows, so every run delivers the "
+                                "same discharge. A head that stays put (within the spread between runs, about 1 %) "
+                                "while the inlet depth moves by 20 % is set by the weir, not by the inlet.")})
+    return {"runs": runs, "plots": plots, "tables": tables, "inlet_study": study,
             "pareto": {"error_metric": "C_error", "cost_metric": "wall_s"}}
