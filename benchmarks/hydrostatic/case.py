@@ -25,10 +25,15 @@ Reference
     Hydrostatics. Targets from issue 2: pressure RMS <= 2 % of rho g H, bottom pressure
     within 2 %, zero wall crossings, kinetic energy ratio <= 1e-4 after >= 50 sqrt(H/g).
 
+Studies
+    gradient_study          default/full levels: the long run again with the symmetric
+                            pressure gradient (p_j + p_i, momentum conserving pair by pair)
+                            beside the default min form: E_k / E_p, wall crossings, drift
+
 Runtime (2 cores)
     quick: H/l0 = 10, 20 over 10 sqrt(H/g), seconds. default: H/l0 = 20, 40, 80 over
-    10 sqrt(H/g) plus the 50 sqrt(H/g) stress run at H/l0 = 40, minutes. full: every
-    resolution over 50 sqrt(H/g).
+    10 sqrt(H/g) plus the 50 sqrt(H/g) stress run at H/l0 = 40 (and again for the
+    gradient study), minutes. full: every resolution over 50 sqrt(H/g).
 """
 
 from __future__ import annotations
@@ -67,7 +72,7 @@ TARGETS = [
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
 ]
 
-RUNTIME = {"quick": "~20 s", "default": "~10 min", "full": "~40 min"}
+RUNTIME = {"quick": "~20 s", "default": "~13 min", "full": "~55 min"}
 G = 9.81
 RHO = 1000.0
 
@@ -97,7 +102,7 @@ def _levels(level: Level) -> list[tuple[int, float, str]]:
 
 
 def inputs(level: Level) -> dict[str, Any]:
-    return {"levels": _levels(level), "depth": 0.6, "width": 1.0,
+    return {"levels": _levels(level), "gradient_study": _gradient_study(level), "depth": 0.6, "width": 1.0,
             "params": setup(resolution=10).params.to_dict() | {"spacing": None}}
 
 
@@ -111,8 +116,8 @@ def _row_profile(y: np.ndarray, p: np.ndarray, l0: float) -> tuple[np.ndarray, n
 
 
 def run_one(resolution: int, duration: float, *, threads: int = 0, progress: bool | None = None,
-            depth: float = 0.6, width: float = 1.0) -> dict[str, Any]:
-    sim = setup(depth=depth, width=width, resolution=resolution, threads=threads)
+            depth: float = 0.6, width: float = 1.0, **overrides: Any) -> dict[str, Any]:
+    sim = setup(depth=depth, width=width, resolution=resolution, threads=threads, **overrides)
     l0 = sim.params.spacing
     width = round(width / l0) * l0  # as snapped by setup()
     tau = math.sqrt(depth / G)
@@ -210,4 +215,43 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
         plots.append({"id": "snapshot", "kind": "scatter", "title": f"Pressure at the end ({runs[-1]['label']})",
                       "xlabel": "x [m]", "ylabel": "y [m]", "clabel": "p [Pa]",
                       "npz": "snapshots/hydrostatic_final.npz"})
-    return {"runs": runs, "plots": plots, "pareto": {"error_metric": "pressure_rms_error", "cost_metric": "wall_s"}}
+    # Gradient-form study: the long run again with each other pressure-gradient form. The
+    # default min form (p_j - min p) is not antisymmetric in i, j (momentum is not conserved
+    # pair by pair); the symmetric form (p_j + p_i) is, and this shows what that does to the
+    # still tank's slow circulation (the long run's kinetic energy and drift).
+    study: list[dict[str, Any]] = []
+    tables: list[dict[str, Any]] = []
+    forms = _gradient_study(level)
+    if forms:
+        long = next(r for r in runs if r["label"] == "long")
+        default = default_params(1.0, velocity_scale=1.0).pressure_gradient.value
+        study.append({"pressure_gradient": default, **{k: long[k] for k in _STUDY_KEYS}})
+        res, dur, _ = next(t for t in _levels(level) if t[2] == "long")
+        for form in forms:
+            r = run_one(res, dur, threads=threads, progress=progress, pressure_gradient=form)
+            study.append({"pressure_gradient": form, **{k: r[k] for k in _STUDY_KEYS}})
+        tables.append({
+            "title": f"Pressure-gradient form, long run (H/l0 = {res}, {dur:g} sqrt(H/g))",
+            "columns": ["gradient", "stable", "E_k / E_p", "wall crossings", "max drift [l0]", "pressure RMS",
+                        "bottom p error", "wall s"],
+            "rows": [[r["pressure_gradient"] + (" (default)" if r["pressure_gradient"] == default else ""), r["stable"],
+                      f"{r['kinetic_energy_ratio']:.2e}", r["wall_crossings"], f"{r['max_drift_l0']:.1f}",
+                      f"{100 * r['pressure_rms_error']:.2f} %", f"{100 * r['bottom_pressure_error']:.2f} %",
+                      f"{r['wall_s']:.0f}"] for r in study],
+            "note": ("The targets are read on the default (min) form. Why the symmetric form is not the ladder "
+                     "default, measured 2026-12-15 with it in every rung's defaults: broad-crested weir (l0 = 7.5 mm, "
+                     "6 s) C error 0.9 / 6.1 % at h/L = 0.2 / 0.5 (min form 2.2 / 2.9 %: the 3 % target fails at "
+                     "h/L = 0.5); Dahan Ghaleh 0.3 m jet length error 25 % (min 20 %), toe depth 12.7 % (min 16 %); "
+                     "ogee C at Hd/l0 = 10 1.97 (min 2.00); dam break a/l0 = 40 front 10.6 % (min 10.4 %), wall "
+                     "pressure noise 0.24 (min 0.33), in the dam-break stabiliser table.")})
+    return {"runs": runs, "plots": plots, "tables": tables, "gradient_study": study,
+            "pareto": {"error_metric": "pressure_rms_error", "cost_metric": "wall_s"}}
+
+
+_STUDY_KEYS = ("stable", "kinetic_energy_ratio", "wall_crossings", "max_drift_l0", "pressure_rms_error",
+               "bottom_pressure_error", "wall_s")
+
+
+def _gradient_study(level: Level) -> list[str]:
+    """The pressure-gradient forms the long run is repeated with (none at the quick level)."""
+    return [] if level == Level.QUICK else ["symmetric"]
