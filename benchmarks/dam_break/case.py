@@ -196,14 +196,18 @@ def _map_grid(level: Level) -> dict[str, Any]:
 
 def _stabilisers(level: Level) -> dict[str, Any]:
     res, t_end = (10, 5.0) if level == Level.QUICK else (40, 6.0)
-    # (shifting, artificial viscosity alpha, bulk viscosity alpha_b, free slip): the default
-    # (0.01, 0, 0.05), each stabiliser off in turn, the former default (alpha = 0.01 without
-    # the bulk term), a stronger alpha, both together, and the default with free-slip walls
+    # (shifting, artificial viscosity alpha, bulk viscosity alpha_b, free slip, gradient form):
+    # the default (0.01, 0, 0.05, no-slip, the default form), each stabiliser off in turn, the
+    # former default (alpha = 0.01 without the bulk term), a stronger alpha, both together, the
+    # default with free-slip walls, and the default with each other pressure-gradient form
     d = DEFAULTS
-    cfgs = [(d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], FREE_SLIP),
-            (0.01, 0.0, 0.0, FREE_SLIP), (0.0, 0.0, 0.05, FREE_SLIP), (0.0, 0.0, 0.0, FREE_SLIP),
-            (0.01, 0.01, 0.0, FREE_SLIP), (0.01, 0.05, 0.0, FREE_SLIP), (0.01, 0.01, 0.05, FREE_SLIP),
-            (d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], not FREE_SLIP)]
+    g = _default_gradient()
+    cfgs = [(d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], FREE_SLIP, g),
+            (0.01, 0.0, 0.0, FREE_SLIP, g), (0.0, 0.0, 0.05, FREE_SLIP, g), (0.0, 0.0, 0.0, FREE_SLIP, g),
+            (0.01, 0.01, 0.0, FREE_SLIP, g), (0.01, 0.05, 0.0, FREE_SLIP, g), (0.01, 0.01, 0.05, FREE_SLIP, g),
+            (d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], not FREE_SLIP, g)]
+    cfgs += [(d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], FREE_SLIP, other)
+             for other in ("min", "symmetric", "standard") if other != g]
     return {"resolution": res, "T_end": t_end, "configs": cfgs}
 
 
@@ -487,22 +491,28 @@ def stability_map(level: Level, *, threads: int = 0, progress: bool | None = Non
                     "full issue grid", "runs": rows}
 
 
+def _default_gradient() -> str:
+    """The ladder default's pressure-gradient form, by name ("min", "corrected", ...)."""
+    return default_params(1.0, velocity_scale=1.0).pressure_gradient.value
+
+
 def stabiliser_comparison(level: Level, *, threads: int = 0, progress: bool | None = None,
-                          reuse: dict[tuple[float, float, float, bool, int, float], dict[str, Any]] | None = None,
+                          reuse: dict[tuple[float, float, float, bool, str, int, float], dict[str, Any]] | None = None,
                           log: Callable[[str], None] | None = None) -> dict[str, Any]:
     cfg = _stabilisers(level)
     res, t_end = cfg["resolution"], cfg["T_end"]
     rows = []
-    for sh, av, bv, fs in cfg["configs"]:
-        r = (reuse or {}).get((sh, av, bv, fs, res, t_end))
+    for sh, av, bv, fs, gr in cfg["configs"]:
+        r = (reuse or {}).get((sh, av, bv, fs, gr, res, t_end))
         if r is None:
             r = run_one(res, t_end, threads=threads, progress=progress, shifting=sh, artificial_viscosity=av,
-                        bulk_viscosity=bv, free_slip=fs)
-        row = {"shifting": sh, "artificial_viscosity": av, "bulk_viscosity": bv, "walls": "free-slip" if fs else "no-slip"}
+                        bulk_viscosity=bv, free_slip=fs, pressure_gradient=gr)
+        row = {"shifting": sh, "artificial_viscosity": av, "bulk_viscosity": bv, "walls": "free-slip" if fs else "no-slip",
+               "pressure_gradient": gr}
         row.update({k: r[k] for k in _MAP_KEYS + ("front_error_mm_shifted", "front_shift_T", "impact_T")})
         rows.append(row)
         if log:
-            log(f"stabiliser shifting={sh} av={av} bv={bv} free_slip={fs}: stable={r['stable']} front_err={r['front_error_mm']:.3f} "
+            log(f"stabiliser shifting={sh} av={av} bv={bv} free_slip={fs} gradient={gr}: stable={r['stable']} front_err={r['front_error_mm']:.3f} "
                 f"hf={r['wall_p_hf_rms_rel']:.3g}")
     return {"resolution": res, "T_end": t_end, "runs": rows}
 
@@ -530,8 +540,8 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     d = DEFAULTS
     reuse_map = {(d["courant"], d["sound_speed_factor"], d["re_ratio"], r["resolution"], r["T_end"]): r
                  for r in full_runs}
-    reuse_stab = {(d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], FREE_SLIP, r["resolution"], r["T_end"]): r
-                  for r in full_runs}
+    reuse_stab = {(d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], FREE_SLIP,
+                   _default_gradient(), r["resolution"], r["T_end"]): r for r in full_runs}
     smap = stability_map(level, threads=threads, progress=progress, reuse=reuse_map, log=log)
     _write_json_atomic(results_dir / "dam_break_stability.json", smap)
     stab = stabiliser_comparison(level, threads=threads, progress=progress, reuse=reuse_stab, log=log)
@@ -622,9 +632,10 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                    m["steps"], _fmt(m["wall_s"], 1)] for m in mrows],
          "note": f"{nst} of {len(mrows)} runs stable. " + smap["note"] + ". Also in dam_break_stability.json."},
         {"title": f"Stabiliser comparison, a/l0 = {stab['resolution']}, to T = {stab['T_end']:g}",
-         "columns": ["shifting", "artificial viscosity", "bulk viscosity", "walls", "result", "front error M&M", "front error KO",
-                     "height error M&M", "wall p noise / rho g 2a", "peak p / rho g 2a", "wall s"],
-         "rows": [[m["shifting"], m["artificial_viscosity"], m["bulk_viscosity"], m["walls"], verdict(m), _fmt(m["front_error_mm"], 4),
+         "columns": ["shifting", "artificial viscosity", "bulk viscosity", "walls", "gradient", "result", "front error M&M",
+                     "front error KO", "height error M&M", "wall p noise / rho g 2a", "peak p / rho g 2a", "wall s"],
+         "rows": [[m["shifting"], m["artificial_viscosity"], m["bulk_viscosity"], m["walls"], m["pressure_gradient"], verdict(m),
+                   _fmt(m["front_error_mm"], 4),
                    _fmt(m["front_error_ko"], 4), _fmt(m["height_error_mm"], 4), _fmt(m["wall_p_hf_rms_rel"], 4),
                    _fmt(m["wall_p_peak_rel"], 3), _fmt(m["wall_s"], 1)] for m in stab["runs"]],
          "note": "Errors without time shift; a diverged run's errors cover the part it simulated."},
