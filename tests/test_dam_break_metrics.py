@@ -151,3 +151,21 @@ def test_tiny_dam_break_runs_and_behaves():
                                sim.params.re, sim.n0)
     assert mine == pytest.approx(float(pressure_at(sim, [pt])[0]), rel=1e-9)
     assert mine > 0
+
+
+@pytest.mark.parametrize("level", [case.Level.QUICK, case.Level.DEFAULT, case.Level.FULL])
+def test_stabiliser_configs_start_with_the_defaults_and_cover_every_gradient_form(level) -> None:
+    from wcmps.defaults import DEFAULTS, default_params
+    from wcmps.params import PressureGradient
+
+    cfgs = case._stabilisers(level)["configs"]
+    g = default_params(1.0, velocity_scale=1.0).pressure_gradient.value
+    # the first row is the defaults: the rung reuses its main run of that resolution for it
+    assert cfgs[0] == (DEFAULTS["shifting"], DEFAULTS["artificial_viscosity"], DEFAULTS["bulk_viscosity"],
+                       case.FREE_SLIP, g)
+    assert len(set(cfgs)) == len(cfgs)  # no run twice
+    # each gradient form once with everything else at the defaults
+    forms = [c[4] for c in cfgs if c[:4] == cfgs[0][:4]]
+    assert sorted(forms) == sorted(v.value for v in PressureGradient)
+    for c in cfgs:
+        PressureGradient(c[4])  # a valid form name (a typo would only fail hours into the rung)
