@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import wcmps
 from wcmps.defaults import default_params
@@ -210,3 +212,21 @@ def test_fluid_above_the_inlet_buffer_stays_downstream_of_the_section() -> None:
         above_near_section += int(np.count_nonzero(fl & (st.y > 0.06) & (st.x < 2 * L0)))
     assert above_near_section > 0  # the case does put water against the section above the buffer
     assert sim.n_active == n_start + sim.core.entered - sim.core.removed
+
+
+@given(rows=st.floats(0.6, 60.0), l0=st.floats(1e-3, 0.5), q=st.floats(1e-4, 50.0))
+def test_from_discharge_delivers_the_asked_discharge_at_any_spacing(rows: float, l0: float, q: float) -> None:
+    # the depth need not be a whole number of rows (ties at half rows included): the
+    # velocity follows the rounded depth, so sum_k u_k l0 is q
+    inlet = Inlet.from_discharge(x=0.0, bed=0.0, depth=rows * l0, discharge=q)
+    y, u = inlet.rows(l0)
+    assert inlet.discharge(l0) == pytest.approx(q, rel=1e-12)
+    assert np.all(u == u[0]) and u[0] > 0
+    assert abs(len(y) - max(rows, 1.0)) <= 0.5 + 1e-9  # the depth rounded to whole rows
+
+
+def test_inlet_discharge_with_a_velocity_profile_is_rejected() -> None:
+    with pytest.raises(ParameterError, match="not both"):
+        Inlet(x=0.0, bed=0.0, depth=0.05, velocity=lambda eta: 1.0 + eta, q=0.05)
+    with pytest.raises(ParameterError, match="Inlet.q"):
+        Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0, q=-1.0)

@@ -1,7 +1,9 @@
 """Open boundaries: inlets and outlets by particle recycling.
 
 An :class:`Inlet` is a vertical section at ``x`` with a bed elevation, a depth and a
-velocity profile (or a discharge per metre, from which a uniform velocity follows).
+velocity profile (or a discharge per metre, from which a uniform velocity follows: the
+depth rounded to whole lattice rows, so the discharge delivered is the one asked at any
+spacing).
 Upstream of the section, a buffer of INFLOW particles a little longer than the kernel
 radius moves with the prescribed velocity; particles become fluid when they cross the
 section, and a new particle enters each lattice row each time the row has moved one
@@ -67,6 +69,10 @@ class Inlet:
         velocity: u [m/s] (> 0, flow in +x): a number, or a function of the height above
             the bed (array in, array out) for a profile.
         buffer_length: buffer length [m]; default: the kernel radius plus one spacing.
+        q: a discharge per metre [m2/s] to deliver exactly (set by :meth:`from_discharge`):
+            the uniform velocity is then q over the depth rounded to whole rows at the
+            spacing of the run, and ``velocity`` (q / depth) is only nominal. None: the
+            velocity is the given one.
     """
 
     x: float
@@ -74,6 +80,7 @@ class Inlet:
     depth: float
     velocity: float | VelocityProfile
     buffer_length: float | None = None
+    q: float | None = None
 
     def __post_init__(self) -> None:
         _finite("Inlet.x", self.x)
@@ -83,20 +90,30 @@ class Inlet:
             _finite("Inlet.velocity", self.velocity, positive=True)
         if self.buffer_length is not None:
             _finite("Inlet.buffer_length", self.buffer_length, positive=True)
+        if self.q is not None:
+            _finite("Inlet.q", self.q, positive=True)
+            if callable(self.velocity):
+                raise ParameterError("Inlet.q delivers a uniform velocity: give a velocity profile or q, not both")
 
     @classmethod
     def from_discharge(cls, *, x: float, bed: float, depth: float, discharge: float,
                        buffer_length: float | None = None) -> "Inlet":
-        """An inlet with a uniform velocity q / h for a discharge per metre q [m2/s]."""
+        """An inlet with a uniform velocity for a discharge per metre q [m2/s].
+
+        The velocity is q over the depth rounded to whole lattice rows (at the run's
+        spacing), so the inlet delivers q exactly: ``discharge(l0) == q`` at any l0.
+        """
         q = _finite("Inlet discharge", discharge, positive=True)
         h = _finite("Inlet.depth", depth, positive=True)
-        return cls(x=x, bed=bed, depth=h, velocity=q / h, buffer_length=buffer_length)
+        return cls(x=x, bed=bed, depth=h, velocity=q / h, buffer_length=buffer_length, q=q)
 
     def rows(self, l0: float) -> tuple[np.ndarray, np.ndarray]:
         """Lattice rows (y_k) and their velocities u_k at spacing l0."""
         nrow = max(1, int(round(self.depth / l0)))
         eta = (np.arange(nrow) + 0.5) * l0
-        if callable(self.velocity):
+        if self.q is not None:
+            u = np.full(nrow, self.q / (nrow * l0))
+        elif callable(self.velocity):
             u = np.asarray(self.velocity(eta), dtype=float)
             if u.shape != eta.shape:
                 raise ParameterError(f"Inlet velocity profile returned shape {u.shape}, expected {eta.shape}")
