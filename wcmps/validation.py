@@ -13,9 +13,11 @@ import datetime as _dt
 import enum
 import hashlib
 import importlib
+import inspect
 import json
 import math
 import os
+import pickle
 import platform
 import subprocess
 from dataclasses import dataclass
@@ -27,7 +29,7 @@ import numpy as np
 
 from .errors import CheckpointError, ParameterError
 
-__all__ = ["Level", "RUNGS", "rung_module", "input_hash", "validate", "load_results", "RungResult"]
+__all__ = ["Level", "RUNGS", "rung_module", "input_hash", "validate", "load_results", "RungResult", "RunCache"]
 
 
 class Level(str, enum.Enum):
@@ -143,6 +145,78 @@ def input_hash(name: str, level: Level | str) -> str:
     return hashlib.sha256((blob + _code_hash(mod)).encode()).hexdigest()
 
 
+class RunCache:
+    """Finished runs of one rung kept on disk, so that a long level can be assembled over
+    several invocations: a rung stopped part-way (interrupted, a later run diverged, the
+    machine went away) resumes at its first unfinished run, and a run shared by two levels
+    (same specification) is made once.
+
+    An entry lives in ``results_dir/runs/<rung>/`` under a key made of the run's
+    specification (a JSON-able dict of what the rung passes to its run), the rung's code
+    hash (its sources, the physics modules and the compiled core: the input hash less the
+    level) and the thread count (results are deterministic for a fixed thread count). An
+    entry is used only when all three match; ``enabled=False`` (``validate --force``) runs
+    every run again and overwrites its entry. Entries are pickles written by this machine's
+    runs: do not put files from elsewhere there. A truncated or unreadable entry is treated
+    as missing. ``rm -r results/runs`` clears the cache.
+    """
+
+    def __init__(self, rung: str, results_dir: str | Path, *, threads: int, enabled: bool = True) -> None:
+        self.rung = rung
+        self.folder = Path(results_dir) / "runs" / rung
+        self.threads = int(threads)
+        self.enabled = enabled
+        self._code = _code_hash(rung_module(rung))
+        self.hits = 0
+        self.misses = 0
+
+    def key(self, spec: dict[str, Any]) -> str:
+        blob = json.dumps({"rung": self.rung, "spec": spec, "threads": self.threads}, sort_keys=True,
+                          default=_json_default)
+        return hashlib.sha256((blob + self._code).encode()).hexdigest()[:24]
+
+    def path(self, spec: dict[str, Any]) -> Path:
+        return self.folder / f"{self.key(spec)}.pkl"
+
+    def get(self, spec: dict[str, Any]) -> dict[str, Any] | None:
+        """The stored record of a run with this specification, or None."""
+        p = self.path(spec)
+        if not self.enabled or not p.exists():
+            return None
+        try:
+            with open(p, "rb") as fh:
+                entry = pickle.load(fh)
+        except Exception:  # truncated or unreadable: run again
+            return None
+        if not isinstance(entry, dict) or entry.get("spec") != json.loads(json.dumps(spec, default=_json_default)):
+            return None
+        rec = entry.get("record")
+        return rec if isinstance(rec, dict) else None
+
+    def put(self, spec: dict[str, Any], record: dict[str, Any]) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        p = self.path(spec)
+        tmp = p.with_suffix(".tmp")
+        entry = {"spec": json.loads(json.dumps(spec, default=_json_default)), "record": record,
+                 "threads": self.threads, "rung": self.rung}
+        with open(tmp, "wb") as fh:
+            pickle.dump(entry, fh, protocol=pickle.HIGHEST_PROTOCOL)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, p)
+
+    def run(self, spec: dict[str, Any], fn: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+        """The stored record for ``spec`` if there is one, else ``fn()``, stored."""
+        rec = self.get(spec)
+        if rec is not None:
+            self.hits += 1
+            return rec
+        self.misses += 1
+        rec = fn()
+        self.put(spec, rec)
+        return rec
+
+
 def _git_revision() -> str:
     try:
         out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5,
@@ -223,7 +297,9 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
     """Run rungs (all available by default) and write ``results_dir/<rung>.json``.
 
     A rung whose stored result has the same input hash and level is not rerun unless
-    ``force``. Returns one :class:`RungResult` per rung.
+    ``force``. A rung whose ``run`` takes a ``cache`` gets a :class:`RunCache` and takes
+    the runs it finished before from it (not with ``force``); the results then say how many
+    (``provenance.cached_runs``). Returns one :class:`RungResult` per rung.
     """
     lv = Level(level)
     names = list(rungs) if rungs else available_rungs()
@@ -250,7 +326,13 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
                 pass
         if log:
             log(f"{name}: running ({lv.value})")
-        body = mod.run(lv, results_dir=out_dir, threads=nthreads, progress=progress)
+        kwargs: dict[str, Any] = {}
+        if "cache" in inspect.signature(mod.run).parameters:  # a rung that keeps its runs between invocations
+            kwargs["cache"] = RunCache(name, out_dir, threads=nthreads, enabled=not force)
+        body = mod.run(lv, results_dir=out_dir, threads=nthreads, progress=progress, **kwargs)
+        if "cache" in kwargs and log and kwargs["cache"].hits:
+            log(f"{name}: {kwargs['cache'].hits} run(s) taken from {kwargs['cache'].folder}, "
+                f"{kwargs['cache'].misses} run")
         data = {
             "schema": 1,
             "rung": name,
@@ -259,7 +341,8 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
             "level": lv.value,
             "command": f"wcmps validate {name} --{lv.value} --force" if lv != Level.DEFAULT else
                        f"wcmps validate {name} --force",
-            "provenance": provenance(name, lv, nthreads),
+            "provenance": provenance(name, lv, nthreads) | (
+                {"cached_runs": kwargs["cache"].hits} if "cache" in kwargs else {}),
             # a target may name the levels it applies to ("levels"); the others drop out
             "targets": [t for t in mod.TARGETS if lv.value in t.get("levels", [x.value for x in Level])],
             **body,

@@ -65,7 +65,9 @@ Runtime (2 cores)
     the lip, the jet lands, sigma is computed). default: 600 m3/s at 0.4, 0.3 and 0.2 m, the
     model-scale twin at 0.3 m, 461 and 904 m3/s at 0.3 m, to 60 s: about an hour on one
     thread. full: the paper's 0.1 m at the three discharges and the model twin, to 60 s:
-    many hours. Why 60 s (measured at 600 m3/s, 0.3 m): the toe section is steady from
+    many hours (about 1 h per 0.1 m run on 2 cores); every finished run is kept in
+    ``results/runs/`` (``wcmps.validation.RunCache``), so the same command, repeated,
+    resumes where it stopped. Why 60 s (measured at 600 m3/s, 0.3 m): the toe section is steady from
     about 25 s, but the 78 m channel is still filling then; the discharge through the
     bucket section is 7.5 / 8.0 / 8.4 / 9.3 / 9.6 m2/s of the 10 entering at 20 / 25 / 30 /
     40 / 55 s, so the averaging window (the last third) is 40-60 s.
@@ -87,7 +89,7 @@ from wcmps import probes
 from wcmps.defaults import default_params
 from wcmps.open_boundary import Inlet, Outlet, open_simulation
 from wcmps.scene import Kind
-from wcmps.validation import Level
+from wcmps.validation import Level, RunCache
 
 from . import geometry as geo
 from . import hydraulics1d as h1d
@@ -404,13 +406,20 @@ def _f(v: Any, nd: int = 3) -> str:
     return f"{v:.{nd}f}" if isinstance(v, float) and math.isfinite(v) else "n/a"
 
 
-def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | None = None) -> dict[str, Any]:
+def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | None = None,
+        cache: RunCache | None = None) -> dict[str, Any]:
+    """The rung at a level. With a ``cache`` (``wcmps validate`` gives one), each finished run
+    is kept, so the full level (hours) can be made over several invocations."""
     lv = _levels(level)
     t_end = lv["t_end"]
     runs: list[dict[str, Any]] = []
     for Q, dx, s in lv["runs"]:
-        runs.append(run_one(Q, dx, t_end, scale=s, threads=threads, progress=progress,
-                            snapshots=(Q == 600.0 and s == 1.0)))
+        spec = {"discharge": Q, "spacing": dx, "scale": s, "t_end": t_end, "snapshots": Q == 600.0 and s == 1.0}
+
+        def one(Q: float = Q, dx: float = dx, s: float = s, snaps: bool = spec["snapshots"]) -> dict[str, Any]:
+            return run_one(Q, dx, t_end, scale=s, threads=threads, progress=progress, snapshots=snaps)
+
+        runs.append(cache.run(spec, one) if cache is not None else one())
     # model vs prototype at equal spacing
     for r in runs:
         if r["scale"] != 1.0:

@@ -1,0 +1,121 @@
+"""RunCache: a rung's finished runs survive a failed or interrupted invocation, and only a
+matching specification, code and thread count reuses them."""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from pathlib import Path
+
+import pytest
+
+from wcmps import validation
+from wcmps.validation import RunCache
+
+RUNG = '''
+"""A fake rung with three runs that logs each run it makes (no simulation)."""
+from pathlib import Path
+
+NAME = "fake_cached"
+TITLE = "Fake cached rung"
+DESCRIPTION = "Three runs, kept between invocations."
+RUNTIME = {"quick": 1, "default": 1, "full": 1}
+TARGETS = [{"metric": "err", "op": "<=", "value": 1.0, "where": "all", "label": "error"}]
+LOG = Path(__file__).with_name("calls.txt")
+FAIL = Path(__file__).with_name("fail_at")
+VERSION = 1
+
+
+def inputs(level):
+    return {"runs": [1, 2, 3]}
+
+
+def run(level, *, results_dir, threads=0, progress=None, cache=None):
+    runs = []
+    for n in (1, 2, 3):
+        def one(n=n):
+            if FAIL.exists() and int(FAIL.read_text()) == n:
+                raise RuntimeError(f"run {n} failed")
+            with open(LOG, "a") as fh:
+                fh.write(f"{n}\\n")
+            return {"label": f"n={n}", "resolution": n, "err": 0.1 * n, "version": VERSION}
+        spec = {"n": n}
+        runs.append(cache.run(spec, one) if cache is not None else one())
+    return {"runs": runs, "plots": []}
+'''
+
+
+@pytest.fixture
+def rung(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    pkg = tmp_path / "fake_cache_pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "fake_cached.py").write_text(RUNG)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(validation, "RUNGS", {**validation.RUNGS, "fake_cached": "fake_cache_pkg.fake_cached"})
+    yield pkg
+    for name in [m for m in sys.modules if m.startswith("fake_cache_pkg")]:
+        del sys.modules[name]
+
+
+def _calls(pkg: Path) -> list[int]:
+    log = pkg / "calls.txt"
+    calls = [int(v) for v in log.read_text().split()] if log.exists() else []
+    log.unlink(missing_ok=True)
+    return calls
+
+
+def _validate(tmp_path: Path, **kw: object) -> dict:
+    (res,) = validation.validate(["fake_cached"], results_dir=tmp_path / "results", threads=1, **kw)
+    return res.data
+
+
+def test_a_failed_invocation_keeps_its_finished_runs(rung: Path, tmp_path: Path) -> None:
+    (rung / "fail_at").write_text("2")
+    with pytest.raises(RuntimeError, match="run 2 failed"):
+        _validate(tmp_path)
+    assert _calls(rung) == [1]
+    assert not (tmp_path / "results" / "fake_cached.json").exists()
+    (rung / "fail_at").unlink()
+    data = _validate(tmp_path)  # resumes: run 1 from the cache
+    assert _calls(rung) == [2, 3]
+    assert data["provenance"]["cached_runs"] == 1
+    assert [r["err"] for r in data["runs"]] == pytest.approx([0.1, 0.2, 0.3])
+    data = _validate(tmp_path, force=True)  # --force runs everything again
+    assert _calls(rung) == [1, 2, 3] and data["provenance"]["cached_runs"] == 0
+
+
+def test_other_code_or_threads_do_not_reuse_entries(rung: Path, tmp_path: Path) -> None:
+    _validate(tmp_path)
+    assert _calls(rung) == [1, 2, 3]
+    (tmp_path / "results" / "fake_cached.json").unlink()
+    _validate(tmp_path)
+    assert _calls(rung) == []  # all three from the cache
+    (tmp_path / "results" / "fake_cached.json").unlink()
+    (rung / "fake_cached.py").write_text(RUNG.replace("VERSION = 1", "VERSION = 2"))
+    importlib.invalidate_caches()
+    del sys.modules["fake_cache_pkg.fake_cached"]
+    data = _validate(tmp_path)  # the code changed: every run again
+    assert _calls(rung) == [1, 2, 3] and {r["version"] for r in data["runs"]} == {2}
+    (tmp_path / "results" / "fake_cached.json").unlink()
+    (res,) = validation.validate(["fake_cached"], results_dir=tmp_path / "results", threads=2)
+    assert _calls(rung) == [1, 2, 3]  # another thread count: another result
+
+
+def test_an_unreadable_entry_is_run_again(rung: Path, tmp_path: Path) -> None:
+    cache = RunCache("fake_cached", tmp_path, threads=1)
+    calls: list[int] = []
+
+    def fn() -> dict:
+        calls.append(1)
+        return {"x": 1.5}
+
+    assert cache.run({"a": 1}, fn) == {"x": 1.5}
+    assert cache.run({"a": 1}, fn) == {"x": 1.5} and len(calls) == 1
+    assert cache.run({"a": 2}, fn) == {"x": 1.5} and len(calls) == 2  # another spec
+    cache.path({"a": 1}).write_bytes(b"\x80\x04trunc")
+    assert cache.run({"a": 1}, fn) == {"x": 1.5} and len(calls) == 3
+    assert (cache.hits, cache.misses) == (1, 3)
+    off = RunCache("fake_cached", tmp_path, threads=1, enabled=False)
+    off.run({"a": 1}, fn)
+    assert len(calls) == 4
