@@ -1,4 +1,4 @@
-"""Ogee rung set-up: the inlet-depth option of the inlet study, and its bad input."""
+"""Ogee rung set-up: the inlet-depth option of the inlet study, its bad input, and the trend of C."""
 
 from __future__ import annotations
 
@@ -31,7 +31,27 @@ def test_inlet_depth_follows_the_factor_and_keeps_the_discharge(factor: float) -
     assert yb.size > 0 and yb.max() == pytest.approx(rows_y[-1])
 
 
-@pytest.mark.parametrize("bad", [0.0, -0.5, math.nan, math.inf, "1"])
+@pytest.mark.parametrize("bad", [0.0, -0.5, math.nan, math.inf, "1", True])
 def test_bad_inlet_depth_factor_is_a_clear_error(bad: object) -> None:
     with pytest.raises(ValueError, match="inlet_depth_factor"):
         case.setup(resolution=4.0, inlet_depth_factor=bad)  # type: ignore[arg-type]
+
+
+def _run(head: float, resolution: float, C: float, C_design: float, factor: float = 1.0) -> dict[str, object]:
+    return {"head_ratio_set": head, "head_ratio": head, "spacing": case.HD / resolution, "C": C,
+            "C_design": C_design, "inlet_depth_factor": factor}
+
+
+def test_trend_is_the_measured_rise_over_the_charts() -> None:
+    runs = [_run(0.5, 10.0, 1.8, 2.0), _run(1.0, 10.0, 2.0, 2.2), _run(1.33, 10.0, 2.0, 2.3),
+            _run(1.0, 20.0, 2.1, 2.2),  # no trio at 20: no trend there
+            _run(1.33, 10.0, 9.9, 2.3, factor=1.2)]  # an inlet-study run is not part of the trend
+    (t,) = case.trend(runs)
+    assert t["resolution"] == 10.0
+    assert t["rise_below"] == pytest.approx(2.0 / 1.8 - 1)
+    assert t["trend_below"] == pytest.approx((2.0 / 1.8 - 1) / (2.2 / 2.0 - 1))
+    assert t["trend_above"] == 0.0  # flat where the chart rises
+    assert runs[1]["trend_above"] == 0.0 and "trend_below" not in runs[3]
+    # falling C gives a negative trend
+    (t,) = case.trend([_run(0.5, 10.0, 2.1, 2.0), _run(1.0, 10.0, 2.0, 2.2), _run(1.33, 10.0, 1.9, 2.3)])
+    assert t["trend_below"] < 0 and t["trend_above"] < 0

@@ -29,19 +29,27 @@ Measurements (time-averaged over the last 40 % of the run)
 Studies
     inlet_study         default/full levels: He = Hd at Hd/l0 = 10 with the inlet depth
                         P + f He, f = 0.8, 1 (the main run), 1.2: the inlet is given both q
-                        and a depth, and this shows the weir, not the inlet, sets the head
+                        and a depth; this measures how much that depth moves the head (at
+                        the session of 2026-12-15: not beyond the run spread at f = 0.8, +4 %
+                        at f = 1.2, an inlet deeper than the flow's own adds head)
+    trend               C at He/Hd = 0.5, 1 and 1.33 at each resolution that has the three
+                        heads: the rise of C from He/Hd = 0.5 to 1 and from 1 to 1.33 over
+                        the chart's rise between the same measured heads (1: the chart's
+                        trend; 0: flat; the issue asks for the right trend at the finest)
 
 Reference
     USBR (1987) Design of Small Dams, 3rd ed., Figs. 9-23/9-24 (read from the charts,
     approximate: ``benchmarks/weirs/reference.py``); Hager (1991) closed form as a cross
     check. Issue 4 target: C at He = Hd within 2.1 to 2.3 m^0.5/s at the finest
-    resolution, the right trend in He/Hd; crest pressure near zero at He = Hd, negative above.
+    resolution, the right trend in He/Hd (here: at the finest resolution C rises with He/Hd
+    below and above He = Hd by at least half the chart's rise); crest pressure near zero at
+    He = Hd, negative above.
 
 Runtime (2 cores)
-    quick: He = Hd at Hd/l0 = 5. default: the three heads at Hd/l0 = 10 and He = Hd also
-    at Hd/l0 = 6.67, 13.3, 20 and 26.7 (the finest, about 9 500 particles, ~20 min of
-    the ~35), and the inlet study (two more runs at Hd/l0 = 10, ~2 min).
-    full: the three heads at Hd/l0 = 20 and He = Hd also at 10 and 26.7.
+    quick: He = Hd at Hd/l0 = 5. default: the three heads at Hd/l0 = 10 and 26.7 (the
+    finest, 9 000 to 12 000 particles, ~50 min of the ~70 on one thread), He = Hd also at
+    Hd/l0 = 6.67, 13.3 and 20, and the inlet study (two more runs at Hd/l0 = 10, ~2 min).
+    full: the three heads at Hd/l0 = 20 and 26.7, He = Hd also at 10.
 """
 
 from __future__ import annotations
@@ -78,11 +86,15 @@ TARGETS = [
      "levels": ["default", "full"]},
     {"metric": "C", "op": "<=", "value": 2.3, "where": "finest", "label": "C at He = Hd <= 2.3 m^0.5/s",
      "levels": ["default", "full"]},
+    {"metric": "trend_below", "op": ">=", "value": 0.5, "where": "finest", "levels": ["default", "full"],
+     "label": "C rises from He/Hd = 0.5 to 1 by >= half the chart's rise (finest)"},
+    {"metric": "trend_above", "op": ">=", "value": 0.5, "where": "finest", "levels": ["default", "full"],
+     "label": "C rises from He/Hd = 1 to 1.33 by >= half the chart's rise (finest)"},
     {"metric": "C_error", "op": "<=", "value": 0.35, "where": "all", "levels": ["quick"],
      "label": "C vs the chart, coarse CI bound (Hd/l0 = 5)"},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
 ]
-RUNTIME = {"quick": "~30 s", "default": "~35 min", "full": "hours"}
+RUNTIME = {"quick": "~30 s", "default": "~70 min", "full": "hours"}
 
 G = 9.81
 RHO = 1000.0
@@ -100,9 +112,10 @@ def setup(*, head_ratio: float = 1.0, resolution: float = 10.0, threads: int = 0
     """The crest fed with the chart discharge for He = head_ratio Hd, at Hd/l0 = resolution.
 
     The inlet delivers that discharge over a depth P + inlet_depth_factor * He (1: the
-    chart's total head as the water depth; the inlet study varies it to show that the weir,
-    not the inlet, sets the head)."""
-    if not (isinstance(inlet_depth_factor, (int, float)) and math.isfinite(inlet_depth_factor)
+    chart's total head as the water depth; the inlet study varies it to measure how much
+    the inlet's depth, rather than the weir, sets the head)."""
+    if not (isinstance(inlet_depth_factor, (int, float)) and not isinstance(inlet_depth_factor, bool)
+            and math.isfinite(inlet_depth_factor)
             and inlet_depth_factor > 0):
         raise ValueError(f"inlet_depth_factor must be a positive number, got {inlet_depth_factor!r}")
     l0 = HD / resolution
@@ -139,9 +152,9 @@ def _levels(level: Level) -> dict[str, Any]:
     study = {"resolution": 10.0, "factors": [0.8, 1.2]}
     if level == Level.DEFAULT:
         return {"runs": [(1.0, 6.67), (0.5, 10.0), (1.0, 10.0), (1.33, 10.0), (1.0, 13.3), (1.0, 20.0),
-                         (1.0, 26.7)], "t_end": 8.0, "inlet_study": study}
-    return {"runs": [(1.0, 10.0), (0.5, 20.0), (1.0, 20.0), (1.33, 20.0), (1.0, 26.7)], "t_end": 8.0,
-            "inlet_study": study}
+                         (0.5, 26.7), (1.0, 26.7), (1.33, 26.7)], "t_end": 8.0, "inlet_study": study}
+    return {"runs": [(1.0, 10.0), (0.5, 20.0), (1.0, 20.0), (1.33, 20.0), (0.5, 26.7), (1.0, 26.7), (1.33, 26.7)],
+            "t_end": 8.0, "inlet_study": study}
 
 
 def inputs(level: Level) -> dict[str, Any]:
@@ -231,9 +244,41 @@ def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int 
     }
 
 
+TREND_HEADS = (0.5, 1.0, 1.33)
+
+
+def trend(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The trend of C in He/Hd at each resolution that has the three heads ``TREND_HEADS``.
+
+    The rise of C from the lowest head to He = Hd ("below") and from He = Hd to the highest
+    ("above"), measured and from the chart at the same measured heads, and their ratio
+    (1: the chart's trend, 0: flat, negative: the wrong way). The ratios are also put on
+    the He = Hd run as ``trend_below`` and ``trend_above`` (the targets read them there)."""
+    groups: dict[float, dict[float, dict[str, Any]]] = {}
+    for r in runs:
+        if r.get("inlet_depth_factor", 1.0) == 1.0:
+            groups.setdefault(round(HD / r["spacing"], 2), {})[r["head_ratio_set"]] = r
+    out = []
+    for res, g in sorted(groups.items()):
+        if not all(h in g for h in TREND_HEADS):
+            continue
+        lo, mid, hi = (g[h] for h in TREND_HEADS)
+        row: dict[str, Any] = {"resolution": res, "head_ratios": [lo["head_ratio"], mid["head_ratio"], hi["head_ratio"]],
+                               "C": [lo["C"], mid["C"], hi["C"]],
+                               "C_design": [lo["C_design"], mid["C_design"], hi["C_design"]]}
+        for side, a, b in (("below", lo, mid), ("above", mid, hi)):
+            meas, chart = b["C"] / a["C"] - 1.0, b["C_design"] / a["C_design"] - 1.0
+            ratio = meas / chart if chart > 0 else math.nan
+            row |= {f"rise_{side}": meas, f"chart_rise_{side}": chart, f"trend_{side}": ratio}
+            mid[f"trend_{side}"] = ratio
+        out.append(row)
+    return out
+
+
 def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | None = None) -> dict[str, Any]:
     lv = _levels(level)
     runs = [run_one(hr, res, lv["t_end"], threads=threads, progress=progress) for hr, res in lv["runs"]]
+    trends = trend(runs)
     pc, pf = [], []
     for r in runs:
         cx, cp = r.pop("_crest")
@@ -248,8 +293,10 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
               "y": [float(ref.ogee_design_coefficient(v, P_OVER_HD)) for v in hr], "style": "line"},
              {"label": "Hager (1991)", "x": hr.tolist(), "y": ref.hager_standard_crest_coefficient(hr).tolist(),
               "style": "line"},
-             {"label": "wcmps", "x": [r["head_ratio"] for r in runs], "y": [r["C"] for r in runs],
-              "style": "markers"}]},
+             *({"label": f"wcmps Hd/l0 = {res:g}", "x": [r["head_ratio"] for r in runs
+                                                          if round(HD / r["spacing"], 2) == res],
+                "y": [r["C"] for r in runs if round(HD / r["spacing"], 2) == res], "style": "markers"}
+               for res in sorted({round(HD / r["spacing"], 2) for r in runs}))]},
         {"id": "crest_pressure", "kind": "line", "title": "Crest pressure (time-averaged wall particles)",
          "xlabel": "x / Hd [-]", "ylabel": "p / (rho g Hd) [-]", "curves": pc, "hlines": [{"y": 0.0, "label": "0"}]},
         {"id": "surface", "kind": "line", "title": "Free surface over the crest", "xlabel": "x / Hd [-]",
@@ -266,6 +313,24 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
         row.append(f"{r['C_piezometer']:.3f}")
     tables[0]["note"] += (" C piezometer: the same C with the head from the pressure one spacing above the bed at"
                           " the probe (a cross-check of the surface reading, not the target).")
+    if trends:
+        tables.append({"title": "Trend of C in He/Hd (the rise of C between the measured heads, measured and from "
+                                "the chart at the same heads)",
+                       "columns": ["Hd/l0", "He/Hd", "C", "C chart", "rise to He = Hd [%] (chart)",
+                                   "rise above [%] (chart)", "trend below / above (1 = chart's)"],
+                       "rows": [[f"{t['resolution']:g}", " / ".join(f"{v:.3f}" for v in t["head_ratios"]),
+                                 " / ".join(f"{v:.3f}" for v in t["C"]),
+                                 " / ".join(f"{v:.3f}" for v in t["C_design"]),
+                                 f"{100 * t['rise_below']:+.1f} ({100 * t['chart_rise_below']:+.1f})",
+                                 f"{100 * t['rise_above']:+.1f} ({100 * t['chart_rise_above']:+.1f})",
+                                 f"{t['trend_below']:.2f} / {t['trend_above']:.2f}"] for t in trends],
+                       "note": ("The target asks for at least half the chart's rise on both sides at the finest "
+                                "resolution. Above He = Hd the chart's C rises because the nappe pulls on the crest "
+                                "(sub-atmospheric crest pressure); the solver clips negative pressures to zero, so "
+                                "its crest pressure stays positive and that suction is absent: the likely reason "
+                                "for a flat or falling C above He = Hd. Not clipping is not an option yet: measured "
+                                "2026-12-15 (He/Hd = 1.33, Hd/l0 = 10), the run diverges within 0.035 s, -31 kPa "
+                                "near the inlet, a particle thrown out of the domain (tensile instability).")})
     study: list[dict[str, Any]] = []
     st = lv["inlet_study"]
     if st:
@@ -288,6 +353,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                                  f"{r['C']:.3f}", f"{100 * r['C_error']:.1f}"] for r in study],
                        "note": ("Every inlet depth here is a whole number of lattice rows, so every run delivers the "
                                 "same discharge. A head that stays put (within the spread between runs, about 1 %) "
-                                "while the inlet depth moves by 20 % is set by the weir, not by the inlet.")})
-    return {"runs": runs, "plots": plots, "tables": tables, "inlet_study": study,
+                                "while the inlet depth moves is set by the weir, not by the inlet; a head that "
+                                "follows the inlet depth is partly the inlet's.")})
+    return {"runs": runs, "plots": plots, "tables": tables, "inlet_study": study, "trend": trends,
             "pareto": {"error_metric": "C_error", "cost_metric": "wall_s"}}
