@@ -1,5 +1,5 @@
 """RunCache: a rung's finished runs survive a failed or interrupted invocation, and only a
-matching specification, code and thread count reuses them."""
+matching specification and code reuse them."""
 
 from __future__ import annotations
 
@@ -85,7 +85,7 @@ def test_a_failed_invocation_keeps_its_finished_runs(rung: Path, tmp_path: Path)
     assert _calls(rung) == [1, 2, 3] and data["provenance"]["cached_runs"] == 0
 
 
-def test_other_code_or_threads_do_not_reuse_entries(rung: Path, tmp_path: Path) -> None:
+def test_other_code_does_not_reuse_entries_another_thread_count_does(rung: Path, tmp_path: Path) -> None:
     _validate(tmp_path)
     assert _calls(rung) == [1, 2, 3]
     (tmp_path / "results" / "fake_cached.json").unlink()
@@ -99,11 +99,11 @@ def test_other_code_or_threads_do_not_reuse_entries(rung: Path, tmp_path: Path) 
     assert _calls(rung) == [1, 2, 3] and {r["version"] for r in data["runs"]} == {2}
     (tmp_path / "results" / "fake_cached.json").unlink()
     (res,) = validation.validate(["fake_cached"], results_dir=tmp_path / "results", threads=2)
-    assert _calls(rung) == [1, 2, 3]  # another thread count: another result
+    assert _calls(rung) == [] and res.data["provenance"]["cached_runs"] == 3  # each run keeps its own threads
 
 
 def test_an_unreadable_entry_is_run_again(rung: Path, tmp_path: Path) -> None:
-    cache = RunCache("fake_cached", tmp_path, threads=1)
+    cache = RunCache("fake_cached", tmp_path)
     calls: list[int] = []
 
     def fn() -> dict:
@@ -116,6 +116,6 @@ def test_an_unreadable_entry_is_run_again(rung: Path, tmp_path: Path) -> None:
     cache.path({"a": 1}).write_bytes(b"\x80\x04trunc")
     assert cache.run({"a": 1}, fn) == {"x": 1.5} and len(calls) == 3
     assert (cache.hits, cache.misses) == (1, 3)
-    off = RunCache("fake_cached", tmp_path, threads=1, enabled=False)
+    off = RunCache("fake_cached", tmp_path, enabled=False)
     off.run({"a": 1}, fn)
     assert len(calls) == 4

@@ -152,27 +152,27 @@ class RunCache:
     (same specification) is made once.
 
     An entry lives in ``results_dir/runs/<rung>/`` under a key made of the run's
-    specification (a JSON-able dict of what the rung passes to its run), the rung's code
+    specification (a JSON-able dict of what the rung passes to its run) and the rung's code
     hash (its sources, the physics modules and the compiled core: the input hash less the
-    level) and the thread count (results are deterministic for a fixed thread count). An
-    entry is used only when all three match; ``enabled=False`` (``validate --force``) runs
-    every run again and overwrites its entry. Entries are pickles written by this machine's
+    level); it is used only when both match. The thread count is not in the key: a run
+    made on 1 thread is reused by an invocation on 2 (each run records its own ``threads``;
+    results are deterministic for a fixed thread count, so a bitwise rerun needs the same
+    count and ``--force``). ``enabled=False`` (``validate --force``) runs every run again
+    and overwrites its entry. Entries are pickles written by this machine's
     runs: do not put files from elsewhere there. A truncated or unreadable entry is treated
     as missing. ``rm -r results/runs`` clears the cache.
     """
 
-    def __init__(self, rung: str, results_dir: str | Path, *, threads: int, enabled: bool = True) -> None:
+    def __init__(self, rung: str, results_dir: str | Path, *, enabled: bool = True) -> None:
         self.rung = rung
         self.folder = Path(results_dir) / "runs" / rung
-        self.threads = int(threads)
         self.enabled = enabled
         self._code = _code_hash(rung_module(rung))
         self.hits = 0
         self.misses = 0
 
     def key(self, spec: dict[str, Any]) -> str:
-        blob = json.dumps({"rung": self.rung, "spec": spec, "threads": self.threads}, sort_keys=True,
-                          default=_json_default)
+        blob = json.dumps({"rung": self.rung, "spec": spec}, sort_keys=True, default=_json_default)
         return hashlib.sha256((blob + self._code).encode()).hexdigest()[:24]
 
     def path(self, spec: dict[str, Any]) -> Path:
@@ -197,8 +197,7 @@ class RunCache:
         self.folder.mkdir(parents=True, exist_ok=True)
         p = self.path(spec)
         tmp = p.with_suffix(".tmp")
-        entry = {"spec": json.loads(json.dumps(spec, default=_json_default)), "record": record,
-                 "threads": self.threads, "rung": self.rung}
+        entry = {"spec": json.loads(json.dumps(spec, default=_json_default)), "record": record, "rung": self.rung}
         with open(tmp, "wb") as fh:
             pickle.dump(entry, fh, protocol=pickle.HIGHEST_PROTOCOL)
             fh.flush()
@@ -328,7 +327,7 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
             log(f"{name}: running ({lv.value})")
         kwargs: dict[str, Any] = {}
         if "cache" in inspect.signature(mod.run).parameters:  # a rung that keeps its runs between invocations
-            kwargs["cache"] = RunCache(name, out_dir, threads=nthreads, enabled=not force)
+            kwargs["cache"] = RunCache(name, out_dir, enabled=not force)
         body = mod.run(lv, results_dir=out_dir, threads=nthreads, progress=progress, **kwargs)
         if "cache" in kwargs and log and kwargs["cache"].hits:
             log(f"{name}: {kwargs['cache'].hits} run(s) taken from {kwargs['cache'].folder}, "
