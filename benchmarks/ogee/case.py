@@ -326,11 +326,14 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                                  f"{t['trend_below']:.2f} / {t['trend_above']:.2f}"] for t in trends],
                        "note": ("The target asks for at least half the chart's rise on both sides at the finest "
                                 "resolution. Above He = Hd the chart's C rises because the nappe pulls on the crest "
-                                "(sub-atmospheric crest pressure); the solver clips negative pressures to zero, so "
-                                "its crest pressure stays positive and that suction is absent: the likely reason "
-                                "for a flat or falling C above He = Hd. Not clipping is not an option yet: measured "
-                                "2026-12-15 (He/Hd = 1.33, Hd/l0 = 10), the run diverges within 0.035 s, -31 kPa "
-                                "near the inlet, a particle thrown out of the domain (tensile instability).")})
+                                "(sub-atmospheric crest pressure); the solver's crest pressure stays positive at "
+                                "every head (the crest-pressure plot), so that suction is absent. Clipping negative "
+                                "pressures to zero is not the only cause, measured 2026-12-15 at He/Hd = 1.33, "
+                                "Hd/l0 = 10: a build that floors pressures at -300 Pa (about -0.3 rho g Hd) instead "
+                                "of 0 still reads a positive crest minimum (0.04 rho g Hd) and C = 1.98 (2.01 "
+                                "clipped); with no floor the run diverges within 0.035 s (-31 kPa near the inlet, "
+                                "tensile instability). The wall particles' pressure, extrapolated from the fluid "
+                                "with the hydrostatic term, keeps the crest positive (README).")})
     study: list[dict[str, Any]] = []
     st = lv["inlet_study"]
     if st:
