@@ -9,6 +9,7 @@ import pytest
 
 from wcmps.benchmarks.dahan_ghaleh import case
 from wcmps.benchmarks.dahan_ghaleh import geometry as geo
+from wcmps.benchmarks.dahan_ghaleh import hydraulics1d as h1d
 from wcmps.scene import Kind
 
 
@@ -34,6 +35,24 @@ def test_nappe_fit_recovers_an_analytic_parabola() -> None:
     # too few airborne points: no landing, NaN (never a made-up number)
     length, height = case._fit_nappe(x[:3], y[:3], x_lip, z_lip, floor, l0)
     assert math.isnan(length) and math.isnan(height)
+
+
+def test_jet_takeoff_recovers_a_ballistic_flight_and_its_length() -> None:
+    x_lip, z_lip, floor, l0, g = 100.0, 1022.0, 1018.0, 0.1, 9.81
+    theta, V = math.radians(36.0), 17.5
+    xr = np.linspace(0.25, 40.0, 160)
+    y = z_lip + xr * math.tan(theta) - g * xr**2 / (2 * V**2 * math.cos(theta) ** 2)
+    y = np.where(y > floor + 3 * l0, y, np.nan)
+    th, v = case.jet_takeoff(x_lip + xr, y, x_lip, floor, l0, g)
+    assert th == pytest.approx(theta, rel=1e-9) and v == pytest.approx(V, rel=1e-9)
+    # the fitted length is the ballistic length of that take-off (the jet table's premise)
+    length, _ = case._fit_nappe(x_lip + xr, y, x_lip, z_lip, floor, l0)
+    assert length == pytest.approx(h1d.jet_ballistic(V, theta, z_lip - floor, g=g)["length"], rel=1e-9)
+    # a faster or steeper take-off throws farther
+    assert h1d.jet_ballistic(V * 1.05, theta, 4.0)["length"] > h1d.jet_ballistic(V, theta, 4.0)["length"]
+    # nothing airborne: NaN, not a number made up
+    th, v = case.jet_takeoff(x_lip + xr[:3], y[:3], x_lip, floor, l0, g)
+    assert math.isnan(th) and math.isnan(v)
 
 
 def test_model_scale_setup_is_the_prototype_divided_by_the_scale() -> None:

@@ -45,6 +45,10 @@ Measurements (prototype units, time-averaged over the last third of the run, wit
                                    bin beyond the lip), fitted by a parabola and intersected
                                    with the pool floor (1018 m); height of its apex above the
                                    lip. Upper nappe and centreline are stored too.
+    jet_takeoff_angle, _velocity   the ballistic take-off the fitted lower-nappe parabola
+                                   implies (tan theta = slope at the lip, V cos theta from
+                                   its curvature) [deg, m/s]; with lip_velocity_1d (the 1D
+                                   lip state) they explain the jet length (a table)
     min_bed_pressure               lowest time-averaged wall-particle pressure from the crest
                                    to the lip (weir, channel, chute, bucket) [Pa]; NOTE the
                                    solver clips negative pressure to 0 (the default), so this
@@ -64,10 +68,12 @@ Runtime (2 cores)
     quick: 600 m3/s at 0.5 m spacing to 20 s, about a minute (qualitative: the flow reaches
     the lip, the jet lands, sigma is computed). default: 600 m3/s at 0.4, 0.3 and 0.2 m, the
     model-scale twin at 0.3 m, 461 and 904 m3/s at 0.3 m, to 60 s: about an hour on one
-    thread. full: the paper's 0.1 m at the three discharges and the model twin, to 60 s:
-    many hours (about 1 h per 0.1 m run on 2 cores); every finished run is kept in
-    ``results/runs/`` (``wcmps.validation.RunCache``), so the same command, repeated,
-    resumes where it stopped. Why 60 s (measured at 600 m3/s, 0.3 m): the toe section is steady from
+    thread. full: the default's runs plus 600 m3/s at the paper's 0.1 m, to 60 s: about 2 h
+    on 2 cores (the 0.1 m run alone about 1.5 h: 4x the particles and 2x the steps of 0.2 m).
+    The other discharges and the model twin at 0.1 m are in no level (each another ~1.5 h on
+    2 cores; ``run_one(461, 0.1, 60)`` makes one). Every finished run is kept in
+    ``results/runs/`` (``wcmps.validation.RunCache``), so the same command, repeated in the
+    same checkout, resumes where it stopped. Why 60 s (measured at 600 m3/s, 0.3 m): the toe section is steady from
     about 25 s, but the 78 m channel is still filling then; the discharge through the
     bucket section is 7.5 / 8.0 / 8.4 / 9.3 / 9.6 m2/s of the 10 entering at 20 / 25 / 30 /
     40 / 55 s, so the averaging window (the last third) is 40-60 s.
@@ -112,13 +118,13 @@ TARGETS: list[dict[str, Any]] = [
        "label": f"{k} within 5 % of the design report (600 m3/s, 0.2 m; coarser than the paper)",
        "levels": ["default"]} for k in _ROWS),
     {"metric": "scale_agreement", "op": "<=", "value": 0.02, "where": "Q=600 dx=0.3 1:100",
-     "label": "model scale 1:100 vs prototype, worst of rows 1-6", "levels": ["default"]},
+     "label": "model scale 1:100 vs prototype, worst of rows 1-6", "levels": ["default", "full"]},
     {"metric": "reaches_lip", "op": "==", "value": 1, "where": "all", "label": "flow reaches the lip"},
     {"metric": "jet_lands", "op": "==", "value": 1, "where": "all", "label": "jet lands on the pool floor"},
     {"metric": "sigma_computed", "op": "==", "value": 1, "where": "all", "label": "cavitation index computed"},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
 ]
-RUNTIME = {"quick": "~1 min", "default": "~1 h", "full": "many hours"}
+RUNTIME = {"quick": "~1 min", "default": "~1 h", "full": "~2 h on 2 cores"}
 
 G = h1d.G
 RHO = h1d.RHO
@@ -211,8 +217,8 @@ def _levels(level: Level) -> dict[str, Any]:
     if level == Level.DEFAULT:
         return {"runs": [(600.0, 0.4, 1.0), (600.0, 0.3, 1.0), (600.0, 0.2, 1.0), (600.0, 0.3, 100.0),
                          (461.0, 0.3, 1.0), (904.0, 0.3, 1.0)], "t_end": 60.0}
-    return {"runs": [(600.0, 0.2, 1.0), (600.0, 0.15, 1.0), (600.0, 0.1, 1.0), (600.0, 0.1, 100.0),
-                     (461.0, 0.1, 1.0), (904.0, 0.1, 1.0)], "t_end": 60.0}
+    return {"runs": [(600.0, 0.4, 1.0), (600.0, 0.3, 1.0), (600.0, 0.2, 1.0), (600.0, 0.1, 1.0),
+                     (600.0, 0.3, 100.0), (461.0, 0.3, 1.0), (904.0, 0.3, 1.0)], "t_end": 60.0}
 
 
 def inputs(level: Level) -> dict[str, Any]:
@@ -226,16 +232,38 @@ def _label(discharge: float, spacing: float, scale: float) -> str:
 
 
 # ----------------------------------------------------------------------------- measurement
+def _nappe_parabola(xc: np.ndarray, yc: np.ndarray, x_lip: float, floor: float,
+                    l0: float) -> tuple[float, float, float] | None:
+    """Coefficients (c2, c1, c0) of y = c0 + c1 (x - x_lip) + c2 (x - x_lip)^2 fitted to the
+    airborne points of a binned nappe, or None (fewer than 4 points, or not falling)."""
+    ok = np.isfinite(yc) & (yc > floor + 3 * l0)
+    if np.count_nonzero(ok) < 4:
+        return None
+    c2, c1, c0 = (float(c) for c in np.polyfit(xc[ok] - x_lip, yc[ok], 2))
+    return (c2, c1, c0) if c2 < 0 else None
+
+
+def jet_takeoff(xc: np.ndarray, yc: np.ndarray, x_lip: float, floor: float, l0: float,
+                g: float = G) -> tuple[float, float]:
+    """Take-off angle [rad] and speed of the ballistic flight that a nappe's fitted parabola
+    is: tan(theta) = c1 and V cos(theta) = sqrt(-g / (2 c2)) (same length unit as the points,
+    speed in that unit per second). NaN, NaN where no parabola fits."""
+    fit = _nappe_parabola(xc, yc, x_lip, floor, l0)
+    if fit is None:
+        return math.nan, math.nan
+    c2, c1, _ = fit
+    theta = math.atan(c1)
+    return theta, math.sqrt(-g / (2.0 * c2)) / math.cos(theta)
+
+
 def _fit_nappe(xc: np.ndarray, yc: np.ndarray, x_lip: float, z_lip: float, floor: float,
                l0: float) -> tuple[float, float]:
     """Jet length (from the lip) and apex height (above the lip) of a nappe given by binned
     points (xc, yc): a parabola through the airborne points, intersected with the floor."""
-    ok = np.isfinite(yc) & (yc > floor + 3 * l0)
-    if np.count_nonzero(ok) < 4:
+    fit = _nappe_parabola(xc, yc, x_lip, floor, l0)
+    if fit is None:
         return math.nan, math.nan
-    c2, c1, c0 = np.polyfit(xc[ok] - x_lip, yc[ok], 2)
-    if not c2 < 0:
-        return math.nan, math.nan
+    c2, c1, c0 = fit
     roots = np.roots([c2, c1, c0 - floor])
     roots = roots[np.isreal(roots)].real
     roots = roots[roots > 0]
@@ -353,6 +381,8 @@ def run_one(discharge: float, spacing: float, t_end: float, *, scale: float = 1.
     up_m = np.where(frac >= 0.5, up_m, np.nan)
     jl, jh = (v * L for v in _fit_nappe(xc, lo_m, x_lip, z_lip, floor, l0))   # prototype metres
     jlc, jhc = (v * L for v in _fit_nappe(xc, 0.5 * (lo_m + up_m), x_lip, z_lip, floor, l0))
+    th_j, v_j = jet_takeoff(xc, lo_m, x_lip, floor, l0)
+    v_j *= math.sqrt(L)                                                         # prototype m/s
     # bed pressure and sigma (prototype units)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -381,6 +411,8 @@ def run_one(discharge: float, spacing: float, t_end: float, *, scale: float = 1.
         "toe_depth_std": toe_d_sd, "toe_velocity_std": toe_v_sd, "bucket_depth_std": bk_d_sd,
         "bucket_velocity_std": bk_v_sd, "toe_station_x": x_toe * L,
         "jet_height": jh, "jet_length_centreline": jlc, "jet_height_centreline": jhc,
+        "jet_takeoff_angle": math.degrees(th_j), "jet_takeoff_velocity": v_j,
+        "lip_velocity_1d": float(one_d["lip_velocity"]),
         "min_bed_pressure": float(np.nanmin(pb)) if np.any(np.isfinite(pb)) else math.nan,
         "min_cavitation_index": float(sigma[i_sig]) if i_sig >= 0 else math.nan,
         "min_cavitation_chainage": float(ch[i_sig]) if i_sig >= 0 else math.nan,
@@ -404,6 +436,44 @@ def run_one(discharge: float, spacing: float, t_end: float, *, scale: float = 1.
 
 def _f(v: Any, nd: int = 3) -> str:
     return f"{v:.{nd}f}" if isinstance(v, float) and math.isfinite(v) else "n/a"
+
+
+def _jet_table(runs: list[dict[str, Any]], ref: dict[str, Any] | None) -> dict[str, Any]:
+    """Where the jet length comes from: the measured lower nappe is a ballistic flight (its
+    fitted parabola); its take-off speed and angle against the 1D lip state and the lip angle,
+    and the ballistic lengths with each of the two swapped in (prototype units)."""
+    th_lip = geo.DEFAULT.lip_angle
+    drop = geo.DEFAULT.lip_elevation - geo.DEFAULT.pool_floor_elevation
+
+    def bal(V: float, th: float) -> float:
+        return h1d.jet_ballistic(V, th, drop)["length"] if math.isfinite(V) and math.isfinite(th) else math.nan
+
+    rows = []
+    for r in runs:
+        v1, vm, thm = r["lip_velocity_1d"], r["jet_takeoff_velocity"], math.radians(r["jet_takeoff_angle"])
+        rows.append([r["label"], _f(r["jet_takeoff_angle"], 1), _f(vm, 2), _f(v1, 2), _f(r["jet_length"], 2),
+                     _f(bal(v1, th_lip), 2), _f(bal(vm, th_lip), 2), _f(bal(v1, thm), 2), _f(bal(vm, thm), 2),
+                     _f(r["jet_length_1d"], 2), _f(r.get("jet_length_design", math.nan), 1)])
+    note = ""
+    if ref is not None and math.isfinite(ref["jet_takeoff_velocity"]):
+        v1, vm, thm = ref["lip_velocity_1d"], ref["jet_takeoff_velocity"], math.radians(ref["jet_takeoff_angle"])
+        note = (f"Measured at {ref['label']}: the lower nappe leaves the lip at {ref['jet_takeoff_angle']:.1f} deg "
+                f"(the reverse slope's lip angle is {math.degrees(th_lip):.1f} deg) and {vm:.2f} m/s "
+                f"({100 * (vm / v1 - 1):+.1f} % on the 1D lip state's {v1:.2f} m/s). The design report's "
+                f"{ref.get('jet_length_design', math.nan):.1f} m is the USBR formula (K = {h1d.USBR_K:g}) from "
+                f"its lip state; on this profile's 1D state the USBR jet is {ref['jet_length_1d']:.2f} m and the "
+                f"lossless ballistic one {bal(v1, th_lip):.2f} m. From there the measured take-off speed alone "
+                f"gives {bal(vm, th_lip):.2f} m, the measured take-off angle alone {bal(v1, thm):.2f} m, both "
+                f"{bal(vm, thm):.2f} m from the lip point (measured {ref['jet_length']:.2f} m; the fitted "
+                "nappe need not pass exactly through the lip point). So the difference from the design "
+                "report splits into the trajectory formula (K < 1 against lossless flight), the take-off "
+                "speed and the take-off angle, in the amounts above.")
+    return {"title": "Jet take-off: the fitted lower nappe as a ballistic flight, and the lengths it implies",
+            "columns": ["run", "take-off angle [deg]", "take-off V [m/s]", "1D lip V [m/s]", "jet length [m]",
+                        "ballistic 1D V, lip angle [m]", "ballistic take-off V, lip angle [m]",
+                        "ballistic 1D V, take-off angle [m]", "ballistic take-off V and angle [m]",
+                        "USBR K=0.9, 1D lip state [m]", "design report [m]"],
+            "rows": rows, "note": note}
 
 
 def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | None = None,
@@ -505,6 +575,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                              _f(r["jet_height"], 2), _f(r["min_bed_pressure"] / 1e3, 2),
                              _f(r["min_cavitation_index"], 2), _f(r["min_cavitation_chainage"], 1),
                              _f(r["wall_s"], 0)] for r in runs]})
+    tables.append(_jet_table(runs, finest600))
     tables.append({"title": "Reconstruction assumptions (geometry.ASSUMPTIONS)",
                    "columns": ["name", "value", "unit", "source or reasoning"],
                    "rows": [[a.name, f"{a.value:.4g}" if isinstance(a.value, float) else str(a.value), a.unit,

@@ -64,6 +64,7 @@ import numpy as np
 from wcmps import Every, Rectangle, Scene, Simulation
 from wcmps.defaults import DEFAULTS, default_params
 from wcmps.errors import SimulationDiverged
+from wcmps.params import PressureGradient
 from wcmps.scene import Kind
 from wcmps.validation import Level
 
@@ -207,7 +208,7 @@ def _stabilisers(level: Level) -> dict[str, Any]:
             (0.01, 0.01, 0.0, FREE_SLIP, g), (0.01, 0.05, 0.0, FREE_SLIP, g), (0.01, 0.01, 0.05, FREE_SLIP, g),
             (d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], not FREE_SLIP, g)]
     cfgs += [(d["shifting"], d["artificial_viscosity"], d["bulk_viscosity"], FREE_SLIP, other)
-             for other in ("min", "symmetric", "standard") if other != g]
+             for other in (f.value for f in PressureGradient) if other != g]
     return {"resolution": res, "T_end": t_end, "configs": cfgs}
 
 
@@ -492,7 +493,7 @@ def stability_map(level: Level, *, threads: int = 0, progress: bool | None = Non
 
 
 def _default_gradient() -> str:
-    """The ladder default's pressure-gradient form, by name ("min", "corrected", ...)."""
+    """The ladder default's pressure-gradient form, by its ``PressureGradient`` value ("min", ...)."""
     return default_params(1.0, velocity_scale=1.0).pressure_gradient.value
 
 
