@@ -122,7 +122,21 @@ def test_validate_exit_codes_summary_and_report(fake_rungs: dict[str, str], tmp_
     assert main(["report", "--results", str(res), "--out", str(tmp_path / "rep2"), "--no-pdf"]) == 0
     assert (tmp_path / "rep2" / "validation.md").exists()
     data = json.loads((res / "fake_miss.json").read_text())
-    assert data["level"] == "quick" and data["command"] == "wcmps validate fake_miss --quick --force"
+    # the stored command rewrites this file: it names the folder, which is not the level's default
+    assert data["level"] == "quick"
+    assert data["command"] == f"wcmps validate fake_miss --quick --results {res.resolve().as_posix()} --force"
+
+
+def test_regenerate_command_names_the_folder_unless_it_is_the_default(tmp_path: Path,
+                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    from wcmps.validation import Level, regenerate_command
+
+    monkeypatch.chdir(tmp_path)
+    assert regenerate_command("ogee", Level.DEFAULT, "results/default") == "wcmps validate ogee --force"
+    assert regenerate_command("ogee", Level.FULL, tmp_path / "results") == "wcmps validate ogee --full --force"
+    assert regenerate_command("ogee", "default", "results") == "wcmps validate ogee --results results --force"
+    assert regenerate_command("ogee", "quick", "/elsewhere/r") == \
+        "wcmps validate ogee --quick --results /elsewhere/r --force"
 
 
 def test_run_rung_outputs_checkpoint_and_restart(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -62,6 +62,21 @@ def test_make_simulation_routes_parameters(tmp_path: Path) -> None:
     (tmp_path / "empty.py").write_text("x = 1\n")
     with pytest.raises(ParameterError, match="neither setup"):
         load_case(tmp_path / "empty.py")
+    # a case's measure must take the simulation: a wrong one is an error before any task runs
+    bad = tmp_path / "bad_measure.py"
+    bad.write_text(f.read_text() + "\ndef measure(sim, extra):\n    return {}\n")
+    with pytest.raises(ParameterError, match="measure"):
+        load_case(bad)
+    good = tmp_path / "good_measure.py"
+    good.write_text(f.read_text() + "\ndef measure(sim):\n    return {'n': sim.n_fluid}\n")
+    assert load_case(good).measure is not None
+
+
+def test_a_rung_helper_named_measure_is_not_a_sweep_hook() -> None:
+    # the performance rung's measure(n, re, threads, ...) times the core; a sweep must not call it
+    spec = load_case("performance")
+    assert callable(getattr(spec.module, "measure", None))
+    assert spec.measure is None
 
 
 # distributed may emit these itself while a cluster starts or stops; nothing else is filtered

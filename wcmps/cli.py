@@ -132,11 +132,10 @@ def _level(args: argparse.Namespace) -> str:
 
 
 def _default_dirs(level: str) -> tuple[Path, Path]:
-    """Results and report folders of a level: ``results``/``reports`` for the full
-    ladder (the committed report), ``results/<level>``/``reports/<level>`` otherwise."""
-    if level == "full":
-        return Path("results"), Path("reports")
-    return Path("results") / level, Path("reports") / level
+    """Results and report folders of a level (``wcmps.validation.default_dirs``)."""
+    from .validation import default_dirs
+
+    return default_dirs(level)
 
 
 def current_hashes(results_dir: Path) -> dict[str, str]:
@@ -494,7 +493,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("rungs", nargs="*", metavar="RUNG", help="rungs to run (default: all available, `wcmps list`)")
     lv = p.add_mutually_exclusive_group()
     lv.add_argument("--quick", action="store_true", help="the quick level (CI, minutes)")
-    lv.add_argument("--full", action="store_true", help="the full level (the committed report)")
+    lv.add_argument("--full", action="store_true", help="the full level (hours: finer resolutions, larger maps)")
     p.add_argument("--results", metavar="DIR",
                    help="results folder (default: results/ for --full, results/quick/ for --quick,"
                         " results/default/ otherwise)")

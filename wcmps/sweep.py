@@ -86,8 +86,21 @@ class CaseSpec:
 
     @property
     def measure(self) -> Callable[[Any], Mapping[str, Any]] | None:
+        """The case's ``measure(sim)``, or None. A rung's module-level ``measure`` that does
+        not take one simulation (the performance rung's timing helper) is not a sweep hook."""
         m = getattr(self.module, "measure", None)
-        return m if callable(m) else None
+        return m if callable(m) and _takes_one_argument(m) else None
+
+
+def _takes_one_argument(func: Callable[..., Any]) -> bool:
+    """Whether ``func(sim)`` is a valid call (one positional argument, nothing else required)."""
+    try:
+        inspect.signature(func).bind(object())
+    except TypeError:
+        return False
+    except ValueError:  # no signature (a builtin): assume it does
+        return True
+    return True
 
 
 def _load_file(path: Path) -> ModuleType:
@@ -134,6 +147,10 @@ def load_case(case: str | os.PathLike[str]) -> CaseSpec:
         has_setup = callable(getattr(mod, "setup", None))
         if not has_setup and not (hasattr(mod, "scene") and hasattr(mod, "params")):
             raise ParameterError(f"case file {s} defines neither setup() nor scene and params")
+        m = getattr(mod, "measure", None)
+        if m is not None and not (callable(m) and _takes_one_argument(m)):
+            raise ParameterError(f"case file {s}: measure must be a function measure(sim) -> dict "
+                                 "taking the finished simulation as its one argument")
         return CaseSpec(p.stem, mod, str(p.resolve()))
     raise ParameterError(f"unknown case {s!r}: give a rung name ({', '.join(RUNGS)}) or a path to a .py file")
 

@@ -29,15 +29,43 @@ import numpy as np
 
 from .errors import CheckpointError, ParameterError
 
-__all__ = ["Level", "RUNGS", "rung_module", "input_hash", "validate", "load_results", "RungResult", "RunCache"]
+__all__ = ["Level", "default_dirs", "regenerate_command", "RUNGS", "rung_module", "input_hash", "validate", "load_results", "RungResult", "RunCache"]
 
 
 class Level(str, enum.Enum):
-    """How much of a rung to run: ``QUICK`` for CI, ``DEFAULT``, ``FULL`` for the report."""
+    """How much of a rung to run: ``QUICK`` for CI (minutes), ``DEFAULT`` (the committed
+    report, about 4 h for the whole ladder on one thread), ``FULL`` (finer resolutions and
+    larger maps; many hours)."""
 
     QUICK = "quick"
     DEFAULT = "default"
     FULL = "full"
+
+
+def default_dirs(level: Level | str) -> tuple[Path, Path]:
+    """The results and report folders ``wcmps validate`` uses for a level when none is given:
+    ``results``/``reports`` for the full level, ``results/<level>``/``reports/<level>``
+    otherwise (relative to the working directory)."""
+    lv = Level(level)
+    if lv == Level.FULL:
+        return Path("results"), Path("reports")
+    return Path("results") / lv.value, Path("reports") / lv.value
+
+
+def regenerate_command(rung: str, level: Level | str, results_dir: str | Path) -> str:
+    """The ``wcmps validate`` command that rewrites ``results_dir/<rung>.json``: the level's
+    flag, and ``--results`` (relative to the working directory where it lies inside it)
+    unless the folder is the level's default."""
+    lv = Level(level)
+    cmd = f"wcmps validate {rung}" + ("" if lv == Level.DEFAULT else f" --{lv.value}")
+    target = Path(results_dir).resolve()
+    if target != default_dirs(lv)[0].resolve():
+        try:
+            shown = target.relative_to(Path.cwd().resolve()).as_posix()
+        except ValueError:
+            shown = target.as_posix()
+        cmd += f" --results {shown}"
+    return cmd + " --force"
 
 
 #: Rung name -> module (in ladder order).
@@ -338,8 +366,7 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
             "title": mod.TITLE,
             "description": mod.DESCRIPTION,
             "level": lv.value,
-            "command": f"wcmps validate {name} --{lv.value} --force" if lv != Level.DEFAULT else
-                       f"wcmps validate {name} --force",
+            "command": regenerate_command(name, lv, out_dir),
             "provenance": provenance(name, lv, nthreads) | (
                 {"cached_runs": kwargs["cache"].hits} if "cache" in kwargs else {}),
             # a target may name the levels it applies to ("levels"); the others drop out

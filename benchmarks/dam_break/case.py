@@ -118,6 +118,8 @@ TARGETS = [
     {"metric": "energy_growth", "op": "<=", "value": 0.01, "where": "all",
      "label": "total energy does not grow (max E/E0 - 1)"},
 ]
+#: wall time per level on one thread of the 2-core VM (full: a/l0 = 160 and the 60-run map at a/l0 = 40)
+RUNTIME = {"quick": "~1 min", "default": "~10 min", "full": "~3 h"}
 
 G = 9.81
 RHO = 1000.0
