@@ -234,7 +234,8 @@ def test_numbers_match_json(built):
     assert "threads" not in header           # same as provenance: not repeated
     assert "| 0.5 | 1.11 | 1.125 |" in section
     assert "digitised from Martin & Moyce (1952)" in section
-    assert "```sh\nwcmps validate dam_break --quick\n```" in section
+    # the command rewrites this file where the report read it: the level and the folder
+    assert "```sh\nwcmps validate dam_break --quick --results " in section
     assert "57.9 s" in section               # total wall time 12.3 + 45.6
 
 
@@ -251,7 +252,7 @@ def test_stale_marking(built):
 
 
 def test_notes_and_appendix(built):
-    _, md, _, _ = built
+    _, md, _, res = built
     dam = _section(md, "## 1. Dam break")
     assert "missing_T2.npz" in dam and "not found" in dam       # missing npz noted
     ogee = _section(md, "## 2. Ogee crest discharge")
@@ -259,6 +260,11 @@ def test_notes_and_appendix(built):
     app = _section(md, "## Appendix")
     assert "`future.json`" in app and "schema 2" in app
     assert "Regenerate: `wcmps report --results results --out reports`" in app
+    # each rung's command rewrites its file where the report read it (not results/<level>/)
+    validation = pytest.importorskip("wcmps.validation")
+    regenerate_command = validation.regenerate_command
+    lvl = json.loads((res / "dam_break.json").read_text())["level"]
+    assert regenerate_command("dam_break", lvl, res) in dam and "--results" in regenerate_command("dam_break", lvl, res)
     assert "CI runner" in md and "test box" in app and "abc123" in app
 
 

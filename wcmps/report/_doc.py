@@ -325,9 +325,10 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
                 b.append(Bullets([ln[2:].strip() for ln in lines]))
             else:
                 b.append(Para(" ".join(lines)))
-    if r.command:
+    cmd = regenerate_command_for(r)
+    if cmd:
         b.append(Para("Regenerate these results with:"))
-        b.append(Code(r.command))
+        b.append(Code(cmd))
     b.append(Para("Provenance: " + provenance_line(r), "note"))
 
     # targets
@@ -393,6 +394,19 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
             note = par.note if par is not None else "no data"
             b.append(Para(f"Pareto figure not drawn: {note}.", "note"))
     return b
+
+
+def regenerate_command_for(r: Rung) -> str:
+    """The command that rewrites this results file where the report read it (its level, and
+    ``--results`` unless the folder is the level's default); the stored command for a file
+    of an unknown level."""
+    try:
+        from ..validation import Level, regenerate_command
+    except ImportError:  # the report loaded on its own (no compiled core): the stored command
+        return r.command
+    if r.level not in {lv.value for lv in Level}:
+        return r.command
+    return regenerate_command(r.rung, r.level, r.path.parent)
 
 
 def provenance_line(r: Rung) -> str:
