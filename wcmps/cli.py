@@ -131,13 +131,6 @@ def _level(args: argparse.Namespace) -> str:
     return "default"
 
 
-def _default_dirs(level: str) -> tuple[Path, Path]:
-    """Results and report folders of a level (``wcmps.validation.default_dirs``)."""
-    from .validation import default_dirs
-
-    return default_dirs(level)
-
-
 def current_hashes(results_dir: Path) -> dict[str, str]:
     """rung -> the input hash the installed code gives for the level of its stored result."""
     from .validation import available_rungs, input_hash
@@ -188,7 +181,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from .validation import RUNGS, Level, available_rungs, validate
 
     level = _level(args)
-    d_res, d_out = _default_dirs(level)
+    from .validation import default_dirs
+
+    d_res, d_out = default_dirs(level)
     results = Path(args.results) if args.results else d_res
     out = Path(args.out) if args.out else d_out
     avail = available_rungs()
