@@ -55,3 +55,34 @@ def test_trend_is_the_measured_rise_over_the_charts() -> None:
     # falling C gives a negative trend
     (t,) = case.trend([_run(0.5, 10.0, 2.1, 2.0), _run(1.0, 10.0, 2.0, 2.2), _run(1.33, 10.0, 1.9, 2.3)])
     assert t["trend_below"] < 0 and t["trend_above"] < 0
+
+
+def _crest_pressure(wall_pressure: str, floor: float) -> tuple[float, float]:
+    """Time-averaged wall pressure on the crest apex region (min, over rho g Hd) and the
+    lowest instantaneous wall pressure anywhere, He/Hd = 1.33 at Hd/l0 = 5 over 1-1.5 s."""
+    sim = case.setup(head_ratio=1.33, resolution=5.0, threads=1, wall_pressure=wall_pressure,
+                     wall_pressure_floor=floor)
+    kind, xw, yw = (np.asarray(sim.view(k)) for k in ("kind", "x", "y"))
+    crest = np.nonzero((kind == Kind.WALL) & (xw > -0.28 * case.HD) & (xw < 1.5 * case.HD)
+                       & (yw > P - 0.3 * case.HD))[0]
+    walls = np.nonzero((kind == Kind.WALL) | (kind == Kind.GHOST))[0]
+    samples, lowest = [], math.inf
+    sim.run(1.0)
+    while sim.time < 1.5:
+        sim.run(sim.time + 0.02)
+        p = np.asarray(sim.view("p"))
+        samples.append(p[crest].copy())
+        lowest = min(lowest, float(p[walls].min()))
+    return float(np.mean(samples, axis=0).min()) / (case.RHO * case.G * case.HD), lowest
+
+
+def test_dynamic_walls_carry_crest_suction_above_the_design_head() -> None:
+    """Above He = Hd the nappe pulls on a convex crest. The static-wall extrapolation
+    (gravity only) keeps the crest positive; carrying the fluid's own acceleration with a
+    floor below 0 lets the crest go sub-atmospheric, never below the floor."""
+    floor = -case.RHO * case.G * case.HD
+    static, static_low = _crest_pressure("extrapolated", 0.0)
+    dynamic, dynamic_low = _crest_pressure("dynamic", floor)
+    assert static > 0.0 and static_low >= 0.0
+    assert dynamic < 0.0
+    assert dynamic_low >= floor

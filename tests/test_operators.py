@@ -398,6 +398,86 @@ def test_extrapolated_wall_pressure_follows_the_fluid() -> None:
     assert np.std(pb) < np.std(pe)
 
 
+def _settled_tank(mode: wcmps.WallPressure) -> tuple[wcmps.Simulation, wcmps.State]:
+    from wcmps.defaults import default_params
+
+    scene = wcmps.Scene(spacing=0.02)
+    scene.add_box(0.0, 0.0, 0.4, 0.4)
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.4, 0.2))
+    params = default_params(0.02, velocity_scale=math.sqrt(9.81 * 0.2), gravity_ramp=0.3, wall_pressure=mode,
+                            threads=1)
+    sim = wcmps.Simulation(scene, params)
+    sim.run(1.0)
+    return sim, sim.state()
+
+
+def test_dynamic_wall_pressure_is_the_static_one_in_still_water() -> None:
+    """In settled water the fluid's acceleration is ~0, so WallPressure.DYNAMIC reads the
+    same bed pressure as EXTRAPOLATED (rho g H) and 0 on the dry walls."""
+    beds = {}
+    for mode in (wcmps.WallPressure.EXTRAPOLATED, wcmps.WallPressure.DYNAMIC):
+        sim, s = _settled_tank(mode)
+        m = (s.kind == wcmps.Kind.WALL) & (np.abs(s.y + 0.01) < 1e-9) & (s.x > 0.1) & (s.x < 0.3)
+        beds[mode] = float(np.mean(s.p[m]))
+        dry = (s.kind == wcmps.Kind.WALL) & (s.y > 0.35)
+        assert np.all(s.p[dry] == 0.0)
+    ext, dyn = beds[wcmps.WallPressure.EXTRAPOLATED], beds[wcmps.WallPressure.DYNAMIC]
+    assert ext == pytest.approx(1000.0 * 9.81 * 0.2, rel=0.2)
+    assert dyn == pytest.approx(ext, rel=0.02)
+
+
+def _spinning_disc(mode: str) -> float:
+    """Mean pressure of the first wall layer around a disc of water spun up as a solid body
+    (no gravity), after 0.15 s."""
+    R, l0, om = 0.1, 0.005, 10.0
+    th = np.linspace(0.0, 2.0 * math.pi, 181)
+    circ = np.c_[R * np.cos(th), R * np.sin(th)]
+    scene = wcmps.Scene(spacing=l0)
+    scene.add_wall(circ, fluid_side="left")
+    scene.add_fluid(wcmps.Polygon(circ[:-1]))
+    params = wcmps.SolverParams(spacing=l0, c0=20.0, gravity=(0.0, 0.0), wall_pressure=mode, threads=1,
+                                bulk_viscosity=0.05)
+    sim = wcmps.Simulation(scene, params)
+    kind, x, y = (np.asarray(sim.view(k)) for k in ("kind", "x", "y"))
+    u, v = sim.core.view("u"), sim.core.view("v")
+    f = kind == wcmps.Kind.FLUID
+    u[f], v[f] = -om * y[f], om * x[f]
+    sim.run(0.15)
+    s = sim.state()
+    first = (s.kind == wcmps.Kind.WALL) & (np.hypot(s.x, s.y) < R + 0.6 * l0)
+    return float(np.mean(s.p[first]))
+
+
+def test_dynamic_wall_pressure_sees_the_centripetal_rise_on_a_concave_wall() -> None:
+    """Water turning along a concave wall accelerates towards the centre, so the pressure
+    rises towards the wall faster than gravity alone says: the dynamic extrapolation
+    reads the rim higher than the static one (by rho omega^2 R times the kernel-weighted
+    distance, about 5 % here)."""
+    static, dynamic = _spinning_disc("extrapolated"), _spinning_disc("dynamic")
+    assert static > 0.0
+    assert dynamic > 1.02 * static
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"wall_pressure_floor": 1.0}, "wall_pressure_floor"),
+    ({"wall_pressure_floor": math.nan}, "wall_pressure_floor"),
+    ({"wall_pressure_floor": -math.inf}, "wall_pressure_floor"),
+    ({"wall_pressure_floor": "low"}, "wall_pressure_floor"),
+    ({"wall_pressure_floor": -100.0, "wall_pressure": "eos"}, "extrapolated"),
+])
+def test_bad_wall_pressure_floor_is_a_clear_error(kw: dict, match: str) -> None:
+    with pytest.raises(wcmps.ParameterError, match=match):
+        wcmps.SolverParams(spacing=0.01, c0=10.0, **kw)
+
+
+def test_dynamic_wall_pressure_round_trips_through_the_params_dict() -> None:
+    p = wcmps.SolverParams(spacing=0.01, c0=10.0, wall_pressure="dynamic", wall_pressure_floor=-500)
+    assert p.wall_pressure is wcmps.WallPressure.DYNAMIC and p.wall_pressure_floor == -500.0
+    d = p.to_dict()
+    assert d["wall_pressure"] == "dynamic" and d["wall_pressure_floor"] == -500.0
+    assert wcmps.SolverParams(**d) == p
+
+
 def test_compiled_eos_and_ghost_pressure_in_the_solver() -> None:
     """After a step, every fluid/wall particle not flagged free-surface holds the Tait
     pressure of its number density (the compiled EOS = the reference one), surface

@@ -309,7 +309,8 @@ valid_params = {
     "gravity_ramp": st.floats(0, 1),
     "fixed_dt": st.one_of(st.just(0.0), st.floats(1e-6, 0.1)),
     "pressure_gradient": st.sampled_from(["standard", "min", "symmetric"]),
-    "wall_pressure": st.sampled_from(["extrapolated", "eos"]),
+    "wall_pressure": st.sampled_from(["extrapolated", "dynamic", "eos"]),
+    "wall_pressure_floor": st.one_of(st.just(0.0), st.floats(-1e4, 0.0)),
     "free_slip": st.booleans(),
     "clip_negative_pressure": st.booleans(),
     "velocity_bound": st.one_of(st.none(), st.floats(1e-3, 100)),
@@ -327,6 +328,7 @@ bad_params = {
     "pressure_gradient": st.sampled_from(["other", 3]),
     "threads": st.sampled_from([-1, 1.5, "2"]),
     "velocity_scale": st.sampled_from([0.0, -1.0, math.nan]),
+    "wall_pressure_floor": st.sampled_from([1.0, math.nan, -math.inf, "low"]),
 }
 
 

@@ -119,3 +119,13 @@ def test_an_unreadable_entry_is_run_again(rung: Path, tmp_path: Path) -> None:
     off = RunCache("fake_cached", tmp_path, enabled=False)
     off.run({"a": 1}, fn)
     assert len(calls) == 4
+
+
+def test_provenance_names_the_cpu() -> None:
+    """Results record the CPU model: a -march=native core reproduces its numbers bitwise on
+    one CPU model, not across models."""
+    from wcmps import validation
+
+    cpu = validation.cpu_model()
+    assert isinstance(cpu, str) and cpu.strip() and cpu == validation.cpu_model()
+    assert validation.provenance("hydrostatic", validation.Level.QUICK, 1)["cpu"] == cpu

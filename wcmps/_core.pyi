@@ -68,6 +68,8 @@ class Config:
     clip_negative_pressure: bool
     free_slip: bool
     wall_pressure_extrapolated: bool
+    wall_pressure_dynamic: bool
+    wall_pressure_floor: float
     gradient: PressureGradient
     skin_ratio: float
     velocity_bound: float

@@ -21,11 +21,18 @@ class WallPressure(str, enum.Enum):
     """How wall particles get their pressure.
 
     ``EXTRAPOLATED``: kernel-weighted pressure of the neighbouring fluid carried to the
-    wall particle with the hydrostatic term (Adami et al. 2012, static walls);
+    wall particle with the hydrostatic term, ``p_w = sum W (p_j + rho g.(r_w - r_j)) / sum W``
+    (Adami et al. 2012, static walls);
+    ``DYNAMIC``: the same, carried with each fluid particle's own acceleration over the last
+    step, ``g - a_j`` in place of ``g``. Fluid that follows a curved wall accelerates normal
+    to it (``u^2 / R``); ``g`` alone misses that, so a convex crest reads too high and a
+    concave bucket too low. Identical to ``EXTRAPOLATED`` in still water. With
+    ``SolverParams.wall_pressure_floor < 0`` a convex crest can carry suction.
     ``EOS``: from the wall particle's own number density (classic MPS).
     """
 
     EXTRAPOLATED = "extrapolated"
+    DYNAMIC = "dynamic"
     EOS = "eos"
 
 
@@ -103,6 +110,11 @@ class SolverParams:
         clip_negative_pressure: clip negative EOS pressures to 0.
         free_slip: free-slip walls (no-slip by default).
         wall_pressure: how wall particles get pressure, see :class:`WallPressure`.
+        wall_pressure_floor: the lowest pressure an extrapolated wall particle (and its
+            ghosts) may take [Pa], <= 0. 0 (default): walls are never sub-atmospheric,
+            the fluid's own pressure is clipped the same way (``clip_negative_pressure``);
+            below 0 the walls may pull on the fluid (crest suction) while the fluid keeps
+            its clip. Only with ``EXTRAPOLATED`` or ``DYNAMIC`` wall pressure.
         fixed_dt: a fixed time step [s] instead of the CFL limit (for tests; 0 = CFL).
         velocity_bound: divergence guard bound on |u| [m/s]; None = 0.5 c0.
         threads: OpenMP threads (0 = all the processors OpenMP sees).
@@ -129,6 +141,7 @@ class SolverParams:
     clip_negative_pressure: bool = True
     free_slip: bool = False
     wall_pressure: WallPressure = WallPressure.EXTRAPOLATED
+    wall_pressure_floor: float = 0.0
     fixed_dt: float = 0.0
     velocity_bound: float | None = None
     threads: int = 0
@@ -203,6 +216,13 @@ class SolverParams:
         except ValueError:
             opts = ", ".join(v.value for v in WallPressure)
             raise ParameterError(f"wall_pressure must be one of {opts}, got {self.wall_pressure!r}") from None
+        floor = _finite("wall_pressure_floor", self.wall_pressure_floor)
+        if floor > 0.0:
+            raise ParameterError(f"wall_pressure_floor must be <= 0 Pa (0 = walls never below atmospheric), got {floor}")
+        if floor < 0.0 and self.wall_pressure == WallPressure.EOS:
+            raise ParameterError("wall_pressure_floor applies to extrapolated wall pressures: use "
+                                 "wall_pressure='extrapolated' or 'dynamic', or a floor of 0")
+        set_(self, "wall_pressure_floor", floor)
         if not isinstance(self.threads, int) or isinstance(self.threads, bool) or self.threads < 0:
             raise ParameterError(f"threads must be an integer >= 0 (0 = all), got {self.threads!r}")
         if self.c0 is None and self.velocity_scale is None:

@@ -261,7 +261,9 @@ class Simulation:
         cfg.fixed_dt = params.fixed_dt
         cfg.clip_negative_pressure = params.clip_negative_pressure
         cfg.free_slip = params.free_slip
-        cfg.wall_pressure_extrapolated = params.wall_pressure == WallPressure.EXTRAPOLATED
+        cfg.wall_pressure_extrapolated = params.wall_pressure in (WallPressure.EXTRAPOLATED, WallPressure.DYNAMIC)
+        cfg.wall_pressure_dynamic = params.wall_pressure == WallPressure.DYNAMIC
+        cfg.wall_pressure_floor = params.wall_pressure_floor
         cfg.gradient = _GRADIENT[params.pressure_gradient]
         cfg.velocity_bound = params.velocity_bound if params.velocity_bound is not None else 0.5 * c0
         xmin, ymin, xmax, ymax = particles.bounds

@@ -257,6 +257,32 @@ def _git_revision() -> str:
     return "unknown"
 
 
+def cpu_model() -> str:
+    """The processor's model name (Linux ``/proc/cpuinfo``; else ``platform.processor()``),
+    with its widest vector extension (``AVX-512`` or ``AVX2``) where the CPU has one. A core built with -march=native
+    (the default) vectorises for the CPU it was built on, so the last bits of every result,
+    and through a chaotic flow its later digits, differ between CPU models: the same code
+    reproduces its numbers bitwise on one machine, not across machines."""
+    model, flags = "", ""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            for line in f:
+                key, _, val = line.partition(":")
+                key = key.strip()
+                if key == "model name" and not model:
+                    model = val.strip()
+                elif key == "flags" and not flags:
+                    flags = val
+                if model and flags:
+                    break
+    except OSError:
+        pass
+    model = model or platform.processor() or "unknown CPU"
+    fl = set(flags.split())
+    simd = "AVX-512" if "avx512f" in fl else "AVX2" if "avx2" in fl else ""
+    return f"{model}, {simd}" if simd else model
+
+
 def provenance(name: str, level: Level, threads: int) -> dict[str, Any]:
     from . import __version__
 
@@ -264,6 +290,7 @@ def provenance(name: str, level: Level, threads: int) -> dict[str, Any]:
         "wcmps_version": __version__,
         "git_revision": _git_revision(),
         "machine": f"{platform.node()} ({platform.machine()}, {os.cpu_count()} CPUs, {platform.system()})",
+        "cpu": cpu_model(),
         "python": platform.python_version(),
         "threads": threads,
         "timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),

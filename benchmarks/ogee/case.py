@@ -11,13 +11,27 @@ Physics
     spray that needed 1.5 m of headroom came from a lattice mismatch at the inlet section,
     cured in ``wcmps.open_boundary``).
 
+Modelling choice (this rung only): the crest's wall pressure is ``WallPressure.DYNAMIC``
+    (the fluid's pressure carried to the wall with the fluid's own acceleration, not with
+    gravity alone) with ``wall_pressure_floor = -rho g Hd`` (walls may carry suction; the
+    fluid keeps its clip at 0). Why, measured 2026-12-16 at Hd/l0 = 10 (one run each,
+    8 s): with the ladder's static-wall extrapolation the crest pressure stays positive
+    at every head (+0.16 rho g Hd minimum at He/Hd = 1.33) and C = 1.807 / 2.005 / 2.010
+    at He/Hd = 0.5 / 1 / 1.33 (no rise above He = Hd); the dynamic extrapolation with the
+    floor gives a crest minimum of +0.06 / -0.00 / -0.43 rho g Hd (near zero at He = Hd,
+    sub-atmospheric above, as the chart's hydraulics say) and C = 1.764 / 2.029 / 2.091.
+    The floor is not reached in the steady window (without a floor: C = 2.086 and a
+    minimum of -0.41 rho g Hd at He/Hd = 1.33) but caps the start-up transient (without a
+    floor the He = Hd run diverged at 0.16 s). Letting the fluid itself go negative instead
+    (a floor on the EOS) lowers C (1.99 at -300 Pa, 1.92 at -1000 Pa, He/Hd = 1.33): the
+    suction belongs to the wall, the bulk stays clipped.
+
 Measurements (time-averaged over the last 40 % of the run)
     head_ratio          measured total head He/Hd, He = h + U^2/(2g) 3 Hd upstream of the apex
     head_drift          He/Hd over the second half of that window less over the first half
-                        (how steady the head is; the runs last 8 s because the head is not
-                        steady by 3 s, measured at Hd/l0 = 6.67: He/Hd = 1.105 over 2-3 s,
-                        1.12-1.13 over every second from 4 s to 10 s, so a 3 s run read the
-                        head about 2 % low and C about 3 % high)
+                        (how steady the head is; the runs last 8 s because the head of an
+                        earlier version of this case was not steady by 3 s: a 3 s run read
+                        it about 2 % low and C about 3 % high)
     C                   q / He^1.5 [m^0.5/s] with the measured He
     C_piezometer        the same with the water depth read from the pressure one spacing
                         above the bed at the probe (He_piezometer): a cross-check of the
@@ -47,7 +61,7 @@ Reference
 
 Runtime (2 cores)
     quick: He = Hd at Hd/l0 = 5. default: the three heads at Hd/l0 = 10 and 26.7 (the
-    finest, 9 000 to 12 000 particles, ~50 min of the ~70 on one thread), He = Hd also at
+    finest, 7 000 to 10 500 particles, ~55 min of the ~70 on one thread), He = Hd also at
     Hd/l0 = 6.67, 13.3 and 20, and the inlet study (two more runs at Hd/l0 = 10, ~2 min).
     full: the three heads at Hd/l0 = 20 and 26.7, He = Hd also at 10.
 """
@@ -61,7 +75,7 @@ from typing import Any
 
 import numpy as np
 
-from wcmps import Every, Rectangle, Scene, Simulation
+from wcmps import Every, Rectangle, Scene, Simulation, WallPressure
 from wcmps import probes
 from wcmps.builders import wes_ogee_crest
 from wcmps.defaults import default_params
@@ -79,7 +93,9 @@ DESCRIPTION = (
     "face) fed by an inlet with the discharge of the USBR design chart for a total head He; the "
     "measured total head 3 Hd upstream gives C = q / He^1.5, compared with the chart at the measured "
     "He/Hd (chart values read by eye, approximate). Crest pressure from the wall particles along the "
-    "crest, time-averaged. The flow down the face is taken out 0.1 m below the crest."
+    "crest, time-averaged; the walls take the dynamic extrapolated pressure (the fluid's own acceleration "
+    "carried to the wall) and may carry suction down to -rho g Hd. The flow down the face is taken out "
+    "0.1 m below the crest."
 )
 TARGETS = [
     {"metric": "C", "op": ">=", "value": 2.1, "where": "finest", "label": "C at He = Hd >= 2.1 m^0.5/s",
@@ -123,7 +139,8 @@ def setup(*, head_ratio: float = 1.0, resolution: float = 10.0, threads: int = 0
     P = P_OVER_HD * HD
     q = design_q(he)
     depth = P + he
-    params = default_params(l0, velocity_scale=math.sqrt(2 * G * depth), threads=threads)
+    params = default_params(l0, velocity_scale=math.sqrt(2 * G * depth), threads=threads,
+                            wall_pressure=WallPressure.DYNAMIC, wall_pressure_floor=-RHO * G * HD)
     if overrides:
         params = params.replace(**overrides)
     ncol = int(math.ceil((params.re + l0) / l0))
@@ -247,6 +264,11 @@ def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int 
 TREND_HEADS = (0.5, 1.0, 1.33)
 
 
+def _resolution(r: dict[str, Any]) -> float:
+    """Hd/l0 of a run, rounded to group runs by resolution."""
+    return round(HD / r["spacing"], 2)
+
+
 def trend(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """The trend of C in He/Hd at each resolution that has the three heads ``TREND_HEADS``.
 
@@ -257,7 +279,7 @@ def trend(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
     groups: dict[float, dict[float, dict[str, Any]]] = {}
     for r in runs:
         if r.get("inlet_depth_factor", 1.0) == 1.0:
-            groups.setdefault(round(HD / r["spacing"], 2), {})[r["head_ratio_set"]] = r
+            groups.setdefault(_resolution(r), {})[r["head_ratio_set"]] = r
     out = []
     for res, g in sorted(groups.items()):
         if not all(h in g for h in TREND_HEADS):
@@ -294,9 +316,9 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
              {"label": "Hager (1991)", "x": hr.tolist(), "y": ref.hager_standard_crest_coefficient(hr).tolist(),
               "style": "line"},
              *({"label": f"wcmps Hd/l0 = {res:g}", "x": [r["head_ratio"] for r in runs
-                                                          if round(HD / r["spacing"], 2) == res],
-                "y": [r["C"] for r in runs if round(HD / r["spacing"], 2) == res], "style": "markers"}
-               for res in sorted({round(HD / r["spacing"], 2) for r in runs}))]},
+                                                          if _resolution(r) == res],
+                "y": [r["C"] for r in runs if _resolution(r) == res], "style": "markers"}
+               for res in sorted({_resolution(r) for r in runs}))]},
         {"id": "crest_pressure", "kind": "line", "title": "Crest pressure (time-averaged wall particles)",
          "xlabel": "x / Hd [-]", "ylabel": "p / (rho g Hd) [-]", "curves": pc, "hlines": [{"y": 0.0, "label": "0"}]},
         {"id": "surface", "kind": "line", "title": "Free surface over the crest", "xlabel": "x / Hd [-]",
@@ -326,14 +348,10 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                                  f"{t['trend_below']:.2f} / {t['trend_above']:.2f}"] for t in trends],
                        "note": ("The target asks for at least half the chart's rise on both sides at the finest "
                                 "resolution. Above He = Hd the chart's C rises because the nappe pulls on the crest "
-                                "(sub-atmospheric crest pressure); the solver's crest pressure stays positive at "
-                                "every head (the crest-pressure plot), so that suction is absent. Clipping negative "
-                                "pressures to zero is not the only cause, measured 2026-12-15 at He/Hd = 1.33, "
-                                "Hd/l0 = 10: a build that floors pressures at -300 Pa (about -0.3 rho g Hd) instead "
-                                "of 0 still reads a positive crest minimum (0.04 rho g Hd) and C = 1.98 (2.01 "
-                                "clipped); with no floor the run diverges within 0.035 s (-31 kPa near the inlet, "
-                                "tensile instability). The wall particles' pressure, extrapolated from the fluid "
-                                "with the hydrostatic term, keeps the crest positive (README).")})
+                                "(sub-atmospheric crest pressure). This rung's walls take the dynamic extrapolated "
+                                "pressure with a floor of -rho g Hd (the case docstring: with the ladder's "
+                                "static-wall extrapolation the crest stayed positive at every head and C did not "
+                                "rise above He = Hd, measured at Hd/l0 = 10).")})
     study: list[dict[str, Any]] = []
     st = lv["inlet_study"]
     if st:

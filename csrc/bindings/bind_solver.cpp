@@ -69,6 +69,8 @@ void register_solver(py::module_& m) {
         .def_readwrite("clip_negative_pressure", &Config::clip_negative_pressure)
         .def_readwrite("free_slip", &Config::free_slip)
         .def_readwrite("wall_pressure_extrapolated", &Config::wall_pressure_extrapolated)
+        .def_readwrite("wall_pressure_dynamic", &Config::wall_pressure_dynamic)
+        .def_readwrite("wall_pressure_floor", &Config::wall_pressure_floor)
         .def_readwrite("gradient", &Config::gradient)
         .def_readwrite("skin_ratio", &Config::skin_ratio)
         .def_readwrite("velocity_bound", &Config::velocity_bound)

@@ -25,6 +25,8 @@ struct Config {
     bool clip_negative_pressure = true;
     bool free_slip = false;
     bool wall_pressure_extrapolated = true;  // wall p from nearby fluid + hydrostatic term (else EOS)
+    bool wall_pressure_dynamic = false;      // extrapolation carries the fluid's own acceleration, g - a_j (curved walls)
+    double wall_pressure_floor = 0.0;        // lowest extrapolated wall / ghost pressure [Pa] (< 0: wall suction)
     PressureGradient gradient = PressureGradient::Min;
     double skin_ratio = 0.3;     // neighbour-list skin / l0
     double velocity_bound = 1e30;// divergence guard |u| bound [m/s]

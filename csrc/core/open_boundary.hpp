@@ -206,6 +206,8 @@ class OpenBoundaries {
     static void swap_particles(Particles& P, std::size_t a, std::size_t b) {
         for (auto* v : {&P.x, &P.y, &P.u, &P.v, &P.p, &P.n, &P.xb, &P.yb}) std::swap((*v)[a], (*v)[b]);
         if (!P.nut.empty()) std::swap(P.nut[a], P.nut[b]);
+        for (auto* v : {&P.accx, &P.accy, &P.gvx, &P.gvy})
+            if (!v->empty()) std::swap((*v)[a], (*v)[b]);
         std::swap(P.kind[a], P.kind[b]);
         std::swap(P.surface[a], P.surface[b]);
         std::swap(P.id[a], P.id[b]);

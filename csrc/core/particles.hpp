@@ -19,13 +19,15 @@ struct Particles {
     std::vector<double> ax, ay;    // per-step acceleration scratch
     std::vector<double> gnx, gny;  // number-density gradient at x* (sized only when shifting is on)
     std::vector<std::int8_t> near_surface;  // a free-surface particle within re (shifting only)
+    std::vector<double> accx, accy;  // fluid acceleration of the last step (dynamic wall pressure only)
+    std::vector<double> gvx, gvy;    // this step's gravity + viscous acceleration (dynamic wall pressure only)
     std::vector<double> divu;      // velocity divergence at x*, u* (sized only with a bulk viscosity)
     std::vector<std::int8_t> kind, surface;
     std::vector<std::int32_t> id;      // stable particle id (input order)
     std::vector<std::int32_t> wall_of; // ghost -> index of its wall particle (static range)
     std::size_t n_static = 0, n_active = 0, capacity = 0;
 
-    void allocate(std::size_t cap, bool turbulence, bool shifting, bool bulk) {
+    void allocate(std::size_t cap, bool turbulence, bool shifting, bool bulk, bool dynamic_wall) {
         capacity = cap;
         for (auto* a : {&x, &y, &u, &v, &p, &n, &xb, &yb, &ax, &ay}) a->assign(cap, 0.0);
         nut.assign(turbulence ? cap : 0, 0.0);
@@ -33,6 +35,7 @@ struct Particles {
         gny.assign(shifting ? cap : 0, 0.0);
         near_surface.assign(shifting ? cap : 0, 0);
         divu.assign(bulk ? cap : 0, 0.0);
+        for (auto* a : {&accx, &accy, &gvx, &gvy}) a->assign(dynamic_wall ? cap : 0, 0.0);
         kind.assign(cap, kind_code(Kind::Stored));
         surface.assign(cap, 0);
         id.assign(cap, -1);

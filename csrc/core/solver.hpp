@@ -66,7 +66,7 @@ class Solver {
         viscous_on_ = cfg_.viscosity + nu_art_ > 0.0 || cfg_.smagorinsky_cs > 0.0;  // the bulk term lives in the corrector
         turbulence_on_ = cfg_.smagorinsky_cs > 0.0;
 
-        P_.allocate(capacity, turbulence_on_, cfg_.shifting > 0.0, zeta_ > 0.0);
+        P_.allocate(capacity, turbulence_on_, cfg_.shifting > 0.0, zeta_ > 0.0, dynamic_wall());
         backup_.allocate(capacity);
         tmp_d_.resize(capacity);
         tmp_i8_.resize(capacity);
@@ -129,6 +129,7 @@ class Solver {
     void set_threads(int n) noexcept { nt_ = n > 0 ? n : hardware_threads(); }
     const NeighborList& neighbors() const noexcept { return nl_; }
     bool viscous_on() const noexcept { return viscous_on_; }
+    bool dynamic_wall() const noexcept { return cfg_.wall_pressure_extrapolated && cfg_.wall_pressure_dynamic; }
     bool turbulence_on() const noexcept { return turbulence_on_; }
     void reset_timers() { timers_.assign(timers_.size(), 0.0); }
     const std::vector<double>& timers() const noexcept { return timers_; }
@@ -172,6 +173,8 @@ class Solver {
             P_.kind[i] = kind[i]; P_.surface[i] = surface[i]; P_.id[i] = id[i];
         }
         P_.n_active = n_active;
+        // not part of the state: a restored run starts the dynamic wall pressure from a = 0
+        for (auto* a : {&P_.accx, &P_.accy}) std::fill(a->begin(), a->end(), 0.0);
         t_ = t; dt_ = dt; step_ = step;
         build_list_from_build_positions();
         backup_.valid = false;
@@ -283,7 +286,7 @@ class Solver {
             for (std::size_t k = 0; k < nd; ++k) tmp_i32_[k] = a[ns + static_cast<std::size_t>(grid_.sorted(static_cast<std::int32_t>(k)))];
             std::copy(tmp_i32_.begin(), tmp_i32_.begin() + nd, a.begin() + ns);
         };
-        for (auto* a : {&P_.x, &P_.y, &P_.u, &P_.v, &P_.p, &P_.n, &P_.nut}) gather_d(*a);
+        for (auto* a : {&P_.x, &P_.y, &P_.u, &P_.v, &P_.p, &P_.n, &P_.nut, &P_.accx, &P_.accy, &P_.gvx, &P_.gvy}) gather_d(*a);
         gather_i8(P_.kind);
         gather_i8(P_.surface);
         gather_i32(P_.id);
@@ -333,11 +336,15 @@ class Solver {
         const double* ax = P_.ax.data(); const double* ay = P_.ay.data();
         const std::int8_t* kind = P_.kind.data();
         const bool visc = viscous_on_;
+        double* gvx = P_.gvx.empty() ? nullptr : P_.gvx.data();  // dynamic wall pressure only
+        double* gvy = P_.gvy.empty() ? nullptr : P_.gvy.data();
         WCMPS_OMP_FOR(nt_)
         for (long long i = lo; i < hi; ++i) {
             if (kind[i] == kind_code(Kind::Fluid)) {
-                u[i] += dt * (gx + (visc ? ax[i] : 0.0));
-                v[i] += dt * (gy + (visc ? ay[i] : 0.0));
+                const double au = gx + (visc ? ax[i] : 0.0), av = gy + (visc ? ay[i] : 0.0);
+                u[i] += dt * au;
+                v[i] += dt * av;
+                if (gvx) { gvx[i] = au; gvy[i] = av; }
             }
             x[i] += dt * u[i];  // inflow particles move with their prescribed velocity
             y[i] += dt * v[i];
@@ -382,11 +389,17 @@ class Solver {
         }
         ob_.impose_outflow_pressure(P_, rho, -gy);  // OUTFLOW: hydrostatic under the outlet level
         const double* x = P_.x.data(); const double* y = P_.y.data();
+        const double wall_floor = cfg_.wall_pressure_floor;
         if (cfg_.wall_pressure_extrapolated) {
             // wall particles: kernel-weighted fluid pressure carried to the wall particle with
-            // the hydrostatic term, p_w = sum W (p_j + rho g.(r_w - r_j)) / sum W (Adami et al.
-            // 2012 for static walls); 0 without fluid neighbours.
+            // the hydrostatic term, p_w = sum W (p_j + rho b_j.(r_w - r_j)) / sum W, floored at
+            // wall_pressure_floor; 0 without fluid neighbours. b_j = g for a static wall (Adami
+            // et al. 2012); with the dynamic option b_j = g - a_j, a_j the fluid particle's
+            // acceleration over the last step: the fluid next to a curved wall accelerates
+            // normal to it (u^2/R), which g alone misses (a convex crest would read too high).
             const double re = re_;
+            const double* accx = P_.accx.empty() ? nullptr : P_.accx.data();
+            const double* accy = P_.accy.empty() ? nullptr : P_.accy.data();
             const long long nsw = static_cast<long long>(ns);
             WCMPS_OMP_FOR(nt_)
             for (long long ii = 0; ii < nsw; ++ii) {
@@ -400,13 +413,17 @@ class Solver {
                     if (!is_water(kind[j])) continue;
                     const double dx = x[j] - x[i], dy = y[j] - y[i];
                     const double w = kernel_weight(std::sqrt(dx * dx + dy * dy), re);
+                    const bool acc = accx && kind[j] == kind_code(Kind::Fluid);
+                    const double bx = acc ? gx - accx[j] : gx, by = acc ? gy - accy[j] : gy;
                     sw += w;
-                    sp += w * (p[j] - rho * (gx * dx + gy * dy));
+                    sp += w * (p[j] - rho * (bx * dx + by * dy));
                 }
-                p[i] = sw > 0.0 ? std::max(0.0, sp / sw) : 0.0;
+                p[i] = sw > 0.0 ? std::max(wall_floor, sp / sw) : 0.0;
             }
         }
-        // ghosts: wall particle's pressure plus the hydrostatic offset rho g.(r_g - r_w)
+        // ghosts: wall particle's pressure plus the hydrostatic offset rho g.(r_g - r_w), floored
+        // like the walls; 0 behind a dry wall particle (and behind a negative one unless the
+        // floor allows wall suction)
         const std::int32_t* wall_of = P_.wall_of.data();
         const long long nsl = static_cast<long long>(ns);
         WCMPS_OMP_FOR(nt_)
@@ -415,7 +432,8 @@ class Solver {
             const std::int32_t w = wall_of[i];
             const double pw = p[w];
             double pg = 0.0;
-            if (pw > 0.0) pg = std::max(0.0, pw + rho * (gx * (x[i] - x[w]) + gy * (y[i] - y[w])));
+            if (pw > 0.0 || (wall_floor < 0.0 && pw < 0.0))
+                pg = std::max(wall_floor, pw + rho * (gx * (x[i] - x[w]) + gy * (y[i] - y[w])));
             p[i] = pg;
         }
         timers_[TPressure] += wtime() - t0;
@@ -438,6 +456,12 @@ class Solver {
         const double xmin = cfg_.xmin, xmax = cfg_.xmax, ymin = cfg_.ymin, ymax = cfg_.ymax;
         double umax2 = 0.0;
         int bad = 0;
+        // dynamic wall pressure: the step's total acceleration (g + viscous + pressure) of each
+        // fluid particle, read by the next pressure pass; 0 for inflow/outflow particles
+        double* accx = P_.accx.empty() ? nullptr : P_.accx.data();
+        double* accy = P_.accy.empty() ? nullptr : P_.accy.data();
+        const double* gvx = P_.gvx.empty() ? nullptr : P_.gvx.data();
+        const double* gvy = P_.gvy.empty() ? nullptr : P_.gvy.data();
         const long long lo = static_cast<long long>(P_.n_static), hi = static_cast<long long>(na);
         WCMPS_OMP_FOR_MAX_OR(nt_, umax2, bad)
         for (long long i = lo; i < hi; ++i) {
@@ -447,6 +471,10 @@ class Solver {
                 v[i] += dv;
                 x[i] += dt * du;
                 y[i] += dt * dv;
+                if (accx) { accx[i] = gvx[i] + ax[i]; accy[i] = gvy[i] + ay[i]; }
+            } else if (accx) {
+                accx[i] = 0.0;
+                accy[i] = 0.0;
             }
             const double u2 = u[i] * u[i] + v[i] * v[i];
             if (!(u2 <= vb2) || !(x[i] >= xmin && x[i] <= xmax && y[i] >= ymin && y[i] <= ymax)) bad |= 1;

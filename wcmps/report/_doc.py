@@ -175,6 +175,7 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
     versions = _uniq(p.get("wcmps_version") for p in provs)
     revisions = _uniq(p.get("git_revision") for p in provs)
     machines = _uniq(p.get("machine") for p in provs)
+    cpus = _uniq(p.get("cpu") for p in provs)
     threads = _uniq(p.get("threads") for p in provs)
     pythons = _uniq(p.get("python") for p in provs)
     stamps = sorted(_uniq(p.get("timestamp") for p in provs))
@@ -194,6 +195,7 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
         ("wcmps version", ", ".join(versions) or "unknown"),
         ("Git revision", ", ".join(revisions) or "unknown"),
         ("Machine", "; ".join(machines) or "unknown"),
+        ("CPU", "; ".join(cpus) or "not recorded (results from before 2026-12-16)"),
         ("Threads", ", ".join(threads) or "unknown"),
     ]
     if stamps:
@@ -418,6 +420,8 @@ def provenance_line(r: Rung) -> str:
         parts.append(f"git {code(p['git_revision'])}")
     if p.get("machine"):
         parts.append(str(p["machine"]))
+    if p.get("cpu"):
+        parts.append(str(p["cpu"]))
     if p.get("python"):
         parts.append(f"Python {p['python']}")
     if p.get("threads") is not None:
