@@ -22,13 +22,16 @@ Measurements (time-averaged over the second half of the run)
                                0.01 s). Reported, not the target: in the supercritical
                                cases the particles move 2 l0 between samples, so every
                                sample sees the lattice at the same phase and the strip
-                               count is biased (-1 % on the flat bed, where the crossing
-                               count gives the inflow exactly)
+                               mean can be biased (by up to about 1 % in earlier versions
+                               of this rung; the run table gives the current values beside
+                               the crossing count)
     depth_mid                  mean depth at mid-channel [m]
     p_noise_inlet, p_noise_outlet
-                               standard deviation of the kernel-interpolated pressure at
-                               mid-depth 2 re downstream of the inlet / upstream of the
-                               brink, divided by rho g h (spurious oscillation)
+                               standard deviation of the kernel-interpolated pressure 2 re
+                               downstream of the inlet at mid-depth (0.5 h above the bed) /
+                               2 re upstream of the outlet at 0.3 h above the bed (the flow
+                               draws down towards a free overfall), divided by rho g h
+                               (spurious oscillation)
 
 Reference
     Mass conservation: the discharge through every section equals the prescribed one.
@@ -67,7 +70,7 @@ DESCRIPTION = (
     "section (l0^2 each), both over the second half of the run; the target is the crossing discharge "
     "within 1 % of the prescribed q (the strip probe is phase-locked to the particle lattice in the "
     "supercritical cases: 2 l0 of travel between samples). Pressure noise: standard deviation of the kernel-interpolated "
-    "pressure at mid-depth near the inlet and near the outlet, over rho g h."
+    "pressure near the inlet (0.5 h above the bed) and near the outlet (0.3 h above the bed), over rho g h."
 )
 TARGETS = [
     {"metric": "q_mid_error", "op": "<=", "value": 0.01, "where": "all", "label": "discharge at mid-channel (rel.)",
@@ -91,7 +94,7 @@ CASES = {
     # 12 s: the subcritical channel keeps a seiche (depth 0.0975-0.1055 m at mid-channel in
     # one-second means, alpha = 0) that the numerical viscosity no longer damps; averaged over
     # 3-6 s the outlet discharge read 4.1 % high (channel draining over that window), over
-    # 6-12 s 0.13 % (h/l0 = 10, default parameters, measured)
+    # 6-12 s within 1 % (h/l0 = 10, default parameters, measured; the run table has the value)
     "subcritical flat": {"U": 0.5, "slope": 0.0, "t_end": 12.0, "imposed_level": True},
 }
 
