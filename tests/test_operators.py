@@ -3,6 +3,7 @@ reference on random point sets, pressure-gradient variants and the Tait EOS."""
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -363,22 +364,27 @@ def _tank_sim(threads: int = 1, wall_pressure: wcmps.WallPressure = wcmps.WallPr
     return wcmps.Simulation(scene, params)
 
 
+@functools.lru_cache(maxsize=None)
+def _settled_tank(mode: wcmps.WallPressure) -> tuple[wcmps.Simulation, wcmps.State]:
+    """A 0.4 x 0.2 m water column in a box with the ladder's defaults, settled for 1 s
+    (~7 sqrt(H/g)); cached, so the tests reading one mode share its run (read only)."""
+    from wcmps.defaults import default_params
+
+    scene = wcmps.Scene(spacing=0.02)
+    scene.add_box(0.0, 0.0, 0.4, 0.4)
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.4, 0.2))
+    params = default_params(0.02, velocity_scale=math.sqrt(9.81 * 0.2), gravity_ramp=0.3, wall_pressure=mode,
+                            threads=1)
+    sim = wcmps.Simulation(scene, params)
+    sim.run(1.0)
+    return sim, sim.state()
+
+
 def test_extrapolated_wall_pressure_follows_the_fluid() -> None:
     """With WallPressure.EXTRAPOLATED a wall particle holds the kernel average of its fluid
     neighbours' pressure carried hydrostatically to it: 0 where no fluid is near, about
     rho g H under the column, and smoother along the bed than the EOS wall pressure."""
-    from wcmps.defaults import default_params
-
-    out = {}
-    for mode in (wcmps.WallPressure.EXTRAPOLATED, wcmps.WallPressure.EOS):
-        scene = wcmps.Scene(spacing=0.02)
-        scene.add_box(0.0, 0.0, 0.4, 0.4)
-        scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.4, 0.2))
-        params = default_params(0.02, velocity_scale=math.sqrt(9.81 * 0.2), gravity_ramp=0.3,
-                                wall_pressure=mode, threads=1)
-        sim = wcmps.Simulation(scene, params)
-        sim.run(1.0)  # ~ 7 sqrt(H/g): settled
-        out[mode] = (sim, sim.state())
+    out = {mode: _settled_tank(mode) for mode in (wcmps.WallPressure.EXTRAPOLATED, wcmps.WallPressure.EOS)}
     sim, s = out[wcmps.WallPressure.EXTRAPOLATED]
     prm = sim.params
     re = prm.re  # effective radius [m]
@@ -396,19 +402,6 @@ def test_extrapolated_wall_pressure_follows_the_fluid() -> None:
     assert np.mean(pb) == pytest.approx(prm.density * 9.81 * 0.2, rel=0.2)
     pe = bed(out[wcmps.WallPressure.EOS][1])
     assert np.std(pb) < np.std(pe)
-
-
-def _settled_tank(mode: wcmps.WallPressure) -> tuple[wcmps.Simulation, wcmps.State]:
-    from wcmps.defaults import default_params
-
-    scene = wcmps.Scene(spacing=0.02)
-    scene.add_box(0.0, 0.0, 0.4, 0.4)
-    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.4, 0.2))
-    params = default_params(0.02, velocity_scale=math.sqrt(9.81 * 0.2), gravity_ramp=0.3, wall_pressure=mode,
-                            threads=1)
-    sim = wcmps.Simulation(scene, params)
-    sim.run(1.0)
-    return sim, sim.state()
 
 
 def test_dynamic_wall_pressure_is_the_static_one_in_still_water() -> None:
