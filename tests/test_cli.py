@@ -124,6 +124,7 @@ def test_validate_exit_codes_summary_and_report(fake_rungs: dict[str, str], tmp_
     data = json.loads((res / "fake_miss.json").read_text())
     # the stored command rewrites this file: it names the folder, which is not the level's default
     assert data["level"] == "quick"
+    assert data["provenance"]["elapsed_s"] >= 0.0  # the whole rung's wall time, for the report
     assert data["command"] == f"wcmps validate fake_miss --quick --results {res.resolve().as_posix()} --force"
 
 

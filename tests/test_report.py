@@ -236,7 +236,19 @@ def test_numbers_match_json(built):
     assert "digitised from Martin & Moyce (1952)" in section
     # the command rewrites this file where the report read it: the level and the folder
     assert "```sh\nwcmps validate dam_break --quick --results " in section
-    assert "57.9 s" in section               # total wall time 12.3 + 45.6
+    assert "57.9 s (its runs only)" in section  # no recorded elapsed time: 12.3 + 45.6, said so
+
+
+def test_total_wall_time_is_the_recorded_elapsed_time(tmp_path):
+    """A rung whose provenance records the whole rung's time (runs, studies, plots) shows it,
+    not the sum of its runs."""
+    res = _write_results(tmp_path)
+    dam = json.loads((res / "dam_break.json").read_text())
+    dam["provenance"]["elapsed_s"] = 1234.0
+    (res / "dam_break.json").write_text(json.dumps(dam))
+    md = build_report(res, tmp_path / "out", pdf=False).markdown.read_text(encoding="utf-8")
+    section = _section(md, "## 1. Dam break")
+    assert "total wall time 20.6 min" in section and "its runs only" not in section
 
 
 def test_stale_marking(built):

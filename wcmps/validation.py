@@ -20,6 +20,7 @@ import os
 import pickle
 import platform
 import subprocess
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -383,7 +384,9 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
         kwargs: dict[str, Any] = {}
         if "cache" in inspect.signature(mod.run).parameters:  # a rung that keeps its runs between invocations
             kwargs["cache"] = RunCache(name, out_dir, enabled=not force)
+        t0 = time.perf_counter()
         body = mod.run(lv, results_dir=out_dir, threads=nthreads, progress=progress, **kwargs)
+        elapsed = time.perf_counter() - t0  # the whole rung: its runs, studies and plots
         if "cache" in kwargs and log and kwargs["cache"].hits:
             log(f"{name}: {kwargs['cache'].hits} run(s) taken from {kwargs['cache'].folder}, "
                 f"{kwargs['cache'].misses} run")
@@ -394,7 +397,7 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
             "description": mod.DESCRIPTION,
             "level": lv.value,
             "command": regenerate_command(name, lv, out_dir),
-            "provenance": provenance(name, lv, nthreads) | (
+            "provenance": provenance(name, lv, nthreads) | {"elapsed_s": elapsed} | (
                 {"cached_runs": kwargs["cache"].hits} if "cache" in kwargs else {}),
             # a target may name the levels it applies to ("levels"); the others drop out
             "targets": [t for t in mod.TARGETS if lv.value in t.get("levels", [x.value for x in Level])],

@@ -108,7 +108,18 @@ class Rung:
         return str(h) if h not in (None, "") else None
 
     @property
+    def elapsed(self) -> float | None:
+        """The rung's whole wall time (runs, studies, plots) as ``validate`` measured it;
+        None for results written before it was recorded."""
+        v = as_float(self.provenance.get("elapsed_s"))
+        return v if v is not None and math.isfinite(v) else None
+
+    @property
     def wall_total(self) -> float | None:
+        """The rung's whole wall time where recorded, else the sum of its runs' ``wall_s``
+        (then studies kept outside ``runs`` are not counted: see :attr:`elapsed`)."""
+        if self.elapsed is not None:
+            return self.elapsed
         vals = [as_float(r.get("wall_s")) for r in self.runs]
         vals = [v for v in vals if v is not None and math.isfinite(v)]
         return sum(vals) if vals else None
