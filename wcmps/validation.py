@@ -142,36 +142,92 @@ def _rung_folders(mod_file: Path) -> list[Path]:
     return sorted(seen)
 
 
-def _code_hash(mod: ModuleType) -> str:
-    """Hash of the rung's package sources (with the benchmark folders it imports from), the
-    physics modules and the compiled core's sources."""
+def _docstring_starts(tree: ast.AST) -> set[tuple[int, int]]:
+    """(line, column) where each module, class and function docstring begins."""
+    starts = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
+            first = node.body[0]
+            if (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+                    and isinstance(first.value.value, str)):
+                starts.add((first.value.lineno, first.value.col_offset))
+    return starts
+
+
+def normalised_source(text: str) -> str:
+    """Python source as the input hash sees it: comments and docstrings removed, trailing
+    blanks and empty lines dropped. Editing prose (a comment, a docstring) then leaves a
+    rung's results current; any change to code, constants or strings the code uses (a
+    rung's ``DESCRIPTION``, a target's label) does not. Positions come from the tokenizer
+    and the parser, so the result is the same on every Python this package supports."""
+    import io
+    import tokenize
+
+    starts = _docstring_starts(ast.parse(text))
+    drop: list[tuple[tuple[int, int], tuple[int, int]]] = []
+    for tok in tokenize.generate_tokens(io.StringIO(text).readline):
+        if tok.type == tokenize.COMMENT or (tok.type == tokenize.STRING and tok.start in starts):
+            drop.append((tok.start, tok.end))
+    lines = text.splitlines()
+    for (l0, c0), (l1, c1) in reversed(drop):  # spans do not overlap; cut from the end
+        if l0 == l1:
+            lines[l0 - 1] = lines[l0 - 1][:c0] + lines[l0 - 1][c1:]
+        else:
+            lines[l0 - 1] = lines[l0 - 1][:c0]
+            lines[l1 - 1] = lines[l1 - 1][c1:]
+            for k in range(l0, l1 - 1):
+                lines[k] = ""
+    return "\n".join(ln.rstrip() for ln in lines if ln.strip())
+
+
+def _data_files(folder: Path) -> list[Path]:
+    """The reference data a rung folder carries (``*.csv`` at any depth): its errors are
+    measured against them, so they are inputs too."""
+    return sorted(f for f in folder.rglob("*.csv") if "__pycache__" not in f.parts)
+
+
+def _code_hash(mod: ModuleType, *, scheme: int = 2) -> str:
+    """Hash of the rung's package sources (with the benchmark folders it imports from) and
+    their reference data, the physics modules and the compiled core's sources.
+
+    ``scheme=2`` (the one in use) hashes Python files through :func:`normalised_source` and
+    includes the folders' data files; ``scheme=1`` is the earlier raw-bytes hash of the
+    Python files alone, kept so that results stored under it can be carried over when the
+    code they were made from is unchanged (``scripts/migrate_input_hash.py``)."""
     from . import _core
+
+    def src(f: Path) -> bytes:
+        return f.read_bytes() if scheme == 1 else normalised_source(f.read_text(encoding="utf-8")).encode()
 
     h = hashlib.sha256()
     pkg = Path(__file__).parent
     for name in _PHYSICS_MODULES:
         f = pkg / name
         if f.exists():
-            h.update(f.read_bytes())
+            h.update(src(f))
     mod_file = getattr(mod, "__file__", None)
     if mod_file:
         for folder in _rung_folders(Path(mod_file)):
             for f in sorted(folder.glob("*.py")):
                 if not f.name.startswith("test_"):
-                    h.update(f.read_bytes())
+                    h.update(src(f))
+            if scheme >= 2:
+                for f in _data_files(folder):
+                    h.update(f.relative_to(folder).as_posix().encode() + b"\0" + f.read_bytes())
     h.update(str(getattr(_core, "core_source_hash", "unknown")).encode())
     return h.hexdigest()
 
 
-def input_hash(name: str, level: Level | str) -> str:
-    """Hash of what defines a rung's results at a level: its inputs and the code."""
+def input_hash(name: str, level: Level | str, *, scheme: int = 2) -> str:
+    """Hash of what defines a rung's results at a level: its inputs, the code and the
+    reference data (``scheme``: see :func:`_code_hash`)."""
     from . import __version__
 
     mod = rung_module(name)
     lv = Level(level)
     blob = json.dumps({"rung": name, "level": lv.value, "inputs": mod.inputs(lv), "version": __version__},
                       sort_keys=True, default=_json_default)
-    return hashlib.sha256((blob + _code_hash(mod)).encode()).hexdigest()
+    return hashlib.sha256((blob + _code_hash(mod, scheme=scheme)).encode()).hexdigest()
 
 
 class RunCache:

@@ -1,0 +1,72 @@
+"""Carry stored results over from the raw-bytes input hash (scheme 1) to the current one
+(scheme 2: comments and docstrings ignored, reference data included).
+
+A result is carried over only when its stored hash equals the scheme-1 hash of the code
+installed now, which proves that the code it was made from is the code here, byte for byte;
+and only when no reference data file of its rung folders changed in git after the result
+was produced (scheme 1 did not hash them). Its ``provenance.input_hash`` is then replaced by
+the scheme-2 hash and the old one kept as ``provenance.input_hash_scheme1``. Every other
+result is left as it is (and shows as stale, as before). Nothing is rerun.
+
+Run from the repository root with the package installed from this tree:
+
+    cd /tmp && python /path/to/repo/scripts/migrate_input_hash.py /path/to/repo/results
+
+(from /tmp, because the source tree has no compiled core and would shadow the package).
+"""
+from __future__ import annotations
+
+import datetime as dt
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from wcmps import validation as v
+
+
+def _last_data_change(repo: Path, rung: str) -> dt.datetime | None:
+    """The newest git commit time of any reference data file in the rung's folders."""
+    mod = v.rung_module(rung)
+    newest = None
+    for folder in v._rung_folders(Path(mod.__file__)):
+        src = repo / "benchmarks" / folder.name
+        out = subprocess.run(["git", "log", "-1", "--format=%cI", "--", f"{src.as_posix()}/*.csv",
+                              f"{src.as_posix()}/**/*.csv"], capture_output=True, text=True, cwd=repo,
+                             check=True).stdout.strip()
+        if out:
+            t = dt.datetime.fromisoformat(out)
+            newest = t if newest is None or t > newest else newest
+    return newest
+
+
+def main(results: Path) -> int:
+    repo = Path(__file__).resolve().parents[1]
+    for path in sorted(results.glob("*.json")):
+        data = json.loads(path.read_text())
+        prov = data.get("provenance") if isinstance(data, dict) else None
+        if not prov or "input_hash" not in prov or "rung" not in data:
+            print(f"{path.name}: no input hash, left as it is")
+            continue
+        rung, level, stored = data["rung"], data["level"], prov["input_hash"]
+        new = v.input_hash(rung, level)
+        if stored == new:
+            print(f"{path.name}: already on the current scheme")
+            continue
+        if stored != v.input_hash(rung, level, scheme=1):
+            print(f"{path.name}: made from other code (stale under either scheme), left as it is")
+            continue
+        changed = _last_data_change(repo, rung)
+        made = dt.datetime.fromisoformat(prov["timestamp"])
+        if changed is not None and changed >= made:
+            print(f"{path.name}: reference data changed at {changed} after the result ({made}), left as it is")
+            continue
+        prov["input_hash_scheme1"] = stored
+        prov["input_hash"] = new
+        path.write_text(json.dumps(data, indent=1))
+        print(f"{path.name}: carried over ({stored[:12]}... -> {new[:12]}...; data last changed {changed})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(Path(sys.argv[1] if len(sys.argv) > 1 else "results")))

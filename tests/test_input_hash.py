@@ -1,0 +1,126 @@
+"""The input hash that decides whether stored results are current (wcmps.validation):
+prose edits leave it, code and reference-data edits change it, and the carry-over of
+results stored under the earlier raw-bytes scheme."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from wcmps import validation
+from wcmps.validation import normalised_source
+
+REPO = Path(__file__).resolve().parents[1]
+
+CASE = '''"""A fake rung: its module docstring."""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+NAME = "fake_hashed"
+TITLE = "Fake hashed rung"
+DESCRIPTION = "Prose the report prints: part of the code."  # a comment
+TARGETS = []
+GAIN = 2.0
+
+
+def inputs(level):
+    """A docstring."""
+    return {"gain": GAIN}
+
+
+def run(level, *, results_dir, threads=0, progress=None):
+    # read the reference data
+    rows = list(csv.reader(open(Path(__file__).parent / "data" / "ref.csv")))
+    return {"runs": [{"label": "n", "resolution": 1, "err": GAIN * len(rows)}], "plots": []}
+'''
+
+
+def test_comments_and_docstrings_are_ignored_code_is_not() -> None:
+    base = normalised_source(CASE)
+    assert "a comment" not in base and "docstring" not in base and "reference data" not in base
+    assert "Prose the report prints" in base            # a string the code uses is code
+    prose = (CASE.replace("# a comment", "# another comment, longer")
+             .replace('"""A docstring."""', '"""A docstring\n\n    over three lines, with # a hash."""')
+             .replace("# read the reference data", "# read it\n    # (two comment lines now)"))
+    assert normalised_source(prose) == base
+    assert normalised_source(CASE.replace("GAIN = 2.0", "GAIN = 2.5")) != base
+    assert normalised_source(CASE.replace("Prose the report", "Prose that the report")) != base
+    assert normalised_source(CASE.replace("# a comment", "")) == base
+    # a '#' inside a string is not a comment
+    assert normalised_source('x = "a # b"\n') != normalised_source('x = "a # c"\n')
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.text(alphabet=st.characters(blacklist_categories=("Cc", "Cs", "Zl", "Zp")), max_size=40))
+def test_any_comment_text_is_ignored(comment: str) -> None:
+    assert normalised_source(CASE.replace("# a comment", "# " + comment)) == normalised_source(CASE)
+
+
+@pytest.fixture
+def fake_rung(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A rung package laid out like the ladder's: <root>/fake_hashed/case.py with data/ref.csv."""
+    root = tmp_path / "fake_bench"
+    folder = root / "fake_hashed"
+    (folder / "data").mkdir(parents=True)
+    (root / "__init__.py").write_text("")
+    (folder / "__init__.py").write_text("")
+    (folder / "case.py").write_text(CASE)
+    (folder / "data" / "ref.csv").write_text("# source: a test\n1,2\n3,4\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(validation, "RUNGS", {**validation.RUNGS, "fake_hashed": "fake_bench.fake_hashed.case"})
+    return folder
+
+
+def test_hash_follows_code_and_data_not_prose(fake_rung: Path) -> None:
+    h0 = validation.input_hash("fake_hashed", "quick")
+    s1 = validation.input_hash("fake_hashed", "quick", scheme=1)
+    assert h0 != validation.input_hash("fake_hashed", "default")   # the level is an input
+    case = fake_rung / "case.py"
+    case.write_text(CASE.replace("# a comment", "# reworded"))
+    assert validation.input_hash("fake_hashed", "quick") == h0
+    assert validation.input_hash("fake_hashed", "quick", scheme=1) != s1  # the raw bytes saw it
+    case.write_text(CASE)
+    (fake_rung / "data" / "ref.csv").write_text("# source: a test\n1,2\n3,5\n")
+    h1 = validation.input_hash("fake_hashed", "quick")
+    assert h1 != h0                                                  # reference data is an input
+    assert validation.input_hash("fake_hashed", "quick", scheme=1) == s1  # scheme 1 did not see it
+    case.write_text(CASE.replace("GAIN = 2.0", "GAIN = 3.0"))
+    assert validation.input_hash("fake_hashed", "quick") != h1
+
+
+def _migrate_module():
+    spec = importlib.util.spec_from_file_location("_migrate_input_hash", REPO / "scripts" / "migrate_input_hash.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.skipif(shutil.which("git") is None or not (REPO / ".git").exists(), reason="needs the git checkout")
+def test_migration_carries_over_only_results_of_unchanged_code(fake_rung: Path, tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    res = tmp_path / "results"
+    res.mkdir()
+    prov = {"timestamp": "2026-12-16T00:00:00+00:00", "threads": 1}
+    same = {"rung": "fake_hashed", "level": "quick",
+            "provenance": prov | {"input_hash": validation.input_hash("fake_hashed", "quick", scheme=1)}, "runs": []}
+    other = {"rung": "fake_hashed", "level": "default", "provenance": prov | {"input_hash": "0" * 64}, "runs": []}
+    (res / "same.json").write_text(json.dumps(same, indent=1))
+    (res / "other.json").write_text(json.dumps(other, indent=1))
+    (res / "no_prov.json").write_text(json.dumps({"runs": []}))
+    assert _migrate_module().main(res) == 0
+    out = capsys.readouterr().out
+    moved = json.loads((res / "same.json").read_text())
+    assert moved["provenance"]["input_hash"] == validation.input_hash("fake_hashed", "quick")
+    assert moved["provenance"]["input_hash_scheme1"] == same["provenance"]["input_hash"]
+    assert json.loads((res / "other.json").read_text()) == other and "left as it is" in out
+    _migrate_module().main(res)                                      # a second pass changes nothing
+    assert "already on the current scheme" in capsys.readouterr().out
+
