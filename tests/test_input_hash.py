@@ -7,6 +7,8 @@ from __future__ import annotations
 import importlib.util
 import json
 import shutil
+import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -38,7 +40,7 @@ def inputs(level):
 
 def run(level, *, results_dir, threads=0, progress=None):
     # read the reference data
-    rows = list(csv.reader(open(Path(__file__).parent / "data" / "ref.csv")))
+    rows = list(csv.reader((Path(__file__).parent / "data" / "ref.csv").read_text().splitlines()))
     return {"runs": [{"label": "n", "resolution": 1, "err": GAIN * len(rows)}], "plots": []}
 '''
 
@@ -65,7 +67,7 @@ def test_any_comment_text_is_ignored(comment: str) -> None:
 
 
 @pytest.fixture
-def fake_rung(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+def fake_rung(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
     """A rung package laid out like the ladder's: <root>/fake_hashed/case.py with data/ref.csv."""
     root = tmp_path / "fake_bench"
     folder = root / "fake_hashed"
@@ -76,7 +78,11 @@ def fake_rung(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     (folder / "data" / "ref.csv").write_text("# source: a test\n1,2\n3,4\n")
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.setattr(validation, "RUNGS", {**validation.RUNGS, "fake_hashed": "fake_bench.fake_hashed.case"})
-    return folder
+    for name in [m for m in sys.modules if m.split(".")[0] == "fake_bench"]:  # another test's copy
+        monkeypatch.delitem(sys.modules, name)
+    yield folder
+    for name in [m for m in sys.modules if m.split(".")[0] == "fake_bench"]:
+        del sys.modules[name]
 
 
 def test_hash_follows_code_and_data_not_prose(fake_rung: Path) -> None:
@@ -124,3 +130,21 @@ def test_migration_carries_over_only_results_of_unchanged_code(fake_rung: Path, 
     _migrate_module().main(res)                                      # a second pass changes nothing
     assert "already on the current scheme" in capsys.readouterr().out
 
+
+
+def test_results_name_the_code_as_it_was_when_the_rung_started(fake_rung: Path, tmp_path: Path,
+                                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    """An installation changed while a long rung runs does not relabel its results."""
+    mod = validation.rung_module("fake_hashed")
+    before = validation.input_hash("fake_hashed", "quick")
+    plain = mod.run
+
+    def run(level, **kwargs):
+        (fake_rung / "case.py").write_text(CASE.replace("GAIN = 2.0", "GAIN = 9.0"))  # edited mid-run
+        return plain(level, **kwargs)
+
+    monkeypatch.setattr(mod, "run", run)
+    validation.validate(["fake_hashed"], "quick", tmp_path / "res", threads=1)
+    data = json.loads((tmp_path / "res" / "fake_hashed.json").read_text())
+    assert data["provenance"]["input_hash"] == before != validation.input_hash("fake_hashed", "quick")
+    assert data["provenance"]["elapsed_s"] >= 0.0

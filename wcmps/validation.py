@@ -340,7 +340,10 @@ def cpu_model() -> str:
     return f"{model}, {simd}" if simd else model
 
 
-def provenance(name: str, level: Level, threads: int) -> dict[str, Any]:
+def provenance(name: str, level: Level, threads: int, *, input_hash_: str | None = None) -> dict[str, Any]:
+    """Where and from what a rung's results come. ``input_hash_``: the hash taken before the
+    rung ran (``validate`` passes it), so that the record names the code that made the
+    results even if the installation changes while a long rung runs."""
     from . import __version__
 
     return {
@@ -351,7 +354,7 @@ def provenance(name: str, level: Level, threads: int) -> dict[str, Any]:
         "python": platform.python_version(),
         "threads": threads,
         "timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "input_hash": input_hash(name, level),
+        "input_hash": input_hash_ if input_hash_ is not None else input_hash(name, level),
     }
 
 
@@ -453,7 +456,7 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
             "description": mod.DESCRIPTION,
             "level": lv.value,
             "command": regenerate_command(name, lv, out_dir),
-            "provenance": provenance(name, lv, nthreads) | {"elapsed_s": elapsed} | (
+            "provenance": provenance(name, lv, nthreads, input_hash_=h) | {"elapsed_s": elapsed} | (
                 {"cached_runs": kwargs["cache"].hits} if "cache" in kwargs else {}),
             # a target may name the levels it applies to ("levels"); the others drop out
             "targets": [t for t in mod.TARGETS if lv.value in t.get("levels", [x.value for x in Level])],
