@@ -8,7 +8,10 @@ Physics
     subcritical on a flat bed (U = 0.5 m/s, Fr = 0.5), whose depth is set from downstream:
     the outlet imposes the level h (an outflow buffer carrying the hydrostatic pressure
     under that level; the bed continues under it), so the uniform state is the steady one
-    (a free overfall would draw the flow down towards critical depth).
+    (a free overfall would draw the flow down towards critical depth); and subcritical on
+    the 2 % slope, where a frictionless flow is not uniform: the depth grows downstream
+    (h + q^2 / (2 g h^2) gains the bed drop), and the outlet imposes the depth that energy
+    balance gives at x = 1.5 m (0.1358 m), the water starting on a straight line between.
 
 Measurements (time-averaged over the second half of the run)
     q_mid_error, q_out_error   |q / q_in - 1| at mid-channel and 0.1 m before the outlet,
@@ -32,14 +35,22 @@ Measurements (time-averaged over the second half of the run)
                                2 re upstream of the outlet at 0.3 h above the bed (the flow
                                draws down towards a free overfall), divided by rho g h
                                (spurious oscillation)
+    p_mean_inlet, p_mean_outlet, p_mean_mid, p_noise_mid
+                               the mean pressure there over rho g h, and the same pair at
+                               mid-channel 0.5 h above the bed (the interior, for comparison:
+                               how much of the noise the boundaries add)
+    p_noise_rel_inlet, p_noise_rel_outlet
+                               noise over the mean pressure at the probe, the issue's "small
+                               against the mean pressure" (target: 0.1, our reading of small)
 
 Reference
     Mass conservation: the discharge through every section equals the prescribed one.
-    Target (issue 4): within 1 %.
+    Target (issue 4): within 1 %. Boundary pressure oscillation small against the mean
+    pressure: standard deviation at most 10 % of the mean at both boundary probes.
 
 Runtime (2 cores)
     quick: the supercritical flat case, h/l0 = 8, 1 s, well under a minute. default: all
-    three cases at h/l0 = 10. full: h/l0 = 20.
+    four cases at h/l0 = 10 (about 8 min on one thread). full: h/l0 = 20.
 """
 
 from __future__ import annotations
@@ -70,7 +81,9 @@ DESCRIPTION = (
     "section (l0^2 each), both over the second half of the run; the target is the crossing discharge "
     "within 1 % of the prescribed q (the strip probe is phase-locked to the particle lattice in the "
     "supercritical cases: 2 l0 of travel between samples). Pressure noise: standard deviation of the kernel-interpolated "
-    "pressure near the inlet (0.5 h above the bed) and near the outlet (0.3 h above the bed), over rho g h."
+    "pressure near the inlet (0.5 h above the bed) and near the outlet (0.3 h above the bed), over rho g h, "
+    "and over the mean pressure at the probe (target 10 %, the issue's 'small against the mean'); the same "
+    "at mid-channel for comparison."
 )
 TARGETS = [
     {"metric": "q_mid_error", "op": "<=", "value": 0.01, "where": "all", "label": "discharge at mid-channel (rel.)",
@@ -79,9 +92,13 @@ TARGETS = [
      "levels": ["default", "full"]},
     {"metric": "discharge_error", "op": "<=", "value": 0.03, "where": "all", "levels": ["quick"],
      "label": "discharge error, coarse CI bound (h/l0 = 8)"},
+    {"metric": "p_noise_rel_inlet", "op": "<=", "value": 0.1, "where": "all",
+     "label": "pressure noise near the inlet / mean pressure there", "levels": ["default", "full"]},
+    {"metric": "p_noise_rel_outlet", "op": "<=", "value": 0.1, "where": "all",
+     "label": "pressure noise near the outlet / mean pressure there", "levels": ["default", "full"]},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
 ]
-RUNTIME = {"quick": "~30 s", "default": "~5 min", "full": "~40 min"}
+RUNTIME = {"quick": "~30 s", "default": "~8 min", "full": "~1 h"}
 
 G = 9.81
 RHO = 1000.0
@@ -96,7 +113,21 @@ CASES = {
     # 3-6 s the outlet discharge read 4.1 % high (channel draining over that window), over
     # 6-12 s within 1 % (h/l0 = 10, default parameters, measured; the run table has the value)
     "subcritical flat": {"U": 0.5, "slope": 0.0, "t_end": 12.0, "imposed_level": True},
+    "subcritical 2% slope": {"U": 0.5, "slope": 0.02, "t_end": 12.0, "imposed_level": True},
 }
+
+
+def outlet_depth(velocity: float, slope: float, depth: float = DEPTH) -> float:
+    """The subcritical depth at x = LENGTH of a frictionless flow entering at ``depth`` and
+    ``velocity``: the specific energy h + q^2 / (2 g h^2) grows by the bed drop slope x LENGTH."""
+    from scipy.optimize import brentq
+
+    q = velocity * depth
+    energy = depth + q**2 / (2 * G * depth**2) + slope * LENGTH
+    h_c = (q**2 / G) ** (1.0 / 3.0)
+    if velocity / math.sqrt(G * depth) >= 1.0:
+        raise ValueError("outlet_depth: the inflow is not subcritical")
+    return float(brentq(lambda h: h + q**2 / (2 * G * h**2) - energy, h_c, energy))
 
 
 def setup(*, velocity: float = 2.0, slope: float = 0.0, depth: float = DEPTH, resolution: int = 10,
@@ -115,13 +146,16 @@ def setup(*, velocity: float = 2.0, slope: float = 0.0, depth: float = DEPTH, re
     # then a vertical drop face
     end = LENGTH + (2 * re + 2 * l0 if imposed_level else 0.0)
     scene.add_wall(np.array([[-0.4, 0.4 * slope], [end, -slope * end], [end, -slope * end - 0.3]]))
-    # initial water: the inflow state (depth h, velocity U) along the bed
+    # initial water: the inflow state (depth h, velocity U) along the bed; with an imposed
+    # level on a slope the depth grows linearly to the outlet's
+    h_out = outlet_depth(velocity, slope, depth) if imposed_level and slope > 0 else depth
     xe = LENGTH - l0
-    scene.add_fluid(Polygon(np.array([[0.0, 0.0], [xe, -slope * xe], [xe, -slope * xe + depth], [0.0, depth]]),
+    h_e = depth + (h_out - depth) * xe / LENGTH
+    scene.add_fluid(Polygon(np.array([[0.0, 0.0], [xe, -slope * xe], [xe, -slope * xe + h_e], [0.0, depth]]),
                             velocity=(velocity, 0.0)))
     inlet = Inlet(x=0.0, bed=0.0, depth=depth, velocity=velocity)
     if imposed_level:
-        outlet = Outlet(x=LENGTH, level=-drop + depth, buffer_length=params.re + l0, y_min=-drop - 0.2)
+        outlet = Outlet(x=LENGTH, level=-drop + h_out, buffer_length=params.re + l0, y_min=-drop - 0.2)
     else:
         outlet = Outlet(x=LENGTH + 0.5 * params.re, y_min=-drop - 0.2)
     return open_simulation(scene, params, inlets=[inlet], outlets=[outlet])
@@ -156,11 +190,12 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
     def observe(s: Simulation) -> None:
         a = probes.section(s, x_mid, bed=-c["slope"] * x_mid)
         b = probes.section(s, x_out, bed=-c["slope"] * x_out)
-        pts = [[x_pin, -c["slope"] * x_pin + 0.5 * DEPTH], [x_pout, -c["slope"] * x_pout + 0.3 * DEPTH]]
+        pts = [[x_pin, -c["slope"] * x_pin + 0.5 * DEPTH], [x_pout, -c["slope"] * x_pout + 0.3 * DEPTH],
+               [x_mid, -c["slope"] * x_mid + 0.5 * DEPTH]]
         pr = probes.pressure_at(s, pts)
         cross_mid(s)
         cross_out(s)
-        rec.append((s.time, a["q"], a["depth"], b["q"], float(pr[0]), float(pr[1])))
+        rec.append((s.time, a["q"], a["depth"], b["q"], float(pr[0]), float(pr[1]), float(pr[2])))
 
     sim.add_callback(Every(dt=0.01), observe)
     stable = 1
@@ -171,7 +206,7 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
     except Exception as exc:  # SimulationDiverged: recorded
         stable, message = 0, str(exc)
     wall = time.perf_counter() - w0
-    arr = np.array(rec) if rec else np.full((1, 6), np.nan)
+    arr = np.array(rec) if rec else np.full((1, 7), np.nan)
     late = arr[:, 0] >= 0.5 * t_end
     if not np.any(late):
         late = np.ones(len(arr), bool)
@@ -198,6 +233,8 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
         "q_mid_strip": mean(1), "q_out_strip": mean(3), "q_mid_strip_std": std(1), "q_out_strip_std": std(3),
         "q_mid_strip_error": abs(mean(1) / q_in - 1.0), "q_out_strip_error": abs(mean(3) / q_in - 1.0),
         "depth_mid": mean(2), "p_noise_inlet": std(4) / pgh, "p_noise_outlet": std(5) / pgh,
+        "p_mean_inlet": mean(4) / pgh, "p_mean_outlet": mean(5) / pgh, "p_mean_mid": mean(6) / pgh,
+        "p_noise_mid": std(6) / pgh, "p_noise_rel_inlet": std(4) / mean(4), "p_noise_rel_outlet": std(5) / mean(5),
         "entered": int(sim.core.entered), "removed": int(sim.core.removed),
         "_series": arr,
     }
@@ -219,13 +256,18 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     rows = [[r["label"], f"{r['froude']:.2f}", f"{r['q_in']:.4f}", f"{r['q_mid']:.4f}", f"{r['q_out']:.4f}",
              f"{100 * r['q_mid_error']:.2f}", f"{100 * r['q_out_error']:.2f}", f"{100 * r['q_mid_strip_error']:.2f}",
              f"{100 * r['q_out_strip_error']:.2f}", f"{r['depth_mid']:.4f}",
-             f"{r['p_noise_inlet']:.3f}", f"{r['p_noise_outlet']:.3f}"] for r in runs]
+             f"{r['p_noise_inlet']:.3f}", f"{r['p_mean_inlet']:.3f}", f"{r['p_noise_outlet']:.3f}",
+             f"{r['p_mean_outlet']:.3f}", f"{r['p_noise_mid']:.3f}", f"{r['p_mean_mid']:.3f}"] for r in runs]
     tables = [{"title": "Discharge and pressure noise", "columns": [
         "case", "Fr", "q_in [m2/s]", "q mid [m2/s]", "q out [m2/s]", "mid err [%]", "out err [%]",
         "strip probe mid err [%]", "strip probe out err [%]",
-        "depth mid [m]", "p noise in [-]", "p noise out [-]"], "rows": rows,
+        "depth mid [m]", "p noise in [-]", "p mean in [-]", "p noise out [-]", "p mean out [-]",
+        "p noise mid [-]", "p mean mid [-]"], "rows": rows,
         "note": "second half of each run; q from the net particle crossings of the section (l0^2 each); "
                 "the strip probe (probes.section, sampled every 0.01 s) is phase-locked to the particle "
-                "lattice in the supercritical cases (2 l0 of travel between samples); p noise = std / (rho g h)"}]
+                "lattice in the supercritical cases (2 l0 of travel between samples); p noise = std / (rho g h), "
+                "p mean = mean / (rho g h) at the same probe (in: 2 re downstream of the inlet, 0.5 h above "
+                "the bed; out: 2 re upstream of the outlet, 0.3 h; mid: mid-channel, 0.5 h); the targets "
+                "take noise / mean at the two boundary probes"}]
     return {"runs": runs, "plots": plots, "tables": tables,
             "pareto": {"error_metric": "q_mid_error", "cost_metric": "wall_s"}}
