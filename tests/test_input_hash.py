@@ -148,3 +148,74 @@ def test_results_name_the_code_as_it_was_when_the_rung_started(fake_rung: Path, 
     data = json.loads((tmp_path / "res" / "fake_hashed.json").read_text())
     assert data["provenance"]["input_hash"] == before != validation.input_hash("fake_hashed", "quick")
     assert data["provenance"]["elapsed_s"] >= 0.0
+
+
+CACHED_CASE = '''"""A fake rung whose runs go through the run cache."""
+NAME = "fake_cached"
+TITLE = "Fake cached rung"
+DESCRIPTION = "A fake rung."
+TARGETS = [{"metric": "err", "op": "<=", "value": 0.1, "where": "finest", "label": "error"}]
+CALLS = []
+
+
+def inputs(level):
+    return {}
+
+
+def run_one(n):
+    CALLS.append(n)
+    return {"label": f"n={n}", "resolution": n, "err": 1.0 / n}
+
+
+def run(level, *, results_dir, threads=0, progress=None, cache=None):
+    runs = [cache.run({"n": n}, lambda n=n: run_one(n)) for n in (10, 20)]
+    return {"runs": runs, "plots": [], "tables": [{"title": "assembly v1", "columns": ["n"], "rows": [[1]]}]}
+'''
+
+
+def _reassemble_module():
+    spec = importlib.util.spec_from_file_location("_reassemble_runs", REPO / "scripts" / "reassemble_runs.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_reassembly_reuses_runs_only_when_the_run_code_is_unchanged(tmp_path: Path,
+                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    root = tmp_path / "fake_cbench"
+    folder = root / "fake_cached"
+    folder.mkdir(parents=True)
+    (root / "__init__.py").write_text("")
+    (folder / "__init__.py").write_text("")
+    (folder / "case.py").write_text(CACHED_CASE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(validation, "RUNGS", {**validation.RUNGS, "fake_cached": "fake_cbench.fake_cached.case"})
+    for name in [m for m in sys.modules if m.split(".")[0] == "fake_cbench"]:
+        monkeypatch.delitem(sys.modules, name)
+    res = tmp_path / "results"
+    validation.validate(["fake_cached"], "quick", res, threads=1)          # runs, cached
+    old_hash = validation._code_hash(validation.rung_module("fake_cached"))  # what the cache was keyed with
+    old_src = tmp_path / "old"
+    old_src.mkdir()
+    for f in folder.glob("*.py"):
+        (old_src / f.name).write_text(f.read_text())
+    ra = _reassemble_module()
+    monkeypatch.setattr(validation, "RunCache", validation.RunCache)     # the script swaps it: undone after
+    # an assembly-only edit (a new table title, a tighter target): the runs are reused, not rerun
+    (folder / "case.py").write_text(CACHED_CASE.replace("assembly v1", "assembly v2").replace('"value": 0.1', '"value": 0.05'))
+    for name in [m for m in sys.modules if m.split(".")[0] == "fake_cbench"]:
+        del sys.modules[name]
+    mod = validation.rung_module("fake_cached")
+    assert ra.main("fake_cached", "quick", res, old_src, old_hash) == 0
+    data = json.loads((res / "fake_cached.json").read_text())
+    assert mod.CALLS == [] and data["provenance"]["cached_runs"] == 2
+    assert data["tables"][0]["title"] == "assembly v2" and data["targets"][0]["value"] == 0.05
+    assert data["provenance"]["reassembled"]["old_code_hash"] == old_hash
+    assert data["provenance"]["input_hash"] == validation.input_hash("fake_cached", "quick")
+    # an edit to the code that makes a run: refused
+    (folder / "case.py").write_text(CACHED_CASE.replace("1.0 / n", "2.0 / n"))
+    with pytest.raises(SystemExit, match="code other than run"):
+        ra.check_run_code_unchanged("fake_cached", old_src, old_hash)
+    # a wrong old hash (other physics or core): refused
+    with pytest.raises(SystemExit, match="do not give the old code hash"):
+        ra.check_run_code_unchanged("fake_cached", old_src, "0" * 64)
