@@ -12,7 +12,8 @@ makes a run is the code installed now:
    2026-12-16's scheme 2): so the physics modules and the core are those of the runs;
 2. every module of the installed rung folder parses to the same statements as its copy in
    ``OLD_SOURCES``, except, in the rung module, its ``run`` function (which assembles the
-   finished runs), its ``TARGETS`` and docstrings.
+   finished runs), its ``TARGETS``, its ``RUNTIME`` (read by ``wcmps list`` only) and
+   docstrings.
 
 Then ``wcmps.validation.validate`` runs the rung with a cache that answers from the old keys
 and refuses to simulate (a missing run is an error, not a silent rerun); the results record
@@ -74,9 +75,9 @@ def check_run_code_unchanged(rung: str, old_sources: Path, old_code_hash: str) -
     if old != new:
         raise SystemExit(f"the rung folder's modules changed: {old} -> {new}")
     for name in new:
-        skip = ("run", "TARGETS") if name == Path(mod.__file__).name else ()
+        skip = ("run", "TARGETS", "RUNTIME") if name == Path(mod.__file__).name else ()
         if _statements(old_sources / name, skip=skip) != _statements(folder / name, skip=skip):
-            raise SystemExit(f"{name}: code other than run(), TARGETS and docstrings changed; rerun the rung")
+            raise SystemExit(f"{name}: code other than run(), TARGETS, RUNTIME and docstrings changed; rerun the rung")
 
 
 def main(rung: str, level: str, results: Path, old_sources: Path, old_code_hash: str) -> int:
