@@ -1,0 +1,31 @@
+"""The open-channel rung's set-up: the subcritical slope case's outlet depth."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from wcmps.benchmarks.open_channel import case as oc
+
+
+def test_outlet_depth_is_the_frictionless_subcritical_state() -> None:
+    h = oc.outlet_depth(0.5, 0.02)
+    q = 0.5 * oc.DEPTH
+    energy_in = oc.DEPTH + q**2 / (2 * oc.G * oc.DEPTH**2)
+    assert h + q**2 / (2 * oc.G * h**2) == pytest.approx(energy_in + 0.02 * oc.LENGTH, rel=1e-12)
+    assert q / h / math.sqrt(oc.G * h) < 1.0 and h > oc.DEPTH       # subcritical, deeper than the inflow
+    assert oc.outlet_depth(0.5, 0.0) == pytest.approx(oc.DEPTH, rel=1e-9)  # flat bed: uniform
+    with pytest.raises(ValueError, match="not subcritical"):
+        oc.outlet_depth(2.0, 0.02)
+
+
+def test_every_case_builds_and_the_slope_outlet_imposes_its_depth() -> None:
+    for name, c in oc.CASES.items():
+        sim = oc.setup(velocity=c["U"], slope=c["slope"], resolution=5,
+                       imposed_level=c.get("imposed_level", False), threads=1)
+        assert sim.n_fluid > 0, name
+    c = oc.CASES["subcritical 2% slope"]
+    sim = oc.setup(velocity=c["U"], slope=c["slope"], resolution=5, imposed_level=True, threads=1)
+    level = sim.outlets[0].level  # type: ignore[attr-defined]
+    assert level == pytest.approx(-c["slope"] * oc.LENGTH + oc.outlet_depth(c["U"], c["slope"]))
