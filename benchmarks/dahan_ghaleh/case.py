@@ -68,15 +68,17 @@ Runtime (2 cores)
     quick: 600 m3/s at 0.5 m spacing to 20 s, about a minute (qualitative: the flow reaches
     the lip, the jet lands, sigma is computed). default: 600 m3/s at 0.4, 0.3 and 0.2 m, the
     model-scale twin at 0.3 m, 461 and 904 m3/s at 0.3 m, to 60 s: about an hour on one
-    thread. full: the default's runs plus 600 m3/s at the paper's 0.1 m, to 60 s: about 2 h
+    thread. full: the default's runs plus 600 m3/s at the paper's 0.1 m, to 60 s: about 2.5 h
     on 2 cores (the 0.1 m run alone about 1.5 h: 4x the particles and 2x the steps of 0.2 m).
     The other discharges and the model twin at 0.1 m are in no level (each another ~1.5 h on
     2 cores; ``run_one(461, 0.1, 60)`` makes one). Every finished run is kept in
     ``results/runs/`` (``wcmps.validation.RunCache``), so the same command, repeated in the
-    same checkout, resumes where it stopped. Why 60 s (measured at 600 m3/s, 0.3 m): the toe section is steady from
-    about 25 s, but the 78 m channel is still filling then; the discharge through the
-    bucket section is 7.5 / 8.0 / 8.4 / 9.3 / 9.6 m2/s of the 10 entering at 20 / 25 / 30 /
-    40 / 55 s, so the averaging window (the last third) is 40-60 s.
+    same checkout, resumes where it stopped. Why 60 s (measured at 600 m3/s, 0.3 m, in an earlier
+    version of this rung): the toe section is steady from about 25 s, but the 78 m channel is
+    still filling then; the discharge through the bucket section was 7.5 / 8.0 / 8.4 / 9.3 /
+    9.6 m2/s of the 10 entering at 20 / 25 / 30 / 40 / 55 s, so the averaging window (the
+    last third) is 40-60 s; ``q_bucket`` (its mean over that window, against q) says how
+    close to steady each run is.
 """
 
 from __future__ import annotations
@@ -120,11 +122,15 @@ TARGETS: list[dict[str, Any]] = [
     {"metric": "scale_agreement", "op": "<=", "value": 0.02, "where": "Q=600 dx=0.3 1:100",
      "label": "model scale 1:100 vs prototype, worst of rows 1-6", "levels": ["default", "full"]},
     {"metric": "reaches_lip", "op": "==", "value": 1, "where": "all", "label": "flow reaches the lip"},
-    {"metric": "jet_lands", "op": "==", "value": 1, "where": "all", "label": "jet lands on the pool floor"},
+    {"metric": "jet_lands", "op": "==", "value": 1, "where": "all",
+     "label": "jet lands on the pool floor (the fitted lower nappe, the jet leaving the domain 1.6 m above it)"},
+    {"metric": "jet_grows_with_discharge", "op": "==", "value": 1, "where": "Q=904 dx=0.3",
+     "label": "jet length and height grow with discharge (461 / 600 / 904 m3/s at 0.3 m)",
+     "levels": ["default", "full"]},
     {"metric": "sigma_computed", "op": "==", "value": 1, "where": "all", "label": "cavitation index computed"},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
 ]
-RUNTIME = {"quick": "~1 min", "default": "~1 h", "full": "~2 h on 2 cores"}
+RUNTIME = {"quick": "~1 min", "default": "~1 h", "full": "~2.5 h on 2 cores"}
 
 G = h1d.G
 RHO = h1d.RHO
@@ -499,11 +505,21 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                 d = [abs(r[k] / twin[k] - 1.0) for k in _ROWS if math.isfinite(r[k]) and math.isfinite(twin[k])
                      and twin[k] != 0]
                 r["scale_agreement"] = max(d) if d else math.nan
+    # worst of rows 1-6 (the Pareto error), and does the jet grow with the discharge?
+    for r in runs:
+        errs = [r[f"{k}_error"] for k in _ROWS if math.isfinite(r.get(f"{k}_error", math.nan))]
+        r["rows_worst_error"] = max(errs) if errs else math.nan
+    for dx in sorted({r["spacing"] for r in runs}):
+        same = sorted((r for r in runs if r["scale"] == 1.0 and r["spacing"] == dx), key=lambda r: r["discharge"])
+        if len({r["discharge"] for r in same}) >= 3:
+            grows = all(b[k] > a[k] for a, b in zip(same, same[1:]) for k in ("jet_length", "jet_height"))
+            same[-1]["jet_grows_with_discharge"] = int(grows)
     plots: list[dict[str, Any]] = []
     snaps_dir = results_dir / "snapshots"
     proto = [r for r in runs if r["scale"] == 1.0]
     finest600 = max((r for r in proto if r["discharge"] == 600.0), key=lambda r: r["resolution"], default=None)
-    wx, wy = proto[0]["_wall"] if proto else (np.zeros(0), np.zeros(0))
+    # the snapshots' walls: from the run they show
+    wx, wy = finest600["_wall"] if finest600 else (np.zeros(0), np.zeros(0))
     sel = np.arange(len(wx))[:: max(1, len(wx) // 4000)]
     profile = geo.profile(geo.DEFAULT)
     for r in ([finest600] if finest600 else []):
@@ -536,6 +552,8 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                            "y": (lo[ok] - geo.DEFAULT.lip_elevation).tolist(), "style": "line"})
         jet_curves.append({"label": f"{r['label']} upper", "x": xj[ok].tolist(),
                            "y": (up[ok] - geo.DEFAULT.lip_elevation).tolist(), "style": "line"})
+        jet_curves.append({"label": f"{r['label']} centreline", "x": xj[ok].tolist(),
+                           "y": (0.5 * (lo[ok] + up[ok]) - geo.DEFAULT.lip_elevation).tolist(), "style": "dashed"})
         for k in ("_surfaces", "_snaps", "_wall"):
             r.pop(k, None)
     for Q in sorted({r["discharge"] for r in runs}):
@@ -546,7 +564,8 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
             jet_curves.append({"label": f"Q={Q:g} {name} (1D lip state)", "x": (pth[:, 0] - jets["lip_x"]).tolist(),
                                "y": (pth[:, 1] - geo.DEFAULT.lip_elevation).tolist(), "style": "line"})
     plots += [
-        {"id": "bed_pressure", "kind": "line", "title": "Bed pressure along the chainage (time-averaged)",
+        {"id": "bed_pressure", "kind": "line",
+         "title": "Bed pressure along the chainage, crest start to lip (time-averaged)",
          "xlabel": "chainage [m]", "ylabel": "p [kPa]", "curves": bed_curves, "hlines": [{"y": 0.0, "label": "0"}]},
         {"id": "sigma", "kind": "line", "title": "Cavitation index along the chainage", "xlabel": "chainage [m]",
          "ylabel": "sigma [-]", "curves": sig_curves, "hlines": [{"y": 1.8, "label": "sigma = 1.8"}]},
@@ -565,7 +584,16 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                      _f(100 * ref_run[f"{k}_error"], 1) if ref_run else "n/a", _f(row["paper_error_percent"], 1)])
     tables.append({"title": f"Rows 1-6 at 600 m3/s ({ref_run['label'] if ref_run else 'not run'})",
                    "columns": ["row", "quantity", "unit", "design report", "paper WC-MPS", "wcmps", "1D check",
-                               "wcmps error [%]", "paper error [%]"], "rows": rows})
+                               "wcmps error [%]", "paper error [%]"], "rows": rows,
+                   "note": "Rows 3-5 are a consistency check, not a prediction: the paper does not give the crest "
+                           "elevation and the reconstruction derives it from the design report's bucket-floor state "
+                           "(geometry.ASSUMPTIONS). Rows 1-2: the design report's toe state is the lossless energy "
+                           "balance at the foot of the 2 m drop; the simulated toe tends with refinement to the "
+                           "free-overfall state, impact loss included (Rand 1955), where the paper's WC-MPS also lies. "
+                           "Row 6: the design's length is the USBR formula with K = 0.9; the simulated jet leaves the "
+                           "lip faster than the 1D lip state (take-off table below), why is not resolved; the jet is "
+                           "taken out 1.6 m above the pool floor and its length is the fitted lower nappe carried "
+                           "down to 1018 m."})
     tables.append({"title": "All runs (prototype units)",
                    "columns": ["run", "toe d [m]", "toe V [m/s]", "bucket d [m]", "bucket V [m/s]", "Fr",
                                "jet length [m]", "jet height [m]", "min p_bed [kPa]", "min sigma",
@@ -578,7 +606,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     tables.append(_jet_table(runs, finest600))
     tables.append({"title": "Reconstruction assumptions (geometry.ASSUMPTIONS)",
                    "columns": ["name", "value", "unit", "source or reasoning"],
-                   "rows": [[a.name, f"{a.value:.4g}" if isinstance(a.value, float) else str(a.value), a.unit,
+                   "rows": [[a.name, f"{a.value:.6g}" if isinstance(a.value, float) else str(a.value), a.unit,
                              a.source_or_reasoning] for a in geo.ASSUMPTIONS]})
     return {"runs": runs, "plots": plots, "tables": tables,
-            "pareto": {"error_metric": "bucket_velocity_error", "cost_metric": "wall_s"}}
+            "pareto": {"error_metric": "rows_worst_error", "cost_metric": "wall_s"}}
