@@ -1,9 +1,13 @@
 """The solver defaults used by every rung, in one place.
 
 Values chosen by measurement on the ladder (see the validation report): re/l0 = 3.1,
-Courant 0.2, beta = 0.97, c0 = 15 u_scale (the dam-break stability map: with c0 = 10 u_scale
-the default Courant number sits next to runs that diverge at the wall impact; with 15 every
-Courant number and re/l0 tried was stable and the wall-pressure noise halved), the Koshizuka
+Courant 0.2, beta = 0.97, c0 = 15 u_scale (chosen on an earlier core from the dam-break
+stability map of then, where c0 = 10 u_scale put the default Courant number next to runs that
+diverged at the wall impact; on the current core the reduced map in
+results/dam_break_stability.json has all 21 runs stable, c0 = 10 u_scale included, and its
+wall-pressure noise at Courant 0.2, re/l0 = 3.1 is 0.51 at 10 u_scale against 0.59 at 15, so
+what 15 buys today is the smaller compressibility, density error ~ (u/c0)^2: 0.4 % against
+1 %), the Koshizuka
 min-pressure gradient, Fickian particle shifting kappa = 0.01, and the numerical damping as a
 bulk viscosity alpha_b = 0.05 (zeta = alpha_b c0 l0 on div u; the first value tried, not
 tuned) with no artificial viscosity (alpha = 0).

@@ -3,8 +3,10 @@
 A strip probe (:func:`wcmps.probes.section`: the sum of u over the particles near a
 section) is biased when it is sampled in step with the particles: a flow that moves a
 whole number of spacings between samples shows the strip the same particle pattern every
-time (measured: -1 % on a 2 m/s open channel sampled every 0.01 s at l0 = 0.01 m, where the
-particles cross at exactly the inflow rate). :class:`SectionFlux` counts instead the water
+time (measured in an earlier version of the open-channel rung: -1 % on a 2 m/s channel
+sampled every 0.01 s at l0 = 0.01 m, where the particles cross at exactly the inflow rate;
+the open-channel rung reports the strip value beside the crossing count for every case,
+where they differ by at most 1 % in its three steady cases). :class:`SectionFlux` counts instead the water
 particles (FLUID and OUTFLOW) that cross the vertical section between consecutive samples,
 by id, forward minus backward. Each particle carries l0^2 per metre of width (the inlet's
 measure), so the discharge over a window is l0^2 times the slope of the running count.
