@@ -40,9 +40,10 @@ def _statements(path: Path, *, skip: tuple[str, ...]) -> list[str]:
     """The module's top-level statements as parse trees, without docstrings and the named
     functions / assignments."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
+    docs = {id(d) for d in v.docstring_nodes(tree)}
     out = []
-    for i, node in enumerate(tree.body):
-        if i == 0 and isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant):
+    for node in tree.body:
+        if id(node) in docs:
             continue  # module docstring
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and node.name in skip:
             continue
@@ -51,10 +52,8 @@ def _statements(path: Path, *, skip: tuple[str, ...]) -> list[str]:
             if any(isinstance(t, ast.Name) and t.id in skip for t in targets):
                 continue
         for sub in ast.walk(node):  # drop nested docstrings
-            if isinstance(sub, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and sub.body:
-                first = sub.body[0]
-                if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
-                    sub.body = sub.body[1:] or [ast.Pass()]
+            if isinstance(sub, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and sub.body and id(sub.body[0]) in docs:
+                sub.body = sub.body[1:] or [ast.Pass()]
         out.append(ast.dump(node, include_attributes=False))
     return out
 

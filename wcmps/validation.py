@@ -142,16 +142,21 @@ def _rung_folders(mod_file: Path) -> list[Path]:
     return sorted(seen)
 
 
-def _docstring_starts(tree: ast.AST) -> set[tuple[int, int]]:
-    """(line, column) where each module, class and function docstring begins."""
-    starts = set()
+def docstring_nodes(tree: ast.AST) -> list[ast.Expr]:
+    """The statements of ``tree`` that are module, class or function docstrings."""
+    out = []
     for node in ast.walk(tree):
         if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
             first = node.body[0]
             if (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
                     and isinstance(first.value.value, str)):
-                starts.add((first.value.lineno, first.value.col_offset))
-    return starts
+                out.append(first)
+    return out
+
+
+def _docstring_starts(tree: ast.AST) -> set[tuple[int, int]]:
+    """(line, column) where each module, class and function docstring begins."""
+    return {(d.value.lineno, d.value.col_offset) for d in docstring_nodes(tree)}  # type: ignore[attr-defined]
 
 
 def normalised_source(text: str) -> str:
