@@ -142,7 +142,8 @@ def test_snapshot_round_trip(running: Simulation, tmp_path: Path) -> None:
     assert snap["params"] == json.loads(json.dumps(running.params.to_dict()))
     assert snap["scene_fingerprint"] == running.scene.fingerprint()
     assert snap["wcmps_version"] == wcmps.__version__
-    assert snap["format_version"] == io.FORMAT_VERSION == 1
+    assert snap["format_version"] == io.FORMAT_VERSION == 2
+    assert snap["open_boundaries"] is None  # a closed scene
     assert len(snap["checksum"]) == 64 and int(snap["checksum"], 16) >= 0
     st, ref = io.snapshot_state(snap), running.state()
     for k in ("id", "x", "y", "u", "v", "p", "n", "kind", "surface"):
@@ -199,6 +200,18 @@ def test_kill_and_restart_is_bitwise_identical(tmp_path: Path) -> None:
     assert sim2.core.rebuilds > before
     for k in FIELDS:
         assert np.array_equal(sim2.view(k), mid[k]), f"{k} differs after a restart on 2 threads"
+
+
+def test_a_format_1_checkpoint_of_a_closed_scene_still_loads(running: Simulation, tmp_path: Path,
+                                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(io, "FORMAT_VERSION", 1)
+    f = io.save_checkpoint(running, tmp_path / "v1.h5")
+    monkeypatch.undo()
+    sim = make_sim()
+    snap = io.load_checkpoint(sim, f)
+    assert snap["format_version"] == 1 and snap["open_boundaries"] is None
+    for k, a in internal(running).items():
+        np.testing.assert_array_equal(np.array(sim.view(k)), a)
 
 
 def test_checkpoint_every_and_resume(tmp_path: Path) -> None:

@@ -230,3 +230,81 @@ def test_inlet_discharge_with_a_velocity_profile_is_rejected() -> None:
         Inlet(x=0.0, bed=0.0, depth=0.05, velocity=lambda eta: 1.0 + eta, q=0.05)
     with pytest.raises(ParameterError, match="Inlet.q"):
         Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0, q=-1.0)
+
+
+# ---------------------------------------------------------------- checkpoints with open boundaries
+_STATE = ("x", "y", "u", "v", "p", "n", "xb", "yb", "kind", "surface", "id")
+
+
+def _continue_from(path, sim: wcmps.Simulation, t_end: float) -> dict[str, np.ndarray]:
+    from wcmps.io import load_checkpoint
+
+    load_checkpoint(sim, path)
+    sim.run(t_end)
+    return {k: np.array(sim.view(k)) for k in _STATE}
+
+
+def test_checkpoint_restores_the_inlets_state_bitwise(tmp_path) -> None:
+    # 0.0437 s: the rows are part-way to their next entry (travel not a whole spacing), and
+    # particles have entered (ids past the scene's) and left through the outlet
+    from wcmps.io import save_checkpoint
+
+    a = _channel(outlet_x=0.3)
+    a.run(0.0437)
+    assert a.core.entered > 0 and a.core.removed > 0
+    f = save_checkpoint(a, tmp_path / "c.h5")
+    travel, next_id = list(a.core.inlet_travel), a.core.next_id
+    a.run(0.08)
+    ref = {k: np.array(a.view(k)) for k in _STATE}
+    for store in (None, 5000):          # the same store, and a larger one (capacity may grow between runs)
+        b = _channel(outlet_x=0.3, store=store)
+        got = _continue_from(f, b, 0.08)
+        for k in _STATE:
+            np.testing.assert_array_equal(got[k], ref[k], err_msg=f"{k}, store={store}")
+        assert len(np.unique(got["id"])) == got["id"].size
+    c = _channel(outlet_x=0.3)
+    from wcmps.io import load_checkpoint, read_snapshot
+
+    load_checkpoint(c, f)
+    assert list(c.core.inlet_travel) == travel and c.core.next_id == next_id
+    ob = read_snapshot(f)["open_boundaries"]
+    assert ob["entered"] > 0 and ob["removed"] > 0 and ob["next_id"] == next_id
+
+
+def test_checkpoint_refuses_other_open_boundaries_or_a_store_too_small(tmp_path) -> None:
+    from wcmps.errors import CheckpointError
+    from wcmps.io import load_checkpoint, save_checkpoint
+
+    a = _channel(outlet_x=0.3)
+    a.run(0.02)
+    f = save_checkpoint(a, tmp_path / "c.h5")
+    with pytest.raises(CheckpointError, match="outlet 0 differs in x"):
+        load_checkpoint(_channel(outlet_x=0.35), f)
+    full = _channel()                   # outlet beyond the water: particles enter, none leave yet
+    full.run(0.02)
+    assert full.n_active > len(full.particles)
+    g = save_checkpoint(full, tmp_path / "full.h5")
+    with pytest.raises(CheckpointError, match="capacity"):
+        load_checkpoint(_channel(store=0), g)
+    # the same scene without its inlet and outlet
+    b = _channel(outlet_x=0.3)
+    plain = wcmps.Simulation(b.particles, b.params, capacity=int(b.core.capacity))
+    with pytest.raises(CheckpointError, match="the simulation has none"):
+        load_checkpoint(plain, f)
+
+
+def test_checkpoint_without_the_open_boundary_state_is_refused(tmp_path, monkeypatch) -> None:
+    # a file from before format version 2 did not hold the inlets' state: continuing it would
+    # give duplicate particle ids and another entry phase, so it does not load into an open run
+    from wcmps import io
+    from wcmps.errors import CheckpointError
+
+    a = _channel(outlet_x=0.3)
+    a.run(0.02)
+    monkeypatch.setattr(io, "FORMAT_VERSION", 1)
+    monkeypatch.setattr(io, "_open_boundary_state", lambda sim: None)
+    f = io.save_checkpoint(a, tmp_path / "old.h5")
+    monkeypatch.undo()
+    assert io.read_snapshot(f)["format_version"] == 1
+    with pytest.raises(CheckpointError, match="format version 1"):
+        io.load_checkpoint(_channel(outlet_x=0.3), f)

@@ -20,12 +20,15 @@ HDF5 snapshots
     attribute), the scene fingerprint, the wcmps version, a format version and a SHA-256
     checksum. Layout (format version 1)::
 
-        /                      attrs: format = "wcmps-snapshot", format_version = 1,
+        /                      attrs: format = "wcmps-snapshot", format_version = 2,
                                wcmps_version, time, dt, step, n_active, n_static,
                                scene_particles, capacity, params (JSON),
                                scene_fingerprint (absent for a ParticleSet),
                                particles_fingerprint, checksum_algorithm = "sha256",
-                               checksum (hex)
+                               checksum (hex); format version 2 adds open_boundaries
+                               (JSON: the inlets' rows and the outlets as laid out, the
+                               inlets' travel since the last entry, the next particle id,
+                               the entered / removed counts; absent for a closed scene)
         /particles/<field>     1-D datasets, internal order, float64 / int8 / int32
         /scene/<field>         the initial particle set the simulation was built from
                                (x y u v kind wall_of; attrs bounds, spacing, layers),
@@ -34,7 +37,7 @@ HDF5 snapshots
 
     The checksum covers every array (name, dtype, shape and bytes, in a fixed order) and
     the attributes that define the state (time, dt, step, n_active, n_static, params,
-    scene_fingerprint, particles_fingerprint): see :func:`_checksum`.
+    scene_fingerprint, particles_fingerprint, open_boundaries): see :func:`_checksum`.
 
 Checkpoint / restart
     :func:`save_checkpoint` writes a snapshot atomically (a temporary file in the same
@@ -48,7 +51,13 @@ Checkpoint / restart
 
 What a checkpoint does *not* hold: ``Simulation.stats`` (run cost counters),
 ``Simulation.energy_log``, the callbacks and their schedules, probes and any other
-Python-side object. Register the callbacks on the new simulation *before* loading: their
+Python-side object. With open boundaries it holds their state (the inlets' travel, which
+decides when the next particle enters, and the next particle id), and the simulation it is
+loaded into must have the same inlets and outlets; its capacity may differ from the writing
+run's (a bigger store) as long as it holds the active particles. The core's ``entered`` /
+``removed`` counters restart at 0 on loading (the totals at the checkpoint are in the
+``open_boundaries`` entry of :func:`read_snapshot`). Register the callbacks on the new
+simulation *before* loading: their
 schedules are then moved on to the restored time as if the run had not stopped, which
 keeps the continuation bitwise identical (see :func:`load_checkpoint`).
 """
@@ -91,7 +100,7 @@ __all__ = [
 PathLike = Union[str, "os.PathLike[str]"]
 
 #: Version of the HDF5 snapshot/checkpoint layout written by this module.
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 _FORMAT_NAME = "wcmps-snapshot"
 
 #: State arrays in internal order (the fields of ``Solver.set_state``) and their dtypes.
@@ -360,7 +369,50 @@ def _checksum(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> str:
     for key in ("params", "scene_fingerprint", "particles_fingerprint"):
         v = meta.get(key)
         h.update(key.encode() + b"\0" + ("" if v is None else str(v)).encode() + b"\0")
+    if meta.get("open_boundaries") is not None:
+        h.update(b"open_boundaries\0" + str(meta["open_boundaries"]).encode() + b"\0")
     return h.hexdigest()
+
+
+def _open_boundary_layout(sim: Simulation) -> dict[str, Any]:
+    """The inlets (section, rows and their velocities at the run's spacing, buffer length)
+    and outlets of ``sim`` as plain numbers, for comparing a checkpoint with a simulation."""
+    l0 = sim.params.spacing
+    inlets = []
+    for inl in getattr(sim, "inlets", ()) or ():
+        ry, ru = inl.rows(l0)
+        inlets.append({"x": float(inl.x), "buffer_length": inl.buffer_length,
+                       "rows_y": [float(v) for v in ry], "rows_u": [float(v) for v in ru]})
+    outlets = [{k: (None if v is None else float(v)) for k, v in vars(o).items()}
+               for o in getattr(sim, "outlets", ()) or ()]
+    return {"inlets": inlets, "outlets": outlets, "inlet_rows": len(sim.core.inlet_travel)}
+
+
+def _layout_differences(saved: Mapping[str, Any], current: Mapping[str, Any]) -> list[str]:
+    """What differs between two :func:`_open_boundary_layout` dicts, in words."""
+    out = []
+    for what in ("inlets", "outlets"):
+        a, b = saved.get(what, []), current.get(what, [])
+        if len(a) != len(b):
+            out.append(f"{what}: checkpoint {len(a)}, simulation {len(b)}")
+            continue
+        for i, (da, db) in enumerate(zip(a, b)):
+            keys = sorted(k for k in set(da) | set(db) if da.get(k) != db.get(k))
+            if keys:
+                out.append(f"{what[:-1]} {i} differs in {', '.join(keys)}")
+    if not out and saved.get("inlet_rows") != current.get("inlet_rows"):
+        out.append(f"inlet rows: checkpoint {saved.get('inlet_rows')}, simulation {current.get('inlet_rows')}")
+    return out
+
+
+def _open_boundary_state(sim: Simulation) -> str | None:
+    """JSON of the open-boundary layout and state, or None for a scene without any."""
+    layout = _open_boundary_layout(sim)
+    if not (layout["inlets"] or layout["outlets"] or layout["inlet_rows"]):
+        return None
+    state = {"layout": layout, "inlet_travel": [float(v) for v in sim.core.inlet_travel],
+             "next_id": int(sim.core.next_id), "entered": int(sim.core.entered), "removed": int(sim.core.removed)}
+    return json.dumps(state, sort_keys=True, allow_nan=False)
 
 
 def _state_of(sim: Simulation) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
@@ -376,6 +428,7 @@ def _state_of(sim: Simulation) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         "params": _params_json(sim.params.to_dict()),
         "scene_fingerprint": sim.scene.fingerprint() if sim.scene is not None else None,
         "particles_fingerprint": _particles_fingerprint(sim.particles),
+        "open_boundaries": _open_boundary_state(sim),
         "initial_particles": sim.particles,
     }
     return arrays, meta
@@ -396,6 +449,8 @@ def _write_h5(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, A
         if meta.get("scene_fingerprint") is not None:
             f.attrs["scene_fingerprint"] = meta["scene_fingerprint"]
         f.attrs["particles_fingerprint"] = meta["particles_fingerprint"]
+        if meta.get("open_boundaries") is not None:
+            f.attrs["open_boundaries"] = meta["open_boundaries"]
         f.attrs["checksum_algorithm"] = "sha256"
         f.attrs["checksum"] = checksum
         g = f.create_group("particles")
@@ -497,6 +552,8 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
                 "scene_fingerprint": (_attr_str(f.attrs["scene_fingerprint"])
                                       if "scene_fingerprint" in f.attrs else None),
                 "particles_fingerprint": _attr_str(f.attrs["particles_fingerprint"]),
+                "open_boundaries": (_attr_str(f.attrs["open_boundaries"])
+                                    if "open_boundaries" in f.attrs else None),
             }
             stored = _attr_str(f.attrs["checksum"])
             algo = _attr_str(f.attrs.get("checksum_algorithm", "sha256"))
@@ -532,7 +589,12 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
         params = json.loads(meta["params"])
     except ValueError as exc:
         raise CheckpointError(f"{path}: the params attribute is not valid JSON ({exc})") from exc
-    return {**meta, "initial_particles": initial, "params_json": meta["params"], "params": params,
+    try:
+        ob = None if meta["open_boundaries"] is None else json.loads(meta["open_boundaries"])
+    except ValueError as exc:
+        raise CheckpointError(f"{path}: the open_boundaries attribute is not valid JSON ({exc})") from exc
+    return {**meta, "open_boundaries": ob, "initial_particles": initial, "params_json": meta["params"],
+            "params": params,
             "wcmps_version": wversion,
             "format_version": version, "checksum": stored, "arrays": arrays, "path": str(path)}
 
@@ -659,7 +721,8 @@ def load_checkpoint(sim: Simulation, path: PathLike, *, strict_threads: bool = F
 
     Checks, raising :class:`CheckpointError` that says what differs: the checksum (a
     truncated or corrupted file never loads), the particle counts (scene particles,
-    static particles, capacity), the parameters (``params.to_dict()``; ``threads`` is
+    static particles; the capacity must hold the active particles), the open boundaries
+    (the same inlets and outlets; their state is restored), the parameters (``params.to_dict()``; ``threads`` is
     ignored unless ``strict_threads``, since results do not depend on it), the scene
     fingerprint (when both the checkpoint and ``sim`` were built from a :class:`Scene`),
     the fingerprint of the initial particle set (always), and that the static (wall,
@@ -685,11 +748,27 @@ def load_checkpoint(sim: Simulation, path: PathLike, *, strict_threads: bool = F
     counts = {
         "scene particles": (snap["scene_particles"], len(sim.particles)),
         "static particles": (snap["n_static"], int(sim.core.n_static)),
-        "capacity": (snap["capacity"], int(sim.core.capacity)),
     }
     for what, (a, b) in counts.items():
         if a != b:
             problems.append(f"{what}: checkpoint {a}, simulation {b}")
+    if int(sim.core.capacity) < snap["n_active"]:
+        problems.append(f"capacity: the simulation holds {int(sim.core.capacity)} particles, the checkpoint has"
+                        f" {snap['n_active']} active (build it with a larger store)")
+    ob = snap.get("open_boundaries")
+    layout = _open_boundary_layout(sim)
+    sim_open = bool(layout["inlets"] or layout["outlets"] or layout["inlet_rows"])
+    if ob is None and sim_open:
+        if snap.get("format_version", FORMAT_VERSION) < 2:
+            problems.append("the checkpoint was written by a wcmps that did not save the open-boundary state"
+                            " (format version 1): it cannot be continued exactly with inlets or outlets")
+        else:
+            problems.append("the simulation has inlets or outlets, the checkpoint's run had none")
+    elif ob is not None and not sim_open:
+        problems.append("the checkpoint's run had inlets or outlets, the simulation has none: build it with"
+                        " open_simulation and the same inlets and outlets")
+    elif ob is not None:
+        problems += _layout_differences(ob["layout"], json.loads(json.dumps(layout)))
     current_params = json.loads(_params_json(sim.params.to_dict()))
     ignore = frozenset() if strict_threads else _RESULT_NEUTRAL_PARAMS
     diffs = _differences(snap["params"], current_params, ignore)
@@ -716,6 +795,9 @@ def load_checkpoint(sim: Simulation, path: PathLike, *, strict_threads: bool = F
         raise CheckpointError(f"{where}: invalid time {snap['time']!r}, dt {snap['dt']!r} or step {snap['step']!r}")
     sim.core.set_state(snap["time"], snap["dt"], snap["step"], a["x"], a["y"], a["u"], a["v"], a["p"], a["n"],
                        a["xb"], a["yb"], a["kind"], a["surface"], a["id"])
+    if ob is not None:
+        sim.core.inlet_travel = ob["inlet_travel"]   # when each inlet row takes its next particle
+        sim.core.next_id = int(ob["next_id"])        # entering particles keep getting fresh ids
     _realign_schedules(sim)
     return snap
 
