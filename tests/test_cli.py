@@ -11,6 +11,7 @@ import textwrap
 from pathlib import Path
 
 import meshio
+import numpy as np
 import pytest
 
 from wcmps import validation
@@ -161,6 +162,23 @@ def test_run_rung_outputs_checkpoint_and_restart(tmp_path: Path, capsys: pytest.
     assert info2["time"] == pytest.approx(0.03) and info2["step"] > info["step"]
     assert info2["steps_run"] == info2["step"] - info["step"]
     assert len(sorted(out.glob("particles_*.vtu"))) == 4
+
+
+def test_run_restart_of_an_open_channel_continues_bitwise(tmp_path: Path) -> None:
+    # inlets and outlets: the restart must enter the same particles at the same steps
+    from wcmps import io
+
+    def run(out: Path, t_end: str, *extra: str) -> None:
+        assert main(["run", "open_channel", "--param", "resolution=4", "--threads", "1", "--out", str(out),
+                     "--checkpoint-every", "0.0137", "--no-output", "--no-progress", "--t-end", t_end, *extra]) == 0
+
+    run(tmp_path / "a", "0.0137")
+    run(tmp_path / "a", "0.03", "--restart")
+    run(tmp_path / "b", "0.03")
+    a, b = (io.read_snapshot(tmp_path / d / "checkpoint.h5") for d in ("a", "b"))
+    assert a["step"] == b["step"] and a["open_boundaries"]["next_id"] == b["open_boundaries"]["next_id"]
+    for k in a["arrays"]:
+        np.testing.assert_array_equal(a["arrays"][k], b["arrays"][k], err_msg=k)
 
 
 def test_run_diverged_exit_3_keeps_last_good_state(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
