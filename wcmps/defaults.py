@@ -5,9 +5,10 @@ Courant 0.2, beta = 0.97, c0 = 15 u_scale (chosen on an earlier core from the da
 stability map of then, where c0 = 10 u_scale put the default Courant number next to runs that
 diverged at the wall impact; on the current core the reduced map in
 results/dam_break_stability.json has all 21 runs stable, c0 = 10 u_scale included, and its
-wall-pressure noise at Courant 0.2, re/l0 = 3.1 is 0.51 at 10 u_scale against 0.59 at 15, so
-what 15 buys today is the smaller compressibility, density error ~ (u/c0)^2: 0.4 % against
-1 %), the Koshizuka
+wall-pressure noise at Courant 0.2, re/l0 = 3.1 is 0.46 at 10 u_scale against 0.41 at 15
+(2026-12-19, Xeon; 0.51 / 0.59 in the 2026-12-16 run on an AMD EPYC: the noise after the impact, a
+chaotic flow, moves by that much between machines), so what 15 buys today is mainly the smaller compressibility, density error ~ (u/c0)^2:
+0.4 % against 1 %), the Koshizuka
 min-pressure gradient, Fickian particle shifting kappa = 0.01, and the numerical damping as a
 bulk viscosity alpha_b = 0.05 (zeta = alpha_b c0 l0 on div u; the first value tried, not
 tuned) with no artificial viscosity (alpha = 0).
@@ -20,7 +21,7 @@ alpha = 0.01 (the former default; 0.05 before that), 1.9 / 1.1 % with alpha = 0 
 bulk term. The bulk term damps only compressive (acoustic) motion (it takes out energy
 zeta sum (div u)^2 and leaves a divergence-free shear alone: tests/test_bulk_viscosity.py).
 What alpha = 0 costs, measured: the subcritical open channel keeps a slow seiche (its rung
-averages over 6-12 s), the still tank's residual kinetic energy stays about 4-6e-4 E_p
+averages over 12-24 s), the still tank's residual kinetic energy stays about 4-6e-4 E_p
 (3e-4 with alpha = 0.01; it is a slow circulation, not acoustic noise, and the bulk term does
 not change it) and the dam-break front runs about 1.4 points further ahead of Martin & Moyce
 (a/l0 = 40: 10.5 % vs 9.1 %). Without any damping (alpha = alpha_b = 0) the plain scheme's

@@ -42,6 +42,10 @@ Errors (no time shift)
                      digitisation; Z < 4).
     front_error_mm_shifted  labelled extra: front_error_mm with the sim time shifted by
                      the best shift ``front_shift_T`` in [-0.5, 1.0] (experiments lag).
+    front_error_rise, height_error_rise  the run's error minus the smallest error of the
+                     coarser runs (negative: it fell; NaN for the coarsest): the issue's
+                     "errors fall (or stay within noise) as resolution increases", with half a
+                     percentage point as the noise allowance.
 
 Runtime (2 cores)
     quick: a/l0 = 10, 20 to T = 5 + a 7-run map at a/l0 = 10, well under a minute.
@@ -74,7 +78,7 @@ TITLE = "Dam break (Martin & Moyce 1952; Koshizuka & Oka 1996)"
 DESCRIPTION = (
     "Water column a x 2a (a = 0.146 m) at the left of a tank 4a wide (side walls 8a high, "
     "wall + ghost layers), released at t = 0 without a gate. Solver defaults with velocity "
-    "scale U = sqrt(2 g 2a) = 2.39 m/s, so c0 = 15 U = 35.9 m/s (the ladder default, chosen from the stability map); no-slip walls (the "
+    "scale U = sqrt(2 g 2a) = 2.39 m/s, so c0 = 15 U = 35.9 m/s (the ladder default; the stability map below shows its margin); no-slip walls (the "
     "default; the numerical viscosity acts between fluid particles only).\n\n"
     "- Front: Z = x_front/a against T = t sqrt(2g/a); x_front is the right edge of the "
     "right-most fluid particle within 2 l0 of the bed having at least 3 fluid neighbours "
@@ -89,7 +93,8 @@ DESCRIPTION = (
     "front_abs_dev_mm / height_abs_dev_mm / front_abs_dev_ko_mm: the same comparisons as a "
     "mean absolute distance in millimetres. front_error_mm_shifted is a labelled extra: the "
     "front error after the best time shift front_shift_T (experiments lag early on because "
-    "of the gate removal).\n"
+    "of the gate removal). front_error_rise / height_error_rise: the run's error minus the "
+    "smallest error of the coarser runs (negative: it fell; blank for the coarsest).\n"
     "- energy_growth: max over the run of E/E0 - 1 (fluid kinetic + potential energy); "
     "energy_end_ratio: E/E0 at the end.\n"
     "- Wall probe at (4a, 0.2a) on the right wall: wall_p_peak_rel = peak p/(rho g 2a); "
@@ -112,6 +117,12 @@ TARGETS = [
      "label": "front error vs Martin & Moyce Table 2 (no time shift)"},
     {"metric": "height_error_mm", "op": "<=", "value": 0.05, "where": "a/l0=80",
      "label": "height error vs Martin & Moyce Table 6 (no time shift)"},
+    # "errors fall (or stay within noise) as resolution increases": the finest run's error minus
+    # the smallest error of the coarser runs, at most half a percentage point
+    {"metric": "front_error_rise", "op": "<=", "value": 0.005, "where": "a/l0=80",
+     "label": "front error falls with resolution (a/l0=80 minus the best coarser, <= 0.5 points)"},
+    {"metric": "height_error_rise", "op": "<=", "value": 0.005, "where": "a/l0=80",
+     "label": "height error falls with resolution (a/l0=80 minus the best coarser, <= 0.5 points)"},
     {"metric": "front_error_mm", "op": "<=", "value": 0.10, "where": "all",
      "label": "front error at every resolution (quick CI bound)"},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
@@ -562,7 +573,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     for key in ("mm_front", "mm_front_lethe"):
         front_curves.append({"label": REFERENCES[key][1], "x": ref[key][0].tolist(), "y": ref[key][1].tolist(),
                              "style": "markers"})
-    front_curves.append({"label": REFERENCES["ko_front"][1] + " (MPS)", "x": ref["ko_front"][0].tolist(),
+    front_curves.append({"label": REFERENCES["ko_front"][1] + " (as digitised by PySPH)", "x": ref["ko_front"][0].tolist(),
                          "y": ref["ko_front"][1].tolist(), "style": "dashed"})
     height_curves.append({"label": REFERENCES["mm_height"][1], "x": ref["mm_height"][0].tolist(),
                           "y": ref["mm_height"][1].tolist(), "style": "markers"})
@@ -644,9 +655,14 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
          "note": "Errors without time shift; a diverged run's errors cover the part it simulated."},
     ]
     runs = []
-    for r in full_runs:
+    by_res = sorted(full_runs, key=lambda r_: r_["resolution"])
+    for i, r in enumerate(by_res):
         pr = _public(r)
-        pr.pop("diverged_reason")
+        pr["message"] = pr.pop("diverged_reason")    # the solver's reason a stopped run gives (the report shows it)
+        # the error minus the best coarser run's (negative: it fell); NaN for the coarsest
+        for m, rise in (("front_error_mm", "front_error_rise"), ("height_error_mm", "height_error_rise")):
+            prev = [c[m] for c in by_res[:i] if math.isfinite(c[m])]
+            pr[rise] = r[m] - min(prev) if prev and math.isfinite(r[m]) else math.nan
         runs.append(pr)
     return {"runs": runs, "tables": tables, "plots": plots, "stabiliser_comparison": stab,
             "stability_map": {"file": "dam_break_stability.json", "resolution": smap["resolution"],
