@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from wcmps.benchmarks.open_channel import case as oc
@@ -29,3 +30,20 @@ def test_every_case_builds_and_the_slope_outlet_imposes_its_depth() -> None:
     sim = oc.setup(velocity=c["U"], slope=c["slope"], resolution=5, imposed_level=True, threads=1)
     level = sim.outlets[0].level  # type: ignore[attr-defined]
     assert level == pytest.approx(-c["slope"] * oc.LENGTH + oc.outlet_depth(c["U"], c["slope"]))
+
+
+def test_the_slope_case_starts_in_its_frictionless_steady_state() -> None:
+    c = oc.CASES["subcritical 2% slope"]
+    sim = oc.setup(velocity=c["U"], slope=c["slope"], resolution=5, imposed_level=True, threads=1)
+    st = sim.state()
+    fl = st.fluid()
+    x, y, u = st.x[fl], st.y[fl], st.u[fl]
+    assert len(np.unique(np.round(np.c_[x, y] / (1e-6 * sim.params.spacing)), axis=0)) == len(x)  # no duplicate
+    q = c["U"] * oc.DEPTH
+    for xs in (0.2, 0.75, 1.3):
+        near = np.abs(x - xs) < 0.75 * sim.params.spacing
+        h = oc.frictionless_depth(xs, c["U"], c["slope"])
+        top = (y[near] + c["slope"] * xs).max() + 0.5 * sim.params.spacing
+        assert top == pytest.approx(h, abs=sim.params.spacing)       # the depth of the energy balance
+        assert np.mean(u[near]) == pytest.approx(q / h, rel=0.03)    # u = q / h
+    assert u.max() < c["U"] * 1.0001 and u.min() > 0.0

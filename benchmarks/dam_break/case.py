@@ -50,7 +50,8 @@ Errors (no time shift)
 Runtime (2 cores)
     quick: a/l0 = 10, 20 to T = 5 + a 7-run map at a/l0 = 10, well under a minute.
     default: a/l0 = 20, 40, 80 to T = 6, reduced stability map at a/l0 = 20 (21 runs),
-    stabiliser comparison at a/l0 = 40, about 10-15 minutes. full: a/l0 = 20 .. 160 and
+    stabiliser comparison at a/l0 = 40, about 17 minutes on one thread of the AMD EPYC VM
+    (64 min on the 2.0 GHz Xeon VM of 2026-12-19). full: a/l0 = 20 .. 160 and
     the full 60-run stability map at a/l0 = 40 (hours).
 """
 

@@ -11,7 +11,8 @@ Physics
     (a free overfall would draw the flow down towards critical depth); and subcritical on
     the 2 % slope, where a frictionless flow is not uniform: the depth grows downstream
     (h + q^2 / (2 g h^2) gains the bed drop), and the outlet imposes the depth that energy
-    balance gives at x = 1.5 m (0.1358 m), the water starting on a straight line between.
+    balance gives at x = 1.5 m (0.1358 m), the water starting in that frictionless steady
+    state (depth and u = q / h from the energy balance, in slabs 0.05 m wide).
 
 Measurements (time-averaged over the second half of the run)
     q_mid_error, q_out_error   |q / q_in - 1| at mid-channel and 0.1 m before the outlet,
@@ -50,7 +51,7 @@ Reference
 
 Runtime (2 cores)
     quick: the supercritical flat case, h/l0 = 8, 1 s, well under a minute. default: all
-    four cases at h/l0 = 10 (about 8 min on one thread). full: h/l0 = 20.
+    four cases at h/l0 = 10 (about 15 min on one thread). full: h/l0 = 20.
 """
 
 from __future__ import annotations
@@ -98,7 +99,7 @@ TARGETS = [
      "label": "pressure noise near the outlet / mean pressure there", "levels": ["default", "full"]},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
 ]
-RUNTIME = {"quick": "~30 s", "default": "~8 min", "full": "~1 h"}
+RUNTIME = {"quick": "~30 s", "default": "~15 min", "full": "~2 h"}
 
 G = 9.81
 RHO = 1000.0
@@ -108,26 +109,38 @@ DEPTH = 0.1
 CASES = {
     "supercritical flat": {"U": 2.0, "slope": 0.0, "t_end": 1.5},
     "supercritical 2% slope": {"U": 2.0, "slope": 0.02, "t_end": 1.5},
-    # 12 s: the subcritical channel keeps a seiche (depth 0.0975-0.1055 m at mid-channel in
-    # one-second means, alpha = 0) that the numerical viscosity no longer damps; averaged over
-    # 3-6 s the outlet discharge read 4.1 % high (channel draining over that window), over
-    # 6-12 s within 1 % (h/l0 = 10, default parameters, measured; the run table has the value)
-    "subcritical flat": {"U": 0.5, "slope": 0.0, "t_end": 12.0, "imposed_level": True},
-    "subcritical 2% slope": {"U": 0.5, "slope": 0.02, "t_end": 12.0, "imposed_level": True},
+    # 24 s (the second half averaged): the subcritical channel keeps a seiche that the
+    # numerical viscosity does not damp (depth 0.0975-0.1055 m at mid-channel in one-second
+    # means on the flat bed; averaged over 3-6 s the outlet discharge read 4.1 % high, the
+    # channel draining over that window). With 12 s, the slope case's 6-12 s window read
+    # 1.2 / 1.6 % low at mid-channel / outlet while its one-second means still moved by up to
+    # 5 % (2026-12-19, started in its steady state): the window held about one period.
+    # Both subcritical cases get the longer window (h/l0 = 10, default parameters, measured)
+    "subcritical flat": {"U": 0.5, "slope": 0.0, "t_end": 24.0, "imposed_level": True},
+    "subcritical 2% slope": {"U": 0.5, "slope": 0.02, "t_end": 24.0, "imposed_level": True},
 }
 
 
-def outlet_depth(velocity: float, slope: float, depth: float = DEPTH) -> float:
-    """The subcritical depth at x = LENGTH of a frictionless flow entering at ``depth`` and
-    ``velocity``: the specific energy h + q^2 / (2 g h^2) grows by the bed drop slope x LENGTH."""
+def frictionless_depth(x: float, velocity: float, slope: float, depth: float = DEPTH) -> float:
+    """The subcritical depth at ``x`` of a frictionless flow entering at x = 0 with ``depth``
+    and ``velocity``: the specific energy h + q^2 / (2 g h^2) grows by the bed drop slope x."""
     from scipy.optimize import brentq
 
     q = velocity * depth
-    energy = depth + q**2 / (2 * G * depth**2) + slope * LENGTH
+    energy = depth + q**2 / (2 * G * depth**2) + slope * x
     h_c = (q**2 / G) ** (1.0 / 3.0)
     if velocity / math.sqrt(G * depth) >= 1.0:
-        raise ValueError("outlet_depth: the inflow is not subcritical")
+        raise ValueError("frictionless_depth: the inflow is not subcritical")
     return float(brentq(lambda h: h + q**2 / (2 * G * h**2) - energy, h_c, energy))
+
+
+def outlet_depth(velocity: float, slope: float, depth: float = DEPTH) -> float:
+    """The subcritical frictionless depth at the outlet, x = LENGTH (``frictionless_depth``)."""
+    return frictionless_depth(LENGTH, velocity, slope, depth)
+
+
+#: width of the slabs the subcritical slope case's initial state is built from [m]
+SLAB = 0.05
 
 
 def setup(*, velocity: float = 2.0, slope: float = 0.0, depth: float = DEPTH, resolution: int = 10,
@@ -146,13 +159,25 @@ def setup(*, velocity: float = 2.0, slope: float = 0.0, depth: float = DEPTH, re
     # then a vertical drop face
     end = LENGTH + (2 * re + 2 * l0 if imposed_level else 0.0)
     scene.add_wall(np.array([[-0.4, 0.4 * slope], [end, -slope * end], [end, -slope * end - 0.3]]))
-    # initial water: the inflow state (depth h, velocity U) along the bed; with an imposed
-    # level on a slope the depth grows linearly to the outlet's
-    h_out = outlet_depth(velocity, slope, depth) if imposed_level and slope > 0 else depth
     xe = LENGTH - l0
-    h_e = depth + (h_out - depth) * xe / LENGTH
-    scene.add_fluid(Polygon(np.array([[0.0, 0.0], [xe, -slope * xe], [xe, -slope * xe + h_e], [0.0, depth]]),
-                            velocity=(velocity, 0.0)))
+    if imposed_level and slope > 0:
+        # the frictionless steady state (depth growing downstream, u = q / h along the bed),
+        # as slabs SLAB wide, each with its mid-point's depth and velocity; the slabs overlap by
+        # l0 and the scene keeps the first of two coincident particles
+        h_out = outlet_depth(velocity, slope, depth)
+        edges = np.append(np.arange(0.0, xe, SLAB), xe)
+        t = (1.0, -slope) / np.hypot(1.0, slope)
+        for xa, xb in zip(edges[:-1], edges[1:]):
+            xb = min(xb + l0, xe)
+            h = frictionless_depth(0.5 * (xa + xb), velocity, slope, depth)
+            u = velocity * depth / h
+            scene.add_fluid(Polygon(np.array([[xa, -slope * xa], [xb, -slope * xb], [xb, -slope * xb + h],
+                                              [xa, -slope * xa + h]]), velocity=(u * t[0], u * t[1])))
+    else:
+        # the inflow state (depth h, velocity U) along the bed
+        h_out = depth
+        scene.add_fluid(Polygon(np.array([[0.0, 0.0], [xe, -slope * xe], [xe, -slope * xe + depth], [0.0, depth]]),
+                                velocity=(velocity, 0.0)))
     inlet = Inlet(x=0.0, bed=0.0, depth=depth, velocity=velocity)
     if imposed_level:
         outlet = Outlet(x=LENGTH, level=-drop + h_out, buffer_length=params.re + l0, y_min=-drop - 0.2)
@@ -221,6 +246,11 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
         v = v[np.isfinite(v)]
         return float(np.std(v)) if v.size else math.nan
 
+    def rel_noise(col: int) -> float:
+        # NaN where the probe is dry or its mean pressure is not positive (the clip holds p >= 0)
+        m = mean(col)
+        return std(col) / m if m > 0 else math.nan
+
     pgh = RHO * G * DEPTH
     q_mid, q_out = cross_mid.discharge(t_start=0.5 * t_end), cross_out.discharge(t_start=0.5 * t_end)
     return {
@@ -234,7 +264,7 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
         "q_mid_strip_error": abs(mean(1) / q_in - 1.0), "q_out_strip_error": abs(mean(3) / q_in - 1.0),
         "depth_mid": mean(2), "p_noise_inlet": std(4) / pgh, "p_noise_outlet": std(5) / pgh,
         "p_mean_inlet": mean(4) / pgh, "p_mean_outlet": mean(5) / pgh, "p_mean_mid": mean(6) / pgh,
-        "p_noise_mid": std(6) / pgh, "p_noise_rel_inlet": std(4) / mean(4), "p_noise_rel_outlet": std(5) / mean(5),
+        "p_noise_mid": std(6) / pgh, "p_noise_rel_inlet": rel_noise(4), "p_noise_rel_outlet": rel_noise(5),
         "entered": int(sim.core.entered), "removed": int(sim.core.removed),
         "_series": arr,
     }
