@@ -18,7 +18,7 @@ HDF5 snapshots
     core's internal order (``x y u v p n xb yb kind surface id``) with ``time``, ``step``,
     ``dt``, the :class:`~wcmps.params.SolverParams` (``params.to_dict()`` as a JSON
     attribute), the scene fingerprint, the wcmps version, a format version and a SHA-256
-    checksum. Layout (format version 1)::
+    checksum. Layout (format version 2)::
 
         /                      attrs: format = "wcmps-snapshot", format_version = 2,
                                wcmps_version, time, dt, step, n_active, n_static,
@@ -517,9 +517,11 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
 
     Returns a dict with ``time, dt, step, n_active, n_static, scene_particles,
     capacity, params`` (dict), ``params_json``, ``scene_fingerprint`` (str or None),
-    ``particles_fingerprint``, ``wcmps_version``, ``format_version``, ``checksum`` and
-    ``arrays`` (the state arrays in internal order; see :func:`snapshot_state` for an
-    id-sorted :class:`State`).
+    ``particles_fingerprint``, ``open_boundaries`` (a dict: the inlets and outlets, each
+    inlet row's travel since its last entry, the next particle id and the entered / removed
+    totals; None for a closed scene or a format-1 file), ``wcmps_version``,
+    ``format_version``, ``checksum`` and ``arrays`` (the state arrays in internal order; see
+    :func:`snapshot_state` for an id-sorted :class:`State`).
 
     Raises :class:`CheckpointError` (naming the file) when it is missing, not HDF5,
     truncated, of another format or a newer format version, or when ``verify`` and the
