@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 import wcmps
 from wcmps.defaults import default_params
 from wcmps.errors import GeometryError, ParameterError, SimulationDiverged
+from wcmps.io import STATE_FIELDS
 from wcmps.open_boundary import Inlet, Outlet, open_simulation
 from wcmps.scene import Kind
 
@@ -233,7 +234,7 @@ def test_inlet_discharge_with_a_velocity_profile_is_rejected() -> None:
 
 
 # ---------------------------------------------------------------- checkpoints with open boundaries
-_STATE = ("x", "y", "u", "v", "p", "n", "xb", "yb", "kind", "surface", "id")
+_STATE = tuple(STATE_FIELDS)  # the checkpoint's state arrays
 
 
 def _continue_from(path, sim: wcmps.Simulation, t_end: float) -> dict[str, np.ndarray]:

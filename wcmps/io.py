@@ -405,10 +405,15 @@ def _layout_differences(saved: Mapping[str, Any], current: Mapping[str, Any]) ->
     return out
 
 
+def _is_open(layout: Mapping[str, Any]) -> bool:
+    """Whether an :func:`_open_boundary_layout` has any inlet or outlet."""
+    return bool(layout["inlets"] or layout["outlets"] or layout["inlet_rows"])
+
+
 def _open_boundary_state(sim: Simulation) -> str | None:
     """JSON of the open-boundary layout and state, or None for a scene without any."""
     layout = _open_boundary_layout(sim)
-    if not (layout["inlets"] or layout["outlets"] or layout["inlet_rows"]):
+    if not _is_open(layout):
         return None
     state = {"layout": layout, "inlet_travel": [float(v) for v in sim.core.inlet_travel],
              "next_id": int(sim.core.next_id), "entered": int(sim.core.entered), "removed": int(sim.core.removed)}
@@ -759,7 +764,7 @@ def load_checkpoint(sim: Simulation, path: PathLike, *, strict_threads: bool = F
                         f" {snap['n_active']} active (build it with a larger store)")
     ob = snap.get("open_boundaries")
     layout = _open_boundary_layout(sim)
-    sim_open = bool(layout["inlets"] or layout["outlets"] or layout["inlet_rows"])
+    sim_open = _is_open(layout)
     if ob is None and sim_open:
         if snap.get("format_version", FORMAT_VERSION) < 2:
             problems.append("the checkpoint was written by a wcmps that did not save the open-boundary state"
