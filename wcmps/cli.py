@@ -196,6 +196,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
                            EXIT_USAGE)
     if not names:
         raise CliError("no rung is available in this installation", EXIT_USAGE)
+    if args.time_budget is not None and not (math.isfinite(args.time_budget) and args.time_budget >= 0):
+        raise CliError(f"--time-budget must be a number of seconds >= 0, got {args.time_budget}", EXIT_USAGE)
     _info(f"wcmps validate: {', '.join(names)} at level {level} -> {results}/")
     failures: list[tuple[str, str]] = []
     done: list[tuple[str, dict[str, Any], bool, float]] = []
@@ -203,7 +205,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         try:
             r = validate([n], Level(level), results, force=args.force, threads=args.threads,
-                         progress=_progress(args), log=_info)
+                         progress=_progress(args), log=_info, time_budget=args.time_budget)
         except SimulationDiverged as exc:
             failures.append((n, str(exc)))
             continue
@@ -226,6 +228,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
         rows += rr
         misses += c["miss"]
         how = f"ran in {wall:.1f} s" if rerun else "stored result, up to date (--force reruns)"
+        if data.get("complete") is False:
+            how += f"; INCOMPLETE: {data.get('points_run')} of {data.get('points_total')} runs (rerun to go on)"
         lines.append(f"{n}: {c['pass']} pass, {c['miss']} miss, {c['n/a']} n/a ({how})")
     if rows:
         _info("")
@@ -496,6 +500,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="report folder (default: reports/ for --full, reports/quick/ for --quick,"
                         " reports/default/ otherwise)")
     p.add_argument("--force", action="store_true", help="rerun rungs whose stored results are up to date")
+    p.add_argument("--time-budget", type=float, metavar="SECONDS",
+                   help="for a rung of many independent runs (dam_break_map): start no new run after SECONDS and"
+                        " write what it has (marked incomplete); the next invocation runs the rest")
     p.add_argument("--no-report", action="store_true", help="do not build the report")
     p.add_argument("--no-pdf", action="store_true", help="build the Markdown report only")
     p.add_argument("--strict", action="store_true", help="exit with 1 when a target is missed")

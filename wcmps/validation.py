@@ -53,10 +53,11 @@ def default_dirs(level: Level | str) -> tuple[Path, Path]:
     return Path("results") / lv.value, Path("reports") / lv.value
 
 
-def regenerate_command(rung: str, level: Level | str, results_dir: str | Path) -> str:
+def regenerate_command(rung: str, level: Level | str, results_dir: str | Path, *, force: bool = True) -> str:
     """The ``wcmps validate`` command that rewrites ``results_dir/<rung>.json``: the level's
     flag, and ``--results`` (relative to the working directory where it lies inside it)
-    unless the folder is the level's default."""
+    unless the folder is the level's default; ``--force`` unless ``force`` is false (a study
+    gathered from committed run entries, which ``--force`` would discard)."""
     lv = Level(level)
     cmd = f"wcmps validate {rung}" + ("" if lv == Level.DEFAULT else f" --{lv.value}")
     target = Path(results_dir).resolve()
@@ -66,13 +67,14 @@ def regenerate_command(rung: str, level: Level | str, results_dir: str | Path) -
         except ValueError:
             shown = target.as_posix()
         cmd += f" --results {shown}"
-    return cmd + " --force"
+    return cmd + (" --force" if force else "")
 
 
 #: Rung name -> module (in ladder order).
 RUNGS: dict[str, str] = {
     "hydrostatic": "wcmps.benchmarks.hydrostatic.case",
     "dam_break": "wcmps.benchmarks.dam_break.case",
+    "dam_break_map": "wcmps.benchmarks.dam_break_map.case",
     "open_channel": "wcmps.benchmarks.open_channel.case",
     "broad_crested": "wcmps.benchmarks.weirs.broad_crested",
     "ogee": "wcmps.benchmarks.ogee.case",
@@ -225,14 +227,19 @@ def _code_hash(mod: ModuleType, *, scheme: int = 2) -> str:
 
 def input_hash(name: str, level: Level | str, *, scheme: int = 2) -> str:
     """Hash of what defines a rung's results at a level: its inputs, the code and the
-    reference data (``scheme``: see :func:`_code_hash`)."""
+    reference data (``scheme``: see :func:`_code_hash`); for a study rung whose runs another
+    rung computes (``CACHE_CODE_OF``), that rung's code too."""
     from . import __version__
 
     mod = rung_module(name)
     lv = Level(level)
     blob = json.dumps({"rung": name, "level": lv.value, "inputs": mod.inputs(lv), "version": __version__},
                       sort_keys=True, default=_json_default)
-    return hashlib.sha256((blob + _code_hash(mod, scheme=scheme)).encode()).hexdigest()
+    code = _code_hash(mod, scheme=scheme)
+    other = getattr(mod, "CACHE_CODE_OF", None)  # a study whose runs another rung's code computes
+    if other and other != name:
+        code += _code_hash(rung_module(other), scheme=scheme)
+    return hashlib.sha256((blob + code).encode()).hexdigest()
 
 
 class RunCache:
@@ -251,13 +258,24 @@ class RunCache:
     and overwrites its entry. Entries are pickles written by this machine's
     runs: do not put files from elsewhere there. A truncated or unreadable entry is treated
     as missing. ``rm -r results/runs`` clears the cache.
+
+    ``code_of``: the rung whose code computes each run, when that is not the caching rung
+    itself (a study rung that only calls another rung's run function and assembles the
+    records): the key then takes that rung's code hash, so editing the study's assembly
+    keeps its runs. ``portable=True`` stores each entry as JSON (``<key>.json``; the record
+    must be JSON-able, non-finite numbers become null) instead of a pickle: such entries can
+    be committed and carried between machines, so a study of many hours can be gathered over
+    several sessions.
     """
 
-    def __init__(self, rung: str, results_dir: str | Path, *, enabled: bool = True) -> None:
+    def __init__(self, rung: str, results_dir: str | Path, *, enabled: bool = True,
+                 code_of: str | None = None, portable: bool = False) -> None:
         self.rung = rung
         self.folder = Path(results_dir) / "runs" / rung
         self.enabled = enabled
-        self._code = _code_hash(rung_module(rung))
+        self.code_of = code_of or rung
+        self.portable = portable
+        self._code = _code_hash(rung_module(self.code_of))
         self.hits = 0
         self.misses = 0
 
@@ -266,7 +284,7 @@ class RunCache:
         return hashlib.sha256((blob + self._code).encode()).hexdigest()[:24]
 
     def path(self, spec: dict[str, Any]) -> Path:
-        return self.folder / f"{self.key(spec)}.pkl"
+        return self.folder / f"{self.key(spec)}.{'json' if self.portable else 'pkl'}"
 
     def get(self, spec: dict[str, Any]) -> dict[str, Any] | None:
         """The stored record of a run with this specification, or None."""
@@ -274,8 +292,11 @@ class RunCache:
         if not self.enabled or not p.exists():
             return None
         try:
-            with open(p, "rb") as fh:
-                entry = pickle.load(fh)
+            if self.portable:
+                entry = json.loads(p.read_text())
+            else:
+                with open(p, "rb") as fh:
+                    entry = pickle.load(fh)
         except Exception:  # truncated or unreadable: run again
             return None
         if not isinstance(entry, dict) or entry.get("spec") != json.loads(json.dumps(spec, default=_json_default)):
@@ -288,6 +309,16 @@ class RunCache:
         p = self.path(spec)
         tmp = p.with_suffix(".tmp")
         entry = {"spec": json.loads(json.dumps(spec, default=_json_default)), "record": record, "rung": self.rung}
+        if self.portable:
+            from . import __version__
+
+            entry = {"format": "wcmps-run-cache", "version": 1, "rung": self.rung, "code_of": self.code_of,
+                     "code_hash": self._code, "spec": entry["spec"],
+                     "made": {"wcmps_version": __version__, "cpu": cpu_model(),
+                              "timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")},
+                     "record": _sanitize(record)}
+            _write_atomic(p, json.dumps(entry, indent=1, sort_keys=True, default=_json_default, allow_nan=False))
+            return
         with open(tmp, "wb") as fh:
             pickle.dump(entry, fh, protocol=pickle.HIGHEST_PROTOCOL)
             fh.flush()
@@ -412,14 +443,22 @@ def _sanitize(o: Any) -> Any:
 
 def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFAULT,
              results_dir: str | Path = "results", *, force: bool = False, threads: int = 0,
-             progress: bool | None = None, log: Callable[[str], None] | None = None) -> list[RungResult]:
+             progress: bool | None = None, log: Callable[[str], None] | None = None,
+             time_budget: float | None = None) -> list[RungResult]:
     """Run rungs (all available by default) and write ``results_dir/<rung>.json``.
 
     A rung whose stored result has the same input hash and level is not rerun unless
     ``force``. A rung whose ``run`` takes a ``cache`` gets a :class:`RunCache` and takes
     the runs it finished before from it (not with ``force``); the results then say how many
-    (``provenance.cached_runs``). Returns one :class:`RungResult` per rung.
+    (``provenance.cached_runs``). ``time_budget`` [s]: a rung whose ``run`` takes a
+    ``budget_s`` (a study of many independent runs) starts no new run once that much time
+    has gone and writes what it has, with ``"complete": false``; such a result is never
+    "up to date", so the next invocation goes on with the missing runs. Returns one
+    :class:`RungResult` per rung.
     """
+    if time_budget is not None and not (isinstance(time_budget, (int, float)) and math.isfinite(time_budget)
+                                        and time_budget >= 0):
+        raise ParameterError(f"time_budget must be a number of seconds >= 0, got {time_budget!r}")
     lv = Level(level)
     names = list(rungs) if rungs else available_rungs()
     out_dir = Path(results_dir)
@@ -436,7 +475,8 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
         if not force and path.exists():
             try:
                 old = load_results(path)
-                if old.get("provenance", {}).get("input_hash") == h and old.get("level") == lv.value:
+                if (old.get("provenance", {}).get("input_hash") == h and old.get("level") == lv.value
+                        and old.get("complete", True) is not False):
                     if log:
                         log(f"{name}: up to date ({path}), not rerun (use --force)")
                     results.append(RungResult(name, path, old, rerun=False))
@@ -447,7 +487,13 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
             log(f"{name}: running ({lv.value})")
         kwargs: dict[str, Any] = {}
         if "cache" in inspect.signature(mod.run).parameters:  # a rung that keeps its runs between invocations
-            kwargs["cache"] = RunCache(name, out_dir, enabled=not force)
+            kwargs["cache"] = RunCache(name, out_dir, enabled=not force, code_of=getattr(mod, "CACHE_CODE_OF", None),
+                                       portable=bool(getattr(mod, "CACHE_PORTABLE", False)))
+        params = inspect.signature(mod.run).parameters
+        if "budget_s" in params:
+            kwargs["budget_s"] = time_budget
+        if "log" in params:
+            kwargs["log"] = log
         t0 = time.perf_counter()
         body = mod.run(lv, results_dir=out_dir, threads=nthreads, progress=progress, **kwargs)
         elapsed = time.perf_counter() - t0  # the whole rung: its runs, studies and plots
@@ -460,7 +506,7 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
             "title": mod.TITLE,
             "description": mod.DESCRIPTION,
             "level": lv.value,
-            "command": regenerate_command(name, lv, out_dir),
+            "command": regenerate_command(name, lv, out_dir, force=not getattr(mod, "CACHE_PORTABLE", False)),
             "provenance": provenance(name, lv, nthreads, input_hash_=h) | {"elapsed_s": elapsed} | (
                 {"cached_runs": kwargs["cache"].hits} if "cache" in kwargs else {}),
             # a target may name the levels it applies to ("levels"); the others drop out

@@ -311,6 +311,11 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
                       f"{code(short_hash(r.input_hash, 16))}, but the current code gives "
                       f"{code(short_hash(r.current_hash, 16))}. Rerun the command below "
                       "before relying on them.", "warning"))
+    if r.data.get("complete") is False:
+        missing = r.data.get("missing") or []
+        b.append(Para(f"**INCOMPLETE**: {r.data.get('points_run', '?')} of {r.data.get('points_total', '?')} runs "
+                      "have been made (a time budget stopped the study); the command below goes on with the "
+                      f"{len(missing) or 'missing'} missing run(s) and keeps the finished ones.", "warning"))
     nt = len(r.targets)
     npass = sum(t.status == "PASS" for t in r.targets)
     line = (f"Rung {code(r.rung)} · level **{r.level or '–'}** · "
@@ -409,7 +414,13 @@ def regenerate_command_for(r: Rung) -> str:
         return r.command
     if r.level not in {lv.value for lv in Level}:
         return r.command
-    return regenerate_command(r.rung, r.level, r.path.parent)
+    try:  # a study gathered from committed run entries is regenerated without --force (keeps them)
+        from ..validation import rung_module
+
+        keep = bool(getattr(rung_module(r.rung), "CACHE_PORTABLE", False))
+    except Exception:  # noqa: BLE001 - a rung not installed here: the usual command
+        keep = False
+    return regenerate_command(r.rung, r.level, r.path.parent, force=not keep)
 
 
 def provenance_line(r: Rung) -> str:
