@@ -40,9 +40,18 @@ Measurements (time-averaged over the second half of the run)
                                the mean pressure there over rho g h, and the same pair at
                                mid-channel 0.5 h above the bed (the interior, for comparison:
                                how much of the noise the boundaries add)
-    p_noise_rel_inlet, p_noise_rel_outlet
+    p_noise_rel_inlet, p_noise_rel_outlet, p_noise_rel_mid
                                noise over the mean pressure at the probe, the issue's "small
                                against the mean pressure" (target: 0.1, our reading of small)
+    p_slow_rel_inlet, p_slow_rel_outlet, p_slow_rel_mid
+                               the same for the slow part of the signal (a moving mean over
+                               4 rows of travel, 4 l0 / U): what is left without the
+                               oscillation at the row-passing frequency U / l0
+    The pressure probes are read every 5 steps. Until 2026-12-19 they were read with the
+    discharge probes every 0.01 s, which in the supercritical cases is 2 l0 of travel: the
+    samples caught the lattice at one phase, so the supercritical means and noise were
+    aliased (mean 0.078 rho g h at mid-depth on the flat bed, where the properly sampled
+    mean is the hydrostatic 0.49).
 
 Reference
     Mass conservation: the discharge through every section equals the prescribed one.
@@ -82,9 +91,10 @@ DESCRIPTION = (
     "section (l0^2 each), both over the second half of the run; the target is the crossing discharge "
     "within 1 % of the prescribed q (the strip probe is phase-locked to the particle lattice in the "
     "supercritical cases: 2 l0 of travel between samples). Pressure noise: standard deviation of the kernel-interpolated "
-    "pressure near the inlet (0.5 h above the bed) and near the outlet (0.3 h above the bed), over rho g h, "
-    "and over the mean pressure at the probe (target 10 %, the issue's 'small against the mean'); the same "
-    "at mid-channel for comparison."
+    "pressure near the inlet (0.5 h above the bed) and near the outlet (0.3 h above the bed), read every 5 steps, over "
+    "rho g h, and over the mean pressure at the probe (target 10 %, the issue's 'small against the mean'); the same "
+    "at mid-channel for comparison, and the slow part (a moving mean over 4 rows of travel, without the oscillation "
+    "at the row-passing frequency U / l0)."
 )
 TARGETS = [
     {"metric": "q_mid_error", "op": "<=", "value": 0.01, "where": "all", "label": "discharge at mid-channel (rel.)",
@@ -141,6 +151,11 @@ def outlet_depth(velocity: float, slope: float, depth: float = DEPTH) -> float:
 
 #: width of the slabs the subcritical slope case's initial state is built from [m]
 SLAB = 0.05
+#: the pressure probes are read every this many steps (the lattice passes one row in
+#: l0 / U, about 150 steps in the supercritical cases at h/l0 = 10)
+PRESSURE_STEPS = 5
+#: the slow part of the probe pressure: a moving mean over this many rows of travel (l0 / U each)
+SLOW_PERIODS = 4
 
 
 def setup(*, velocity: float = 2.0, slope: float = 0.0, depth: float = DEPTH, resolution: int = 10,
@@ -210,19 +225,27 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
     x_mid, x_out = 0.5 * LENGTH, LENGTH - 0.1
     x_pin, x_pout = 2 * sim.params.re, LENGTH - 2 * sim.params.re
     rec: list[tuple[float, ...]] = []
+    prec: list[tuple[float, ...]] = []
     cross_mid, cross_out = SectionFlux(x_mid), SectionFlux(x_out)
+    pts = [[x_pin, -c["slope"] * x_pin + 0.5 * DEPTH], [x_pout, -c["slope"] * x_pout + 0.3 * DEPTH],
+           [x_mid, -c["slope"] * x_mid + 0.5 * DEPTH]]
 
     def observe(s: Simulation) -> None:
         a = probes.section(s, x_mid, bed=-c["slope"] * x_mid)
         b = probes.section(s, x_out, bed=-c["slope"] * x_out)
-        pts = [[x_pin, -c["slope"] * x_pin + 0.5 * DEPTH], [x_pout, -c["slope"] * x_pout + 0.3 * DEPTH],
-               [x_mid, -c["slope"] * x_mid + 0.5 * DEPTH]]
-        pr = probes.pressure_at(s, pts)
         cross_mid(s)
         cross_out(s)
-        rec.append((s.time, a["q"], a["depth"], b["q"], float(pr[0]), float(pr[1]), float(pr[2])))
+        rec.append((s.time, a["q"], a["depth"], b["q"]))
+
+    def pressure(s: Simulation) -> None:
+        pr = probes.pressure_at(s, pts)
+        prec.append((s.time, float(pr[0]), float(pr[1]), float(pr[2])))
 
     sim.add_callback(Every(dt=0.01), observe)
+    # every few steps, not every 0.01 s: in the supercritical cases 0.01 s is 2 l0 of travel,
+    # so samples that far apart see the lattice at one phase and the pressure probe read the
+    # same point of its oscillation every time (0.08 rho g h at mid-depth, not 0.5)
+    sim.add_callback(Every(steps=PRESSURE_STEPS), pressure)
     stable = 1
     message = ""
     w0 = time.perf_counter()
@@ -231,25 +254,46 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
     except Exception as exc:  # SimulationDiverged: recorded
         stable, message = 0, str(exc)
     wall = time.perf_counter() - w0
-    arr = np.array(rec) if rec else np.full((1, 7), np.nan)
-    late = arr[:, 0] >= 0.5 * t_end
-    if not np.any(late):
-        late = np.ones(len(arr), bool)
+    arr = np.array(rec) if rec else np.full((1, 4), np.nan)
+    parr = np.array(prec) if prec else np.full((1, 4), np.nan)
+    series = np.column_stack([arr, np.interp(arr[:, 0], parr[:, 0], parr[:, 1]),
+                              np.interp(arr[:, 0], parr[:, 0], parr[:, 2]),
+                              np.interp(arr[:, 0], parr[:, 0], parr[:, 3])]) if prec else np.full((len(arr), 7), np.nan)
+
+    def late(a: np.ndarray) -> np.ndarray:
+        m = a[:, 0] >= 0.5 * t_end
+        return a[m] if np.any(m) else a
+
+    def values(col: int) -> np.ndarray:
+        a = late(arr) if col < 4 else late(parr)
+        v = a[:, col if col < 4 else col - 3]
+        return v[np.isfinite(v)]
 
     def mean(col: int) -> float:
-        v = arr[late, col]
-        v = v[np.isfinite(v)]
+        v = values(col)
         return float(np.mean(v)) if v.size else math.nan
 
     def std(col: int) -> float:
-        v = arr[late, col]
-        v = v[np.isfinite(v)]
+        v = values(col)
         return float(np.std(v)) if v.size else math.nan
 
-    def rel_noise(col: int) -> float:
+    def slow_std(col: int) -> float:
+        # the part slower than the lattice: a moving mean over SLOW_PERIODS rows of travel
+        a = late(parr)
+        v, t = a[:, col - 3], a[:, 0]
+        ok = np.isfinite(v)
+        v, t = v[ok], t[ok]
+        if v.size < 3:
+            return math.nan
+        k = max(1, int(round(SLOW_PERIODS * l0 / c["U"] / float(np.median(np.diff(t))))))
+        if k >= v.size:
+            return math.nan
+        return float(np.std(np.convolve(v, np.ones(k) / k, mode="valid")))
+
+    def rel(x: float, col: int) -> float:
         # NaN where the probe is dry or its mean pressure is not positive (the clip holds p >= 0)
         m = mean(col)
-        return std(col) / m if m > 0 else math.nan
+        return x / m if m > 0 else math.nan
 
     pgh = RHO * G * DEPTH
     q_mid, q_out = cross_mid.discharge(t_start=0.5 * t_end), cross_out.discharge(t_start=0.5 * t_end)
@@ -264,9 +308,12 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
         "q_mid_strip_error": abs(mean(1) / q_in - 1.0), "q_out_strip_error": abs(mean(3) / q_in - 1.0),
         "depth_mid": mean(2), "p_noise_inlet": std(4) / pgh, "p_noise_outlet": std(5) / pgh,
         "p_mean_inlet": mean(4) / pgh, "p_mean_outlet": mean(5) / pgh, "p_mean_mid": mean(6) / pgh,
-        "p_noise_mid": std(6) / pgh, "p_noise_rel_inlet": rel_noise(4), "p_noise_rel_outlet": rel_noise(5),
+        "p_noise_mid": std(6) / pgh, "p_noise_rel_inlet": rel(std(4), 4), "p_noise_rel_outlet": rel(std(5), 5),
+        "p_noise_rel_mid": rel(std(6), 6),
+        "p_slow_rel_inlet": rel(slow_std(4), 4), "p_slow_rel_outlet": rel(slow_std(5), 5),
+        "p_slow_rel_mid": rel(slow_std(6), 6), "pressure_samples": int(len(late(parr))),
         "entered": int(sim.core.entered), "removed": int(sim.core.removed),
-        "_series": arr,
+        "_series": series,
     }
 
 
@@ -288,6 +335,9 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
              f"{100 * r['q_out_strip_error']:.2f}", f"{r['depth_mid']:.4f}",
              f"{r['p_noise_inlet']:.3f}", f"{r['p_mean_inlet']:.3f}", f"{r['p_noise_outlet']:.3f}",
              f"{r['p_mean_outlet']:.3f}", f"{r['p_noise_mid']:.3f}", f"{r['p_mean_mid']:.3f}"] for r in runs]
+    rel_rows = [[r["label"]] + [f"{r[k]:.3f}" if r[k] is not None and math.isfinite(r[k]) else "-" for k in (
+        "p_noise_rel_inlet", "p_slow_rel_inlet", "p_noise_rel_outlet", "p_slow_rel_outlet", "p_noise_rel_mid",
+        "p_slow_rel_mid")] + [r["pressure_samples"]] for r in runs]
     tables = [{"title": "Discharge and pressure noise", "columns": [
         "case", "Fr", "q_in [m2/s]", "q mid [m2/s]", "q out [m2/s]", "mid err [%]", "out err [%]",
         "strip probe mid err [%]", "strip probe out err [%]",
@@ -298,6 +348,14 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                 "lattice in the supercritical cases (2 l0 of travel between samples); p noise = std / (rho g h), "
                 "p mean = mean / (rho g h) at the same probe (in: 2 re downstream of the inlet, 0.5 h above "
                 "the bed; out: 2 re upstream of the outlet, 0.3 h; mid: mid-channel, 0.5 h); the targets "
-                "take noise / mean at the two boundary probes"}]
+                "take noise / mean at the two boundary probes; the probes are read every "
+                f"{PRESSURE_STEPS} steps"},
+              {"title": "Pressure noise over the mean pressure at each probe", "columns": [
+                  "case", "noise / mean in", "slow / mean in", "noise / mean out", "slow / mean out",
+                  "noise / mean mid", "slow / mean mid", "samples"], "rows": rel_rows,
+               "note": f"noise: standard deviation of the probe pressure over the second half (read every "
+                       f"{PRESSURE_STEPS} steps); slow: the same after a moving mean over {SLOW_PERIODS} rows of "
+                       "travel (SLOW_PERIODS l0 / U), i.e. without the oscillation at the row-passing frequency "
+                       "U / l0; the targets take noise / mean at the inlet and outlet probes"}]
     return {"runs": runs, "plots": plots, "tables": tables,
             "pareto": {"error_metric": "q_mid_error", "cost_metric": "wall_s"}}
