@@ -89,6 +89,11 @@ def test_usage_errors_exit_2_without_traceback(capsys: pytest.CaptureFixture[str
     assert main(["run", "hydrostatic"]) == 2  # the rung has no T_END: --t-end needed
     assert "--t-end" in capsys.readouterr().err
     assert main(["report", "--results", "/nonexistent/results"]) == 2
+    capsys.readouterr()
+    for bad in ("-5", "nan", "inf", "soon"):
+        assert main(["validate", "hydrostatic", "--quick", "--time-budget", bad]) == 2
+        err = capsys.readouterr().err
+        assert "--time-budget" in err and "Traceback" not in err
 
 
 def test_list_shows_runtime_estimates(fake_rungs: dict[str, str], capsys: pytest.CaptureFixture[str]) -> None:
