@@ -67,7 +67,7 @@ COURANT = (0.1, 0.2, 0.3, 0.4, 0.5)
 SOUND = (10.0, 15.0, 20.0, 30.0)
 KERNEL = (2.1, 3.1, 4.0)
 DEFAULT_POINT = (DEFAULTS["courant"], DEFAULTS["sound_speed_factor"], DEFAULTS["re_ratio"])
-RUNTIME = {"quick": "~30 s", "default": "~5 h of one Xeon core (resumable)", "full": "as default"}
+RUNTIME = {"quick": "~15 s", "default": "~5 h of 1 core (resumable)", "full": "as default"}
 DESCRIPTION = (
     "The dam break of the dam_break rung (column a x 2a, a = 0.146 m, tank 4a wide) run to T = 6 (through the "
     "impact on the right wall) for every point of the issue's grid: Courant 0.1 to 0.5, c0/U = 10, 15, 20, 30 "
@@ -171,18 +171,25 @@ def _gather(specs: list[dict[str, Any]], *, workers: int, cache: RunCache | None
                 break
             finish(i, run_point(specs[i]))
         return done
+    failure: BaseException | None = None
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
         queue = list(todo)
         running: dict[cf.Future[dict[str, Any]], int] = {}
         while queue or running:
-            while queue and len(running) < workers and not spent():
+            while failure is None and queue and len(running) < workers and not spent():
                 i = queue.pop(0)
                 running[pool.submit(run_point, specs[i])] = i
             if not running:
                 break
             finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
             for fut in finished:
-                finish(running.pop(fut), fut.result())
+                i = running.pop(fut)
+                try:
+                    finish(i, fut.result())
+                except Exception as exc:  # noqa: BLE001 - keep the points still running, then raise
+                    failure = failure or exc
+    if failure is not None:
+        raise failure
     return done
 
 
