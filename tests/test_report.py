@@ -339,6 +339,20 @@ def test_stopped_runs_are_listed_with_the_solvers_message(tmp_path):
     assert "Runs that stopped" not in md_ok
 
 
+def test_an_incomplete_study_is_marked(tmp_path):
+    """A result written under a time budget (complete: false) says so in its section; a
+    complete one does not."""
+    res = _write_results(tmp_path)
+    f = res / "ogee.json"
+    d = json.loads(f.read_text(encoding="utf-8"))
+    d.update({"complete": False, "points_run": 2, "points_total": 60, "missing": ["a", "b", "c"]})
+    f.write_text(json.dumps(d), encoding="utf-8")
+    md = build_report(res, tmp_path / "out", pdf=False).markdown.read_text(encoding="utf-8")
+    section = _section(md, "## 2. Ogee crest discharge")
+    assert "**INCOMPLETE**: 2 of 60 runs" in section and "3 missing run(s)" in section
+    assert "INCOMPLETE" not in _section(md, "## 1. Dam break")
+
+
 def test_pdf_column_widths_stay_positive_with_one_long_cell() -> None:
     # a narrow two-column data table with one long label: the table is not stretched over
     # the page, but never to less than its one-line widths (a column got a negative width)
