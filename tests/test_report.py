@@ -251,6 +251,20 @@ def test_total_wall_time_is_the_recorded_elapsed_time(tmp_path):
     assert "total wall time 20.6 min" in section and "its runs only" not in section
 
 
+def test_a_rung_with_cached_runs_shows_the_sum_of_its_runs(tmp_path):
+    """When some runs came from the run cache the last invocation's time leaves them out:
+    the total is the runs' own times."""
+    res = _write_results(tmp_path)
+    dam = json.loads((res / "dam_break.json").read_text())
+    dam["provenance"].update({"elapsed_s": 1.5, "cached_runs": 2})
+    (res / "dam_break.json").write_text(json.dumps(dam))
+    total = sum(r["wall_s"] for r in dam["runs"])
+    md = build_report(res, tmp_path / "out", pdf=False).markdown.read_text(encoding="utf-8")
+    section = _section(md, "## 1. Dam break")
+    assert "its runs only" in section and "total wall time 1.5 s" not in section
+    assert total > 1.5
+
+
 def test_stale_marking(built):
     _, md, _, _ = built
     rows = _table_rows(_section(md, "## Summary"))

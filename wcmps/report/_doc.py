@@ -321,7 +321,7 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
     line = (f"Rung {code(r.rung)} · level **{r.level or '–'}** · "
             + (f"targets met: **{npass}/{nt}** ({r.verdict})" if nt else "no targets")
             + f" · total wall time {fmt_duration(r.wall_total)}"
-            + ("" if r.elapsed is not None or r.wall_total is None else " (its runs only)"))
+            + ("" if not r.runs_summed or r.wall_total is None else " (its runs only)"))
     if hashes_given:
         line += " · inputs " + ("**STALE**" if r.stale else
                                 "current" if r.stale is False else "not checked")

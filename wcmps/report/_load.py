@@ -115,10 +115,19 @@ class Rung:
         return v if v is not None and math.isfinite(v) else None
 
     @property
+    def runs_summed(self) -> bool:
+        """Whether :attr:`wall_total` is the sum of the runs' own times: no whole-rung time
+        recorded, or some runs were taken from the run cache (made by earlier invocations,
+        so the last invocation's time does not include them)."""
+        cached = as_float(self.provenance.get("cached_runs"))
+        return self.elapsed is None or bool(cached and cached > 0)
+
+    @property
     def wall_total(self) -> float | None:
-        """The rung's whole wall time where recorded, else the sum of its runs' ``wall_s``
-        (then studies kept outside ``runs`` are not counted: see :attr:`elapsed`)."""
-        if self.elapsed is not None:
+        """The rung's whole wall time where recorded, else (or where runs came from the run
+        cache) the sum of its runs' ``wall_s`` (then studies kept outside ``runs`` are not
+        counted: see :attr:`elapsed`)."""
+        if not self.runs_summed:
             return self.elapsed
         vals = [as_float(r.get("wall_s")) for r in self.runs]
         vals = [v for v in vals if v is not None and math.isfinite(v)]
