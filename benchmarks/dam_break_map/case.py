@@ -34,8 +34,8 @@ Runtime
     The runs are independent: ``--threads N`` runs N of them at once, each on one thread
     (so every point is the same deterministic one-thread run whatever N is). quick: 3
     points at a/l0 = 10 to T = 5, seconds. default and full: the 60 points at a/l0 = 40,
-    about 5 h of one core of the 2.0 GHz Xeon VM (about 300 s a point; diverging points
-    stop early), 1 to 1.5 h on the AMD EPYC VM. Each finished point is kept as a JSON
+    about 4 h of one core of the 2.0 GHz Xeon VM (the first 56 points: 12208 s, 36-814 s a
+    point; diverging points stop early), likely about 1 h on the AMD EPYC VM. Each finished point is kept as a JSON
     entry in ``results/runs/dam_break_map/`` (``RunCache``, portable, keyed by the
     dam_break rung's code), which is committed, so the map can be gathered over several
     sessions: ``wcmps validate dam_break_map --time-budget S`` starts no new point after S
@@ -67,7 +67,7 @@ COURANT = (0.1, 0.2, 0.3, 0.4, 0.5)
 SOUND = (10.0, 15.0, 20.0, 30.0)
 KERNEL = (2.1, 3.1, 4.0)
 DEFAULT_POINT = (DEFAULTS["courant"], DEFAULTS["sound_speed_factor"], DEFAULTS["re_ratio"])
-RUNTIME = {"quick": "~15 s", "default": "~5 h of 1 core (resumable)", "full": "as default"}
+RUNTIME = {"quick": "~15 s", "default": "~4 h of 1 core (resumable)", "full": "as default"}
 DESCRIPTION = (
     "The dam break of the dam_break rung (column a x 2a, a = 0.146 m, tank 4a wide) run to T = 6 (through the "
     "impact on the right wall) for every point of the issue's grid: Courant 0.1 to 0.5, c0/U = 10, 15, 20, 30 "
