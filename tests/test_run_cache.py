@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib
 import sys
 from pathlib import Path
+from typing import Iterator
 
 import pytest
 
@@ -47,19 +48,26 @@ def run(level, *, results_dir, threads=0, progress=None, cache=None):
 
 @pytest.fixture
 def rung(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    pkg = tmp_path / "fake_cache_pkg"
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield from _fake_rung_package(tmp_path, "fake_cache_pkg", "fake_cached", RUNG, monkeypatch)
+
+
+def _fake_rung_package(root: Path, package: str, rung: str, source: str,
+                       monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
+    """Write ``root/package/rung.py``, register it as rung ``rung``, yield the folder, then
+    forget the package's modules."""
+    pkg = root / package
     pkg.mkdir()
     (pkg / "__init__.py").write_text("")
-    (pkg / "fake_cached.py").write_text(RUNG)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.setattr(validation, "RUNGS", {**validation.RUNGS, "fake_cached": "fake_cache_pkg.fake_cached"})
+    (pkg / f"{rung}.py").write_text(source)
+    monkeypatch.setattr(validation, "RUNGS", {**validation.RUNGS, rung: f"{package}.{rung}"})
     yield pkg
-    for name in [m for m in sys.modules if m.startswith("fake_cache_pkg")]:
+    for name in [m for m in sys.modules if m.startswith(package)]:
         del sys.modules[name]
 
 
-def _calls(pkg: Path) -> list[int]:
-    log = pkg / "calls.txt"
+def _calls(pkg: Path, log_name: str = "calls.txt") -> list[int]:
+    log = pkg / log_name
     calls = [int(v) for v in log.read_text().split()] if log.exists() else []
     log.unlink(missing_ok=True)
     return calls
@@ -175,21 +183,11 @@ def run(level, *, results_dir, threads=0, progress=None, cache=None, budget_s=No
 def study(rung: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     """The study in a folder of its own beside the fake rung (as benchmarks/dam_break_map is
     beside benchmarks/dam_break): a folder's sources hash together."""
-    pkg = rung.parent / "fake_study_pkg"
-    pkg.mkdir()
-    (pkg / "__init__.py").write_text("")
-    (pkg / "fake_study.py").write_text(BUDGET_RUNG)
-    monkeypatch.setattr(validation, "RUNGS", {**validation.RUNGS, "fake_study": "fake_study_pkg.fake_study"})
-    yield pkg
-    for name in [m for m in sys.modules if m.startswith("fake_study_pkg")]:
-        del sys.modules[name]
+    yield from _fake_rung_package(rung.parent, "fake_study_pkg", "fake_study", BUDGET_RUNG, monkeypatch)
 
 
 def _study_calls(pkg: Path) -> list[int]:
-    log = pkg / "study_calls.txt"
-    calls = [int(v) for v in log.read_text().split()] if log.exists() else []
-    log.unlink(missing_ok=True)
-    return calls
+    return _calls(pkg, "study_calls.txt")
 
 
 def test_a_time_budget_writes_an_incomplete_result_that_the_next_call_completes(study: Path, tmp_path: Path) -> None:

@@ -307,7 +307,6 @@ class RunCache:
     def put(self, spec: dict[str, Any], record: dict[str, Any]) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
         p = self.path(spec)
-        tmp = p.with_suffix(".tmp")
         entry = {"spec": json.loads(json.dumps(spec, default=_json_default)), "record": record, "rung": self.rung}
         if self.portable:
             from . import __version__
@@ -319,6 +318,7 @@ class RunCache:
                      "record": _sanitize(record)}
             _write_atomic(p, json.dumps(entry, indent=1, sort_keys=True, default=_json_default, allow_nan=False))
             return
+        tmp = p.with_suffix(".tmp")
         with open(tmp, "wb") as fh:
             pickle.dump(entry, fh, protocol=pickle.HIGHEST_PROTOCOL)
             fh.flush()
