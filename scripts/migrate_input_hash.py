@@ -1,14 +1,19 @@
-"""Carry stored results over from the raw-bytes input hash (scheme 1) to the current one
-(scheme 2: comments and docstrings ignored, reference data included).
+"""Carry stored results over from an earlier input-hash scheme to the current one, without
+rerunning anything.
 
-A result is carried over only when its stored hash equals the scheme-1 hash of the code
-installed now, which proves that the code it was made from is the code here, byte for byte;
-and only when no reference data file of its rung folders changed in git after the result
-was produced (scheme 1 did not hash them). Its ``provenance.input_hash`` is then replaced by
-the scheme-2 hash and the old one kept as ``provenance.input_hash_scheme1``. Every other
-result is left as it is (and shows as stale, as before). Nothing is rerun.
+Schemes (``wcmps.validation._code_hash``): 1, the raw bytes of the Python files; 2, comments
+and docstrings ignored, reference data included, every file of the sibling benchmark folders
+a rung imports from; 3 (current), as 2 but only the sibling files the rung imports.
 
-Run from the repository root with the package installed from this tree:
+A result is carried over only when its stored hash equals the hash, under an earlier scheme,
+of the code installed now, which proves that the code it was made from is the code here (the
+files an earlier scheme read include those the current one reads); from scheme 1 also only
+when no reference data file of its rung folders changed in git after the result was produced
+(scheme 1 did not hash them). Its ``provenance.input_hash`` is then replaced by the current
+hash and the old one kept as ``provenance.input_hash_scheme<k>``. Every other result is left
+as it is (and shows as stale, as before).
+
+Run with the package installed from this tree:
 
     cd /tmp && python /path/to/repo/scripts/migrate_input_hash.py /path/to/repo/results
 
@@ -53,18 +58,20 @@ def main(results: Path) -> int:
         if stored == new:
             print(f"{path.name}: already on the current scheme")
             continue
-        if stored != v.input_hash(rung, level, scheme=1):
-            print(f"{path.name}: made from other code (stale under either scheme), left as it is")
+        old = next((k for k in range(v.HASH_SCHEME - 1, 0, -1) if stored == v.input_hash(rung, level, scheme=k)),
+                   None)
+        if old is None:
+            print(f"{path.name}: made from other code (stale under every scheme), left as it is")
             continue
-        changed = _last_data_change(repo, rung)
+        changed = _last_data_change(repo, rung) if old == 1 else None
         made = dt.datetime.fromisoformat(prov["timestamp"])
         if changed is not None and changed >= made:
             print(f"{path.name}: reference data changed at {changed} after the result ({made}), left as it is")
             continue
-        prov["input_hash_scheme1"] = stored
+        prov[f"input_hash_scheme{old}"] = stored
         prov["input_hash"] = new
         path.write_text(json.dumps(data, indent=1))
-        print(f"{path.name}: carried over ({stored[:12]}... -> {new[:12]}...; data last changed {changed})")
+        print(f"{path.name}: carried over from scheme {old} ({stored[:12]}... -> {new[:12]}...)")
     return 0
 
 

@@ -219,3 +219,90 @@ def test_reassembly_reuses_runs_only_when_the_run_code_is_unchanged(tmp_path: Pa
     # a wrong old hash (other physics or core): refused
     with pytest.raises(SystemExit, match="do not give the old code hash"):
         ra.check_run_code_unchanged("fake_cached", old_src, "0" * 64)
+
+
+SHARED_USER = '''"""A fake rung that imports from a shared sibling folder."""
+from ..fake_shared import ref
+from ..fake_shared.steady import WINDOW
+
+NAME = "fake_user"
+TITLE = "Fake user"
+DESCRIPTION = "A fake rung."
+TARGETS = []
+
+
+def inputs(level):
+    return {}
+
+
+def run(level, *, results_dir, threads=0, progress=None):
+    return {"runs": [{"label": "n", "resolution": 1, "err": ref.K * WINDOW}], "plots": []}
+'''
+
+
+@pytest.fixture
+def shared_bench(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
+    """<root>/fake_user/case.py importing <root>/fake_shared/{ref,steady}.py; fake_shared also
+    holds other.py (a second rung's module, imported by nobody here), helper.py (imported by
+    ref.py) and data/ref.csv."""
+    root = tmp_path / "fake_sbench"
+    user, shared = root / "fake_user", root / "fake_shared"
+    (shared / "data").mkdir(parents=True)
+    user.mkdir()
+    for d in (root, user, shared):
+        (d / "__init__.py").write_text("")
+    (user / "case.py").write_text(SHARED_USER)
+    (shared / "ref.py").write_text("from . import helper\nK = helper.BASE * 2\n")
+    (shared / "helper.py").write_text("BASE = 1.5\n")
+    (shared / "steady.py").write_text("WINDOW = 0.6\n")
+    (shared / "other.py").write_text("from .ref import K\nGAIN = 3.0\n")
+    (shared / "data" / "ref.csv").write_text("# source: a test\n1,2\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(validation, "RUNGS", {**validation.RUNGS, "fake_user": "fake_sbench.fake_user.case"})
+    for name in [m for m in sys.modules if m.split(".")[0] == "fake_sbench"]:
+        monkeypatch.delitem(sys.modules, name)
+    yield root
+    for name in [m for m in sys.modules if m.split(".")[0] == "fake_sbench"]:
+        del sys.modules[name]
+
+
+def test_hash_reads_only_the_sibling_files_a_rung_imports(shared_bench: Path) -> None:
+    mod = validation.rung_module("fake_user")
+    srcs = validation._rung_sources(Path(mod.__file__))
+    assert [(d.name, [f.name for f in fs]) for d, fs in srcs] == [
+        ("fake_shared", ["__init__.py", "helper.py", "ref.py", "steady.py"]),   # helper: through ref
+        ("fake_user", ["__init__.py", "case.py"])]
+    h3, h2 = (validation.input_hash("fake_user", "quick", scheme=k) for k in (3, 2))
+    shared = shared_bench / "fake_shared"
+    (shared / "other.py").write_text("from .ref import K\nGAIN = 4.0\n")  # another rung's module
+    assert validation.input_hash("fake_user", "quick") == h3
+    assert validation.input_hash("fake_user", "quick", scheme=2) != h2      # the folder-level scheme saw it
+    for f, edit in [("helper.py", "BASE = 2.5\n"), ("steady.py", "WINDOW = 0.5\n")]:
+        before = validation.input_hash("fake_user", "quick")
+        old = (shared / f).read_text()
+        (shared / f).write_text(edit)
+        assert validation.input_hash("fake_user", "quick") != before, f
+        (shared / f).write_text(old)
+    (shared / "data" / "ref.csv").write_text("# source: a test\n1,3\n")    # the folder's data: still read
+    assert validation.input_hash("fake_user", "quick") != h3
+
+
+def test_scheme_3_equals_scheme_2_for_a_rung_without_sibling_imports(fake_rung: Path) -> None:
+    assert validation.input_hash("fake_hashed", "quick", scheme=3) == validation.input_hash("fake_hashed", "quick",
+                                                                                             scheme=2)
+
+
+@pytest.mark.skipif(shutil.which("git") is None or not (REPO / ".git").exists(), reason="needs the git checkout")
+def test_migration_from_scheme_2(shared_bench: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    res = tmp_path / "results"
+    res.mkdir()
+    prov = {"timestamp": "2026-12-20T00:00:00+00:00", "threads": 1}
+    s2 = validation.input_hash("fake_user", "quick", scheme=2)
+    assert s2 != validation.input_hash("fake_user", "quick")
+    (res / "user.json").write_text(json.dumps({"rung": "fake_user", "level": "quick",
+                                               "provenance": prov | {"input_hash": s2}, "runs": []}))
+    assert _migrate_module().main(res) == 0
+    moved = json.loads((res / "user.json").read_text())
+    assert moved["provenance"] == prov | {"input_hash": validation.input_hash("fake_user", "quick"),
+                                          "input_hash_scheme2": s2}
+    assert "carried over from scheme 2" in capsys.readouterr().out

@@ -193,14 +193,74 @@ def _data_files(folder: Path) -> list[Path]:
     return sorted(f for f in folder.rglob("*.csv") if "__pycache__" not in f.parts)
 
 
-def _code_hash(mod: ModuleType, *, scheme: int = 2) -> str:
-    """Hash of the rung's package sources (with the benchmark folders it imports from) and
-    their reference data, the physics modules and the compiled core's sources.
+HASH_SCHEME = 3
+"""The input-hash scheme in use (see :func:`_code_hash`)."""
 
-    ``scheme=2`` (the one in use) hashes Python files through :func:`normalised_source` and
-    includes the folders' data files; ``scheme=1`` is the earlier raw-bytes hash of the
-    Python files alone, kept so that results stored under it can be carried over when the
-    code they were made from is unchanged (``scripts/migrate_input_hash.py``)."""
+
+def _imported_files(f: Path, root: Path) -> list[Path]:
+    """The benchmark source files ``f`` imports by relative import: ``from ..weirs import
+    reference`` (a module of a sibling folder, or a name of its ``__init__``), ``from
+    ..weirs.steady import x``, ``from . import geometry`` and ``from .geometry import x``; a
+    sibling folder's ``__init__.py`` too (importing it runs it)."""
+    out: list[Path] = []
+    for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+        if not isinstance(node, ast.ImportFrom) or node.level not in (1, 2):
+            continue
+        if node.level == 2:
+            if not node.module:
+                continue
+            parts = node.module.split(".")
+            folder = root / parts[0]
+            out.append(folder / "__init__.py")
+            rest = parts[1:]
+        else:
+            folder = f.parent
+            rest = node.module.split(".") if node.module else []
+        if rest:
+            out.append(folder / f"{rest[0]}.py")
+        else:
+            for alias in node.names:
+                cand = folder / f"{alias.name}.py"
+                out.append(cand if cand.exists() else folder / "__init__.py")
+    return [g for g in out if g.exists()]
+
+
+def _rung_sources(mod_file: Path, *, scheme: int = HASH_SCHEME) -> list[tuple[Path, list[Path]]]:
+    """The benchmark folders whose code a rung runs, each with the Python files of it that
+    the input hash reads, folders and files in sorted order.
+
+    ``scheme=3`` (in use): every file of the rung's own folder (not ``test_*``) and, from
+    the sibling folders, only the files those import (transitively), so that editing the
+    broad-crested rung (``weirs/broad_crested.py``) leaves the ogee rung, which imports
+    ``weirs/reference.py`` and ``weirs/steady.py``, current. ``scheme<=2``: every file of
+    every folder the rung's folder imports from (:func:`_rung_folders`)."""
+    own = mod_file.parent
+    if scheme <= 2:
+        return [(d, [f for f in sorted(d.glob("*.py")) if not f.name.startswith("test_")])
+                for d in _rung_folders(mod_file)]
+    root = own.parent
+    files = {f for f in own.glob("*.py") if not f.name.startswith("test_")}
+    todo = sorted(files)
+    while todo:
+        for g in _imported_files(todo.pop(), root):
+            if g not in files:
+                files.add(g)
+                todo.append(g)
+    folders = sorted({f.parent for f in files})
+    return [(d, sorted(f for f in files if f.parent == d)) for d in folders]
+
+
+def _code_hash(mod: ModuleType, *, scheme: int = HASH_SCHEME) -> str:
+    """Hash of the rung's package sources (with the benchmark files it imports from) and
+    their folders' reference data, the physics modules and the compiled core's sources.
+
+    ``scheme=3`` (the one in use) hashes Python files through :func:`normalised_source`,
+    includes the folders' data files, and reads from a sibling folder only the files the
+    rung imports (:func:`_rung_sources`); for a rung that imports no sibling file it gives
+    the same hash as ``scheme=2``, which read every file of such a folder. ``scheme=1`` is the
+    earlier raw-bytes hash of the Python files alone. The older schemes are kept so that
+    results stored under them can be carried over when the code they were made from is
+    unchanged (``scripts/migrate_input_hash.py``)."""
     from . import _core
 
     def src(f: Path) -> bytes:
@@ -214,10 +274,9 @@ def _code_hash(mod: ModuleType, *, scheme: int = 2) -> str:
             h.update(src(f))
     mod_file = getattr(mod, "__file__", None)
     if mod_file:
-        for folder in _rung_folders(Path(mod_file)):
-            for f in sorted(folder.glob("*.py")):
-                if not f.name.startswith("test_"):
-                    h.update(src(f))
+        for folder, files in _rung_sources(Path(mod_file), scheme=scheme):
+            for f in files:
+                h.update(src(f))
             if scheme >= 2:
                 for f in _data_files(folder):
                     h.update(f.relative_to(folder).as_posix().encode() + b"\0" + f.read_bytes())
@@ -225,7 +284,7 @@ def _code_hash(mod: ModuleType, *, scheme: int = 2) -> str:
     return h.hexdigest()
 
 
-def input_hash(name: str, level: Level | str, *, scheme: int = 2) -> str:
+def input_hash(name: str, level: Level | str, *, scheme: int = HASH_SCHEME) -> str:
     """Hash of what defines a rung's results at a level: its inputs, the code and the
     reference data (``scheme``: see :func:`_code_hash`); for a study rung whose runs another
     rung computes (``CACHE_CODE_OF``), that rung's code too."""
