@@ -30,8 +30,9 @@ def _cases():
             velocity=c["U"], slope=c["slope"], resolution=res,
             imposed_level=c.get("imposed_level", False), threads=1))
     lv = broad_crested._levels(FULL)
-    for h in lv["heads"]:
-        yield f"broad_crested h={h}", lambda h=h, dx=lv["spacing"]: broad_crested.setup(head=h, spacing=dx, threads=1)
+    for h, L in lv["cases"]:
+        yield (f"broad_crested h={h} L={L}",
+               lambda h=h, L=L, dx=lv["spacing"]: broad_crested.setup(head=h, spacing=dx, crest_length=L, threads=1))
     for hr, res in ogee._levels(FULL)["runs"]:
         yield f"ogee He/Hd={hr} Hd/l0={res}", lambda hr=hr, res=res: ogee.setup(head_ratio=hr, resolution=res,
                                                                                threads=1)

@@ -4,7 +4,10 @@ Physics
     A rectangular broad-crested weir, crest length L = 0.3 m, height P = 0.3 m above the
     approach floor, fed by an inlet upstream with the discharge per metre q that Bos
     (1989) gives for a head h (``broad_crested_discharge``, energy-head form), for
-    h/L = 0.2, 0.35 and 0.5 (h/(h + P) <= 0.33, inside Bos' limit 0.35). Downstream the
+    h/L = 0.2, 0.35 and 0.5 (h/(h + P) <= 0.33, inside Bos' limit 0.35), and h/L = 0.1 on a
+    crest twice as long (L = 0.6 m, h = 0.06 m: the head of the h/L = 0.2 case, so h/l0 stays
+    8 at the default spacing; on the 0.3 m crest h/L = 0.1 would need h/l0 = 4 or a spacing
+    half as large, eight times the cost). Downstream the
     nappe falls onto a floor and leaves through an outlet. The upstream reach starts with
     still water at the Bos level P + h.
 
@@ -27,8 +30,9 @@ Reference
     C ~ 0.85 for 0.1 <= H1/L <= 0.5 (``benchmarks/weirs/data``). Target (issue 4): 3 %.
 
 Runtime (2 cores)
-    quick: h/L = 0.5 at h/l0 = 6, about a minute. default: the three heads at l0 = 7.5 mm
-    (h/l0 = 8 to 20) to 6 s, about half an hour on one thread. full: l0 = 5 mm.
+    quick: h/L = 0.5 at h/l0 = 6, about a minute. default: the four cases at l0 = 7.5 mm
+    (h/l0 = 8 to 20) to 6 s, about 40 min on one AMD EPYC thread (2 h on one Xeon 2.0 GHz
+    thread). full: l0 = 5 mm.
 """
 
 from __future__ import annotations
@@ -53,7 +57,8 @@ from .steady import steady_window, window_drift
 NAME = "broad_crested"
 TITLE = "Broad-crested weir (Bos 1989)"
 DESCRIPTION = (
-    "A broad-crested weir (crest length L = 0.3 m, height P = 0.3 m) fed by an inlet with the "
+    "A broad-crested weir (crest length L = 0.3 m, 0.6 m for h/L = 0.1; height P = 0.3 m) fed by an inlet "
+    "with the "
     "discharge Bos (1989) gives for a head h; the measured upstream head gives the discharge "
     "coefficient C (approach-velocity coefficient Cv from Bos' curve), compared with Bos' C at "
     "the same H1/L. Upstream reach initially still at the Bos level; head time-averaged over "
@@ -68,7 +73,7 @@ TARGETS = [
      "label": "C vs Bos (1989), coarse CI bound (h/l0 = 6)"},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
 ]
-RUNTIME = {"quick": "~1 min", "default": "~30 min", "full": "hours"}
+RUNTIME = {"quick": "~1 min", "default": "~40 min", "full": "hours"}
 
 G = 9.81
 L_CREST = 0.3
@@ -77,22 +82,24 @@ UPSTREAM = 0.6
 DOWNSTREAM = 0.35
 
 
-def bos_q(h: float) -> float:
+def bos_q(h: float, crest_length: float = L_CREST) -> float:
     """Bos' discharge per metre for head h on this weir [m2/s]."""
-    return float(ref.broad_crested_discharge(h, L_CREST, P=P_WEIR))
+    return float(ref.broad_crested_discharge(h, crest_length, P=P_WEIR))
 
 
-def setup(*, head: float = 0.15, spacing: float = 0.0075, threads: int = 0, **overrides: Any) -> Simulation:
-    """The weir fed with Bos' discharge for ``head``; ``overrides`` change SolverParams fields."""
+def setup(*, head: float = 0.15, spacing: float = 0.0075, crest_length: float = L_CREST, threads: int = 0,
+          **overrides: Any) -> Simulation:
+    """The weir (crest ``crest_length``) fed with Bos' discharge for ``head``; ``overrides``
+    change SolverParams fields."""
     l0 = spacing
-    q = bos_q(head)
+    q = bos_q(head, crest_length)
     depth = P_WEIR + head
     params = default_params(l0, velocity_scale=math.sqrt(2 * G * depth), threads=threads)
     if overrides:
         params = params.replace(**overrides)
     ncol = int(math.ceil((params.re + l0) / l0))
     xs = -UPSTREAM - ncol * l0  # upstream end wall
-    weir = broad_crested_weir(L_CREST, P_WEIR, upstream_length=-xs, downstream_length=DOWNSTREAM)
+    weir = broad_crested_weir(crest_length, P_WEIR, upstream_length=-xs, downstream_length=DOWNSTREAM)
     top = depth + 0.15
     end = weir[-1]
     wall = np.vstack([[xs, top], weir, [end[0], end[1] - 0.15]])
@@ -102,17 +109,18 @@ def setup(*, head: float = 0.15, spacing: float = 0.0075, threads: int = 0, **ov
     scene.add_fluid(Rectangle(x_in, 0.0, 0.0, depth))
     inlet = Inlet.from_discharge(x=x_in, bed=0.0, depth=depth, discharge=q)
     # the nappe is taken out once it falls 0.1 m below the crest (no impact on the floor)
-    outlet = Outlet(x=L_CREST + DOWNSTREAM - 0.05, y_min=P_WEIR - 0.1, y_min_from_x=L_CREST)
+    outlet = Outlet(x=crest_length + DOWNSTREAM - 0.05, y_min=P_WEIR - 0.1, y_min_from_x=crest_length)
     return open_simulation(scene, params, inlets=[inlet], outlets=[outlet])
 
 
 def _levels(level: Level) -> dict[str, Any]:
     if level == Level.QUICK:
-        return {"heads": [0.15], "spacing": 0.025, "t_end": 1.5, "alpha_study": None}
+        return {"cases": [[0.15, L_CREST]], "spacing": 0.025, "t_end": 1.5, "alpha_study": None}
     study = {"head": 0.105, "spacing": 0.01, "t_end": 2.5, "alphas": [0.0, 0.0025, 0.01]}
+    cases = [[0.06, 2 * L_CREST], [0.06, L_CREST], [0.105, L_CREST], [0.15, L_CREST]]  # [head, crest length]
     if level == Level.DEFAULT:
-        return {"heads": [0.06, 0.105, 0.15], "spacing": 0.0075, "t_end": 6.0, "alpha_study": study}
-    return {"heads": [0.06, 0.105, 0.15], "spacing": 0.005, "t_end": 6.0, "alpha_study": study}
+        return {"cases": cases, "spacing": 0.0075, "t_end": 6.0, "alpha_study": study}
+    return {"cases": cases, "spacing": 0.005, "t_end": 6.0, "alpha_study": study}
 
 
 def inputs(level: Level) -> dict[str, Any]:
@@ -120,9 +128,10 @@ def inputs(level: Level) -> dict[str, Any]:
             "params": setup(spacing=0.05).params.to_dict() | {"spacing": None}}
 
 
-def run_one(head: float, spacing: float, t_end: float, *, threads: int = 0,
+def run_one(head: float, spacing: float, t_end: float, *, crest_length: float = L_CREST, threads: int = 0,
             progress: bool | None = None, **overrides: Any) -> dict[str, Any]:
-    sim = setup(head=head, spacing=spacing, threads=threads, **overrides)
+    L = crest_length
+    sim = setup(head=head, spacing=spacing, crest_length=L, threads=threads, **overrides)
     l0 = sim.params.spacing
     q_in = sim.inlets[0].discharge(l0)  # type: ignore[attr-defined]
     x_probe = -2 * 0.15
@@ -130,7 +139,7 @@ def run_one(head: float, spacing: float, t_end: float, *, threads: int = 0,
 
     def observe(s: Simulation) -> None:
         lev = float(probes.water_level(s, [x_probe], width=1.5 * l0)[0])
-        sec = probes.section(s, 0.5 * L_CREST, bed=P_WEIR)
+        sec = probes.section(s, 0.5 * L, bed=P_WEIR)
         rec.append((s.time, lev, sec["q"]))
 
     sim.add_callback(Every(dt=0.02), observe)
@@ -153,8 +162,8 @@ def run_one(head: float, spacing: float, t_end: float, *, threads: int = 0,
     qc = arr[late, 2]
     qc = qc[np.isfinite(qc)]
     out: dict[str, Any] = {
-        "label": f"h/L={head / L_CREST:.2f}", "resolution": round(head / l0, 2), "head_bos": head,
-        "h_over_L": head / L_CREST, "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts, "steps": sim.step, "wall_s": wall,
+        "label": f"h/L={head / L:.2f}", "resolution": round(head / l0, 2), "head_bos": head,
+        "h_over_L": head / L, "crest_length": L, "spacing": l0, "particles": sim.n_active, "wall_contacts": sim.wall_contacts, "steps": sim.step, "wall_s": wall,
         "threads": sim.threads, "particle_steps_per_s": sim.stats.particle_steps_per_s, "stable": stable,
         "message": message, "q_in": q_in, "head": h_meas, "head_drift": drift,
         "head_std": float(np.std(arr[ok, 1])) if np.any(ok) else math.nan,
@@ -163,7 +172,7 @@ def run_one(head: float, spacing: float, t_end: float, *, threads: int = 0,
     C, C_bos, C_err = math.nan, math.nan, math.nan
     if h_meas > 0:
         try:
-            C, info = ref.broad_crested_C_from_measurement(q_in, h_meas, L_CREST, P_WEIR, full_output=True)
+            C, info = ref.broad_crested_C_from_measurement(q_in, h_meas, L, P_WEIR, full_output=True)
             C_bos = info["C_bos"] if info["C_bos"] is not None else math.nan
             C_err = abs(C / C_bos - 1.0) if math.isfinite(C_bos) else math.nan
         except ValueError:
@@ -174,7 +183,8 @@ def run_one(head: float, spacing: float, t_end: float, *, threads: int = 0,
 
 def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | None = None) -> dict[str, Any]:
     lv = _levels(level)
-    runs = [run_one(h, lv["spacing"], lv["t_end"], threads=threads, progress=progress) for h in lv["heads"]]
+    runs = [run_one(h, lv["spacing"], lv["t_end"], crest_length=L, threads=threads, progress=progress)
+            for h, L in lv["cases"]]
     curves = []
     for r in runs:
         s = r.pop("_series")
@@ -190,9 +200,9 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                     {"label": "wcmps", "x": [r["h_over_L"] for r in runs], "y": [r["C"] for r in runs],
                      "style": "markers"}]},
     ]
-    rows = [[r["label"], f"{r['q_in']:.4f}", f"{r['head_bos']:.4f}", f"{r['head']:.4f}", f"{1e3 * r['head_drift']:+.1f}",
+    rows = [[r["label"], f"{r['crest_length']:g}", f"{r['q_in']:.4f}", f"{r['head_bos']:.4f}", f"{r['head']:.4f}", f"{1e3 * r['head_drift']:+.1f}",
              f"{r['C']:.3f}", f"{r['C_bos']:.3f}", f"{100 * r['C_error']:.1f}"] for r in runs]
-    tables = [{"title": "Broad-crested weir", "columns": ["case", "q [m2/s]", "h Bos [m]", "h measured [m]",
+    tables = [{"title": "Broad-crested weir", "columns": ["case", "L [m]", "q [m2/s]", "h Bos [m]", "h measured [m]",
                                                          "head drift [mm]", "C", "C Bos", "error [%]"], "rows": rows,
                "note": f"Time averages over the last 40 % of {lv['t_end']:g} s; drift: the second half of that "
                        "window less the first half."}]
