@@ -306,3 +306,15 @@ def test_migration_from_scheme_2(shared_bench: Path, tmp_path: Path, capsys: pyt
     assert moved["provenance"] == prov | {"input_hash": validation.input_hash("fake_user", "quick"),
                                           "input_hash_scheme2": s2}
     assert "carried over from scheme 2" in capsys.readouterr().out
+
+
+def test_an_import_the_reading_cannot_resolve_takes_the_whole_folder(shared_bench: Path) -> None:
+    case = shared_bench / "fake_user" / "case.py"
+    case.write_text(SHARED_USER.replace("from ..fake_shared.steady import WINDOW",
+                                          "from ..fake_shared.sub.mod import WINDOW"))  # a subpackage
+    mod_file = case
+    files = [f.name for d, fs in validation._rung_sources(mod_file) if d.name == "fake_shared" for f in fs]
+    assert files == ["__init__.py", "helper.py", "other.py", "ref.py", "steady.py"]
+    case.write_text(SHARED_USER.replace("from ..fake_shared import ref", "from .. import fake_shared"))
+    files = [f.name for d, fs in validation._rung_sources(mod_file) if d.name == "fake_shared" for f in fs]
+    assert files == ["__init__.py", "helper.py", "other.py", "ref.py", "steady.py"]

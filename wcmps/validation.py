@@ -207,7 +207,9 @@ def _imported_files(f: Path, root: Path) -> list[Path]:
         if not isinstance(node, ast.ImportFrom) or node.level not in (1, 2):
             continue
         if node.level == 2:
-            if not node.module:
+            if not node.module:  # ``from .. import weirs``: the whole folder
+                for alias in node.names:
+                    out.extend(sorted((root / alias.name).glob("*.py")))
                 continue
             parts = node.module.split(".")
             folder = root / parts[0]
@@ -217,12 +219,15 @@ def _imported_files(f: Path, root: Path) -> list[Path]:
             folder = f.parent
             rest = node.module.split(".") if node.module else []
         if rest:
-            out.append(folder / f"{rest[0]}.py")
+            cands = [folder / f"{rest[0]}.py"]
         else:
-            for alias in node.names:
-                cand = folder / f"{alias.name}.py"
-                out.append(cand if cand.exists() else folder / "__init__.py")
-    return [g for g in out if g.exists()]
+            cands = [folder / f"{alias.name}.py" for alias in node.names]
+            cands = [c if c.exists() else folder / "__init__.py" for c in cands]
+        if all(c.exists() for c in cands):
+            out.extend(cands)
+        else:  # an import this reading does not resolve (a subpackage): the whole folder, as scheme 2
+            out.extend(sorted(folder.glob("*.py")))
+    return [g for g in out if g.exists() and not g.name.startswith("test_")]
 
 
 def _rung_sources(mod_file: Path, *, scheme: int = HASH_SCHEME) -> list[tuple[Path, list[Path]]]:
