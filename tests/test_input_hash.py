@@ -318,3 +318,13 @@ def test_an_import_the_reading_cannot_resolve_takes_the_whole_folder(shared_benc
     case.write_text(SHARED_USER.replace("from ..fake_shared import ref", "from .. import fake_shared"))
     files = [f.name for d, fs in validation._rung_sources(mod_file) if d.name == "fake_shared" for f in fs]
     assert files == ["__init__.py", "helper.py", "other.py", "ref.py", "steady.py"]
+
+
+def test_the_ogee_rung_reads_the_weir_relations_not_the_broad_crested_rung() -> None:
+    mod = validation.rung_module("ogee")
+    read = {(d.name, f.name) for d, fs in validation._rung_sources(Path(mod.__file__)) for f in fs}
+    assert {("weirs", "reference.py"), ("weirs", "steady.py"), ("ogee", "case.py")} <= read
+    assert ("weirs", "broad_crested.py") not in read
+    bc = validation.rung_module("broad_crested")  # its own folder: every file of it
+    assert ("weirs", "broad_crested.py") in {(d.name, f.name) for d, fs in
+                                             validation._rung_sources(Path(bc.__file__)) for f in fs}
