@@ -31,8 +31,9 @@ Reference
 
 Runtime (2 cores)
     quick: h/L = 0.5 at h/l0 = 6, about a minute. default: the four cases at l0 = 7.5 mm
-    (h/l0 = 8 to 20) to 6 s, about 40 min on one AMD EPYC thread (2 h on one Xeon 2.0 GHz
-    thread). full: l0 = 5 mm.
+    (h/l0 = 8 to 20) to 6 s: 5030 s with its viscosity study on the 2 cores of the 2.0 GHz
+    Xeon VM (2026-12-20; 980-1390 s a case), likely about 40 min on the AMD EPYC VMs (the
+    three 0.3 m cases took 1480 s there on one thread). full: l0 = 5 mm.
 """
 
 from __future__ import annotations
