@@ -47,7 +47,7 @@ def run(level, *, results_dir, threads=0, progress=None, cache=None):
 
 
 @pytest.fixture
-def rung(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+def rung(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
     monkeypatch.syspath_prepend(str(tmp_path))
     yield from _fake_rung_package(tmp_path, "fake_cache_pkg", "fake_cached", RUNG, monkeypatch)
 
@@ -180,7 +180,7 @@ def run(level, *, results_dir, threads=0, progress=None, cache=None, budget_s=No
 
 
 @pytest.fixture
-def study(rung: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+def study(rung: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
     """The study in a folder of its own beside the fake rung (as benchmarks/dam_break_map is
     beside benchmarks/dam_break): a folder's sources hash together."""
     yield from _fake_rung_package(rung.parent, "fake_study_pkg", "fake_study", BUDGET_RUNG, monkeypatch)

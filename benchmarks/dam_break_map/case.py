@@ -35,9 +35,9 @@ Runtime
     (so every point is the same deterministic one-thread run whatever N is). quick: 3
     points at a/l0 = 10 to T = 5, seconds. default and full: the 60 points at a/l0 = 40,
     about 4 h of one core of the 2.0 GHz Xeon VM (the 60 points: 14669 s, 36-1109 s a
-    point; diverging points stop early), likely about 1 h on the AMD EPYC VM. Each finished point is kept as a JSON
-    entry in ``results/runs/dam_break_map/`` (``RunCache``, portable, keyed by the
-    dam_break rung's code), which is committed, so the map can be gathered over several
+    point; diverging points stop early), likely about 1 h on the AMD EPYC VM. Each
+    finished point is kept as a JSON entry in ``results/runs/dam_break_map/``
+    (``RunCache``, portable, keyed by the dam_break rung's code), which is committed, so the map can be gathered over several
     sessions: ``wcmps validate dam_break_map --time-budget S`` starts no new point after S
     seconds and writes the map with what it has (``complete`` false, the missing points
     listed); the next invocation runs only the missing points.
