@@ -1,0 +1,74 @@
+"""Crest-length study of the broad-crested weir rung (not a rung: its output is evidence
+for the README's explanation of the h/L = 0.1 miss).
+
+The rung's two low cases share the head h = 0.06 m and differ only in crest length
+(0.6 m for h/L = 0.1, 0.3 m for h/L = 0.2). This script runs that pair, with the rung's
+own ``run_one`` (same scene, solver defaults, 6 s, same head probe and C), at the
+spacings given, and merges one record per (spacing, crest length) into a JSON file, so
+the difference in C between the two crests can be read against resolution h/l0.
+
+Run from outside the source tree (the installed package is used)::
+
+    python scripts/broad_crested_crest_length.py --spacing 0.005 --crest 0.6 --threads 1
+    python scripts/broad_crested_crest_length.py --spacing 0.005 --crest 0.3 --threads 1
+
+Results are deterministic for a fixed thread count; the JSON records the threads and
+the CPU the run had.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import json
+import platform
+import sys
+from pathlib import Path
+
+from wcmps.benchmarks.weirs import broad_crested as bc
+
+HEAD = 0.06
+KEYS = ("label", "crest_length", "spacing", "resolution", "head", "head_drift", "head_std", "C", "C_bos",
+        "C_error", "particles", "steps", "wall_s", "threads", "stable", "message")
+
+
+def _cpu() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--spacing", type=float, nargs="+", required=True, help="particle spacings l0 [m]")
+    ap.add_argument("--crest", type=float, nargs="+", default=[2 * bc.L_CREST, bc.L_CREST],
+                    help="crest lengths [m] (default: the rung's 0.6 and 0.3)")
+    ap.add_argument("--t-end", type=float, default=6.0, help="simulated time [s] (the rung's 6 s)")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--out", type=Path, default=Path("reports/studies/broad_crested_crest_length.json"))
+    a = ap.parse_args(argv)
+    if any(s <= 0 for s in a.spacing) or any(c <= 0 for c in a.crest) or a.t_end <= 0 or a.threads < 1:
+        ap.error("spacings, crest lengths, --t-end and --threads must be positive")
+    for dx in a.spacing:
+        for L in a.crest:
+            r = bc.run_one(HEAD, dx, a.t_end, crest_length=L, threads=a.threads, progress=False)
+            rec = {k: r[k] for k in KEYS} | {"t_end": a.t_end, "cpu": _cpu()}
+            print(json.dumps(rec), flush=True)
+            a.out.parent.mkdir(parents=True, exist_ok=True)
+            with open(a.out.with_suffix(".lock"), "w") as lock:
+                fcntl.flock(lock, fcntl.LOCK_EX)
+                data = json.loads(a.out.read_text()) if a.out.exists() else {"head": HEAD, "runs": []}
+                data["runs"] = [x for x in data["runs"]
+                                if not (x["spacing"] == dx and x["crest_length"] == L and x["t_end"] == a.t_end)]
+                data["runs"].append(rec)
+                data["runs"].sort(key=lambda x: (-x["spacing"], x["crest_length"]))
+                a.out.write_text(json.dumps(data, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
