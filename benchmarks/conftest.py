@@ -11,8 +11,11 @@ import pytest
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
-    parser.addoption("--full", action="store_true", default=False,
-                     help="also run the slow ladder tests (the default level of every rung)")
+    try:
+        parser.addoption("--full", action="store_true", default=False,
+                         help="also run the slow ladder tests (the default level of every rung)")
+    except ValueError:  # tests/conftest.py added it (pytest tests benchmarks)
+        pass
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

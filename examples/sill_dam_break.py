@@ -1,9 +1,13 @@
 """A new geometry from scratch: a dam break onto a sill.
 
-A 1.0 m long tank with a 0.1 m wide, 0.06 m high sill on its floor (at x = 0.6 to 0.7 m)
-and a 0.24 m wide, 0.3 m high water column at its left end. The walls are one polyline on
-the solid surface, drawn so that the fluid is on its left; wall and ghost particles are
-generated behind it automatically.
+A 1.0 m long, 1.0 m tall tank with a 0.1 m wide, 0.06 m high sill on its floor (at x = 0.6
+to 0.7 m) and a 0.24 m wide, 0.3 m high water column at its left end. The walls are one
+polyline on the solid surface, drawn so that the fluid is on its left; wall and ghost
+particles are generated behind it automatically. The walls are taller than the water
+needs because the scene's domain box is the walls' extent plus a margin and a particle
+leaving it stops the run: the splash off the sill and the run-up on the far wall reach
+0.6-0.8 m at COLUMN_H / l0 = 10-20 (with 0.5 m walls every one of those runs stopped
+between t = 0.45 and 0.8 s).
 
 This file is both a script and a *case file* for the command line:
 
@@ -29,8 +33,8 @@ from wcmps.probes import front_position, pressure_at, water_level
 T_END = 0.6  #: default end time [s] for `wcmps run`
 COLUMN_H = 0.3  #: initial water column height [m]
 COLUMN_W = 0.24  #: initial water column width [m]
-WALLS = np.array([[0.0, 0.5], [0.0, 0.0], [0.6, 0.0], [0.6, 0.06], [0.7, 0.06], [0.7, 0.0],
-                  [1.0, 0.0], [1.0, 0.5]])  #: the solid surface, fluid on its left [m]
+WALLS = np.array([[0.0, 1.0], [0.0, 0.0], [0.6, 0.0], [0.6, 0.06], [0.7, 0.06], [0.7, 0.0],
+                  [1.0, 0.0], [1.0, 1.0]])  #: the solid surface, fluid on its left [m]
 
 
 def setup(resolution: int = 15, threads: int = 0, **overrides: Any) -> Simulation:
