@@ -360,6 +360,24 @@ def test_fuzz_parameters(kw) -> None:
 
 
 # ============================================================================ divergence
+def test_water_thrown_out_of_the_box_names_the_box_not_the_time_step() -> None:
+    """A splash leaving an open tank is not a blow-up: the error says how to make room."""
+    s = Scene(spacing=0.02)
+    s.add_box(0.0, 0.0, 0.2, 0.2)
+    s.add_fluid(Rectangle(0.0, 0.0, 0.2, 0.1, velocity=(0.0, 2.5)))  # rises ~0.3 m: out of the box
+    sim = Simulation(s, small_params())
+    with pytest.raises(SimulationDiverged) as info:
+        sim.run(1.0)
+    e = info.value
+    assert e.status == "left_domain"
+    assert "splash or a jet" in str(e) and "Scene(domain=...)" in str(e) and "Outlet" in str(e)
+    assert sim.time < 0.5 and np.all(np.isfinite(sim.view("y")))
+    other = SimulationDiverged("velocity above the bound", step=3, time=0.1, particle_ids=[4], good_step=2,
+                               good_time=0.05, status="velocity_bound")
+    assert str(other).endswith("Lower the Courant number (or fixed_dt), raise c0 or refine the spacing.")
+    assert "splash" not in str(other)
+
+
 def test_fixed_dt_far_above_cfl_diverges_with_saved_state(tmp_path: Path) -> None:
     scene = tank(l0=0.02, w=0.3, h=0.2)
     params = small_params(fixed_dt=2e-2)  # CFL limit ~ 0.2 * 0.02 / 10 = 4e-4: 50x above

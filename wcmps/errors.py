@@ -66,8 +66,17 @@ class SimulationDiverged(WcmpsError, RuntimeError):
             + (f"; particle ids {ids}{more}" if ids else "")
             + f". The state was restored to the last good step {self.good_step} (t = {self.good_time:.6g} s)"
             + (f" and saved to {', '.join(self.saved)}" if self.saved else "")
-            + ". Lower the Courant number (or fixed_dt), raise c0 or refine the spacing."
+            + ". " + self._advice()
         )
+
+    def _advice(self) -> str:
+        blow_up = "lower the Courant number (or fixed_dt), raise c0 or refine the spacing"
+        if self.status == "left_domain":
+            # a splash or a jet may leave the box without anything being wrong with the numerics
+            return ("If the particle is a splash or a jet that really leaves the scene, enlarge the domain box"
+                    " (taller walls, or Scene(domain=...)) or take the water out with an Outlet (y_min);"
+                    f" if the run was blowing up, {blow_up}.")
+        return blow_up[0].upper() + blow_up[1:] + "."
 
     def add_saved(self, paths: list[str]) -> None:
         """Record where the last good state was written (updates the message)."""
