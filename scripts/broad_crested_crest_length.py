@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
             rec = {k: r[k] for k in KEYS} | {"t_end": a.t_end, "cpu": _cpu()}
             print(json.dumps(rec), flush=True)
             a.out.parent.mkdir(parents=True, exist_ok=True)
-            with open(a.out.with_suffix(".lock"), "w") as lock:
+            with open(a.out.with_name(f".{a.out.name}.lock"), "w") as lock:  # two runs may write at once
                 fcntl.flock(lock, fcntl.LOCK_EX)
                 data = json.loads(a.out.read_text()) if a.out.exists() else {"head": HEAD, "runs": []}
                 data["runs"] = [x for x in data["runs"]
