@@ -7,7 +7,9 @@ own ``run_one`` (same scene, solver defaults, 6 s, same head probe and C), at th
 spacings given, and merges one record per (spacing, crest length) into a JSON file, so
 the difference in C between the two crests can be read against resolution h/l0.
 
-Run from outside the source tree (the installed package is used)::
+Run from the repository root, against the installed package (``python scripts/...`` puts
+``scripts/``, not the source tree, first on the path); the two crests may run at once,
+one core each, and both write the same JSON (under a lock)::
 
     python scripts/broad_crested_crest_length.py --spacing 0.005 --crest 0.6 --threads 1
     python scripts/broad_crested_crest_length.py --spacing 0.005 --crest 0.3 --threads 1
