@@ -14,7 +14,7 @@ Physics
 Solver parameters and start-up
     The ladder defaults (no artificial viscosity, bulk viscosity alpha_b = 0.05; the rung ran
     with alpha = 0.01 until the ladder's damping changed, when at 0.4 m the toe came out
-    1.61 m deep at 6.29 m/s, against 1.28 m at 7.90 m/s now), with two rung-level modelling
+    1.61 m deep at 6.29 m/s, against 1.28 m at 7.81 m/s now), with two rung-level modelling
     choices, stated here and in the report:
     - gravity is ramped in over the first ``START_RAMP`` = 3 s (prototype; cosine ramp,
       ``SolverParams.gravity_ramp``): the still reservoir water over the crest then pours
@@ -69,8 +69,8 @@ Runtime (2 cores)
     the lip, the jet lands, sigma is computed). default: 600 m3/s at 0.4, 0.3 and 0.2 m, the
     model-scale twin at 0.3 m, 461 and 904 m3/s at 0.3 m, to 60 s: about an hour on one
     thread. full: the default's runs plus 600 m3/s at the paper's 0.1 m, to 60 s: about 2.5 h
-    on 2 cores (the 0.1 m run alone about 1.5 h: 4x the particles and 2x the steps of 0.2 m).
-    The other discharges and the model twin at 0.1 m are in no level (each another ~1.5 h on
+    on 2 cores (the 0.1 m run alone 5853 s, about 1.6 h: 3.1x the particles and 2x the steps of 0.2 m).
+    The other discharges and the model twin at 0.1 m are in no level (each another ~1.6 h on
     2 cores; ``run_one(461, 0.1, 60)`` makes one). Every finished run is kept in
     ``results/runs/`` (``wcmps.validation.RunCache``), so the same command, repeated in the
     same checkout, resumes where it stopped. Why 60 s (measured at 600 m3/s, 0.3 m, in an earlier

@@ -61,7 +61,8 @@ Reference
 
 Runtime (2 cores)
     quick: He = Hd at Hd/l0 = 5. default: the three heads at Hd/l0 = 10 and 26.7 (the
-    finest, 7 000 to 10 500 particles, ~55 min of the ~70 on one thread), He = Hd also at
+    finest, 7 000 to 10 500 particles, ~55 min of the ~70 on one thread alone on the VM; in
+    the committed run, one thread beside other reruns, 5171 of the nine runs' 6534 s), He = Hd also at
     Hd/l0 = 6.67, 13.3 and 20, and the inlet study (two more runs at Hd/l0 = 10, ~2 min).
     full: the three heads at Hd/l0 = 20 and 26.7, He = Hd also at 10.
 """
