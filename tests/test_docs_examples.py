@@ -1,8 +1,9 @@
 """The documentation's runnable examples run as written.
 
-The README's first Python block is run by ``tests/test_cli.py``; here: the example case file
-through the command line to its own end time, the README's open-boundary block, and (slow,
-``--full``) the user guide's tutorial blocks in sequence. Each runs in a subprocess in a
+The README's first Python block is run by ``tests/test_cli.py``; here: the example case files
+through the command line, the README's open-boundary block, the embankment-weir example's
+water balance, and (slow, ``--full``) the user guide's tutorial blocks in sequence and its weir
+block against the numbers the guide quotes. Each runs in a subprocess in a
 temporary folder, against the installed package.
 """
 
@@ -14,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
@@ -54,15 +56,72 @@ def test_readme_open_boundary_example_runs(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_user_guide_tutorial_runs_in_sequence(tmp_path: Path) -> None:
-    """Sections 1-6 of the guide as one session: the tutorial's blocks build on each other.
+    """Sections 2-4 and 6 of the guide as one session: the tutorial's blocks build on each other
+    (section 5's weir is a case of its own, below).
     Before the probe block a fresh simulation is built, as its text says (``sim.run(t)`` runs
     *to* t, and the previous block left the simulation at t = 1.0)."""
     b = _blocks(REPO / "docs" / "user_guide.md")
-    assert "Simulation(scene, params)" in b[2] and "rows.append" in b[4] and "CheckpointEvery" in b[6]
+    assert "Simulation(scene, params)" in b[2] and "rows.append" in b[4] and "SectionFlux(x=0.75)" in b[5]
+    checkpoint = next(x for x in b if "CheckpointEvery" in x)  # after the open-channel section's own block
     fresh = b[2].split("sim.run")[0]
-    code = "\n".join([*b[:4], fresh, b[4], "print('rows', len(df))", b[5], b[6], "print('end', sim.time)"])
+    code = "\n".join([*b[:4], fresh, b[4], "print('rows', len(df))", b[5], checkpoint, "print('end', sim.time)"])
     (tmp_path / "guide.py").write_text(code)
     r = _run([sys.executable, "guide.py"], tmp_path)
     assert r.returncode == 0, r.stderr
     assert "rows 41" in r.stdout and "end 2.0" in r.stdout
     assert (tmp_path / "out" / "particles.pvd").exists() and (tmp_path / "run" / "checkpoint.h5").exists()
+
+
+def _example(name: str):  # type: ignore[no-untyped-def]
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(f"_example_{name}", REPO / "examples" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # its dataclass needs the module registered
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_embankment_weir_example_runs_from_the_command_line(tmp_path: Path) -> None:
+    r = _run([sys.executable, "-m", "wcmps", "run", str(REPO / "examples" / "embankment_weir.py"), "--param",
+              "spacing=0.02", "--t-end", "0.2", "--no-output", "--no-progress", "--threads", "1"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "t = 0.2" in r.stdout.splitlines()[-1]
+
+
+def test_embankment_weir_example_keeps_its_water_and_measures_it() -> None:
+    """The guide's open-channel example on a coarse lattice for 1 s: the inlet delivers the
+    discharge asked, every particle is accounted for (fluid = initial + entered - removed),
+    the nappe reaches the outlet, and the head and C come out finite."""
+    ew = _example("embankment_weir")
+    sim = ew.setup(0.02, threads=1)
+    n0 = sim.n_fluid
+    r, series = ew.run(sim, 1.0, progress=False)
+    assert r.q_inlet == pytest.approx(ew.Q, rel=1e-12)
+    assert sim.core.removed > 0 and sim.core.entered > 0
+    assert sim.n_fluid == n0 + sim.core.entered - sim.core.removed
+    assert series.shape[1] == 2 and np.all(np.isfinite(series[:, 1]))
+    assert 0 < r.head < 0.2 and np.isfinite(r.C) and np.isfinite(r.q_crest) and r.q_crest > 0
+
+
+@pytest.mark.slow
+def test_user_guide_weir_block_gives_the_numbers_the_guide_states(tmp_path: Path) -> None:
+    """Section 5's embankment weir as written (l0 = 0.01 m, 5 s, a few minutes): it prints
+    the head, the crest discharge and C that the paragraph after it quotes (within 3 %: the
+    run is deterministic on one machine, but another CPU's rounding moves a long run)."""
+    guide = (REPO / "docs" / "user_guide.md").read_text(encoding="utf-8")
+    code = next(x for x in _blocks(REPO / "docs" / "user_guide.md") if "Outlet(x=1.0" in x)
+    (tmp_path / "weir.py").write_text(code)
+    r = _run([sys.executable, "weir.py"], tmp_path, timeout=1800)
+    assert r.returncode == 0, r.stderr
+    pattern = r"head ([0-9.]+) mm \(drift ([+-][0-9.]+) mm\), q over the crest ([0-9.]+) m2/s, C = ([0-9.]+)"
+    got = re.search(pattern, r.stdout)
+    stated = re.search(pattern, guide)
+    assert got, r.stdout
+    assert stated, "the guide's paragraph after the weir block no longer quotes the printed line"
+    for g, w in zip(got.groups(), stated.groups()):
+        if g.lstrip("+-") != g:  # the drift: within 1 mm
+            assert float(g) == pytest.approx(float(w), abs=1.0)
+        else:
+            assert float(g) == pytest.approx(float(w), rel=0.03)
