@@ -84,7 +84,8 @@ def test_usage_errors_exit_2_without_traceback(capsys: pytest.CaptureFixture[str
     assert err.count("\n") == 1 and "unknown rung 'no_such_rung'" in err and "Traceback" not in err
     assert main(["run", "hydrostatic", "--param", "resolution=8", "--param", "courant=3", "--t-end", "0.01"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("wcmps: error: courant must be in (0, 1]") and err.count("\n") == 1
+    assert err.startswith("wcmps: error: case 'hydrostatic' with resolution=8, courant=3: courant must be in (0, 1]")
+    assert err.count("\n") == 1
     assert main(["run", "hydrostatic", "--param", "bogus=1", "--t-end", "0.01"]) == 2
     assert main(["run", "hydrostatic"]) == 2  # the rung has no T_END: --t-end needed
     assert "--t-end" in capsys.readouterr().err
@@ -268,3 +269,89 @@ def test_readme_exit_codes_match_the_cli() -> None:
     text = (REPO / "README.md").read_text(encoding="utf-8")
     for code in ("0", "1", "2", "3", "4", "130"):
         assert re.search(rf"^\|\s*`?{code}`?\s*\|", text, re.M), f"exit code {code} missing from the README"
+
+
+SILL = str(REPO / "examples" / "sill_dam_break.py")
+TINY = ["--param", "resolution=5", "--no-progress", "--threads", "1", "--t-end", "0.01"]
+
+
+@pytest.mark.parametrize("args, code, message", [
+    # each of these once crashed, hung, exited 0 or 3, or printed a multi-line dump
+    (["run", SILL, *TINY, "--no-output", "--threads", "100000"], 2, "threads must be at most 1024"),
+    (["run", SILL, "--param", "resolution=5", "--no-output", "--t-end", "1e-300"], 2, "at least 1e-09 s"),
+    (["run", SILL, "--param", "resolution", "--no-output", "--t-end", "0.01"], 2, "must look like NAME=VALUE"),
+    (["run", SILL, *TINY, "--no-output", "--param", "resolution=6"], 2, "--param resolution given twice"),
+    (["run", SILL, "--param", "resolution=abc", "--no-output", "--t-end", "0.01"], 2,
+     "setup() argument resolution takes a number (its default is 15), got 'abc'"),
+    (["run", SILL, "--param", "resolution=true", "--no-output", "--t-end", "0.01"], 2, "takes a number"),
+    (["run", SILL, "--param", "resolution=0", "--no-output", "--t-end", "0.01"], 2,
+     "setup(resolution=0) raised ZeroDivisionError"),
+    (["run", SILL, *TINY, "--no-output", "--param", "free_slip=maybe"], 2, "free_slip is a flag: give true or false"),
+    (["run", SILL, *TINY, "--no-output", "--param", "gravity=abc"], 2, "gravity=[0.0,-9.81]"),
+    (["run", SILL, *TINY, "--no-output", "--param", "threads=2"], 2, "threads is set by the thread count"),
+    (["run", SILL, *TINY, "--output-every", "1e-8"], 2, "would write"),
+    (["sweep", SILL, "--param", "resolution=,", "--t-end", "0.01", "--no-progress"], 2, "has an empty value"),
+    (["sweep", SILL, "--param", "resolution=5", "--t-end", "0.01", "--scheduler", "bogus"], 2, "tcp://host:port"),
+])
+def test_bad_command_lines_get_one_clear_line_and_the_right_code(args: list[str], code: int, message: str,
+                                                                 tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(args) == code
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not list(tmp_path.rglob("*.vtu"))  # nothing ran
+
+
+def test_bad_case_files_and_output_folders(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    src = Path(SILL).read_text()
+    cases = {"syntax.py": "def setup(:\n", "imports.py": "import no_such_module_here\n",
+             "exits.py": "raise SystemExit(0)\n", "negative.py": src.replace("T_END = 0.6", "T_END = -1"),
+             "text.py": src.replace("T_END = 0.6", 'T_END = "abc"')}
+    expect = {"syntax.py": "failed to import: SyntaxError", "imports.py": "failed to import: ModuleNotFoundError",
+              "exits.py": "called sys.exit(0) while being imported", "negative.py": "T_END must be a positive number",
+              "text.py": "T_END must be a positive number"}
+    for name, text in cases.items():
+        (tmp_path / name).write_text(text)
+        assert main(["run", name, "--param", "resolution=5", "--no-output", "--no-progress"]) == 2, name
+        assert expect[name] in capsys.readouterr().err, name
+    assert main(["run", str(tmp_path), "--no-output", "--t-end", "0.01"]) == 2
+    assert "is a directory" in capsys.readouterr().err
+    (tmp_path / "afile").write_text("")
+    for out in ("afile", "afile/sub"):  # an output folder that cannot be made: exit 4 before the run
+        assert main(["run", SILL, *TINY, "--out", out]) == 4, out
+        assert "cannot write output to" in capsys.readouterr().err
+        assert main(["sweep", SILL, "--param", "resolution=5", "--t-end", "0.01", "--no-progress", "--out", out]) == 4
+        assert "cannot write sweep results to" in capsys.readouterr().err
+
+
+def test_restart_problems_are_usage_errors_and_leave_nothing_behind(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", SILL, *TINY, "--checkpoint-every", "0.005", "--out", "ck"]) == 0
+    capsys.readouterr()
+    # an end time before the checkpoint's: not a silent success
+    assert main(["run", SILL, "--param", "resolution=5", "--no-progress", "--threads", "1", "--t-end", "0.005",
+                 "--out", "ck", "--no-output", "--restart"]) == 2
+    assert "after the end time 0.005 s" in capsys.readouterr().err
+    # a collection that is not a PVD file is named, not parsed into a traceback nor overwritten
+    (tmp_path / "ck" / "particles.pvd").write_text("<bad")
+    assert main(["run", SILL, "--param", "resolution=5", "--no-progress", "--threads", "1", "--t-end", "0.02",
+                 "--out", "ck", "--restart"]) == 2
+    assert "ck/particles.pvd: it is not a readable PVD collection" in capsys.readouterr().err
+    assert (tmp_path / "ck" / "particles.pvd").read_text() == "<bad"
+    # a junk checkpoint: refused, and no empty collection is left in its folder
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "checkpoint.h5").write_text("junk")
+    assert main(["run", SILL, *TINY, "--out", "junk", "--restart"]) == 2
+    assert "checkpoint.h5" in capsys.readouterr().err
+    assert sorted(p.name for p in (tmp_path / "junk").iterdir()) == ["checkpoint.h5"]
+
+
+def test_vectors_and_flags_from_the_command_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", SILL, *TINY, "--param", "gravity=[0,-1.62]", "--param", "free_slip=on", "--out", "g"]) == 0
+    params = json.loads((tmp_path / "g" / "run.json").read_text())["params"]
+    assert params["gravity"] == [0.0, -1.62] and params["free_slip"] is True

@@ -140,3 +140,11 @@ def test_cli_sweep_with_scheduler_address(tmp_path: Path, capsys: pytest.Capture
     assert "1 of 2 tasks ok" in cap.out
     assert "task 1 error" in cap.err and "Traceback" not in cap.err
     assert len(list(out.glob("*.json"))) == 2
+
+
+def test_parse_values_vectors_flags_and_empty_items() -> None:
+    assert parse_param("gravity=[0,-9.81],[0,-1.62]") == ("gravity", [(0, -9.81), (0, -1.62)])
+    assert parse_param("free_slip=on,off,yes,no") == ("free_slip", [True, False, True, False])
+    for bad in ("resolution=,", "resolution=5,", "gravity=[0,-9.81", "gravity=0,-9.81]", "gravity=[0,]"):
+        with pytest.raises(ParameterError):
+            parse_param(bad)

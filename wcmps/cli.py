@@ -10,7 +10,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import re
 import sys
+import tempfile
 import time
 import traceback
 from pathlib import Path
@@ -29,12 +32,14 @@ EXIT_CODES_HELP = """\
 exit codes:
   0    the command ran (validate: even if targets missed, unless --strict)
   1    validate --strict: at least one target missed
-  2    usage or input error (bad option, unknown rung or case, invalid parameter,
-       missing file)
+  2    usage or input error (bad option, unknown rung or case, a case file that
+       does not import or a setup() that fails on its parameters, invalid
+       parameter, missing file, a restart that cannot continue)
   3    a simulation failed (diverged, or a rung, case or sweep task raised while
        running; for sweep: at least one task did not finish, the others' results
        are kept)
-  4    the report or an output file could not be written
+  4    the report or an output file could not be written (run and sweep check
+       their output folder first)
   130  interrupted (Ctrl-C)
 """
 
@@ -95,7 +100,12 @@ def _positive_int(text: str) -> int:
 
 
 def _threads(text: str) -> int:
-    return _int_at_least(text, 0, "threads must be >= 0 (0 = all processors), got {}")
+    from .sweep import MAX_THREADS
+
+    v = _int_at_least(text, 0, "threads must be >= 0 (0 = all processors), got {}")
+    if v > MAX_THREADS:
+        raise argparse.ArgumentTypeError(f"threads must be at most {MAX_THREADS}, got {v}")
+    return v
 
 
 def _positive_float(text: str) -> float:
@@ -105,6 +115,15 @@ def _positive_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
     if not math.isfinite(v) or v <= 0:
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
+
+
+def _end_time(text: str) -> float:
+    from .sweep import MIN_END_TIME
+
+    v = _positive_float(text)
+    if v < MIN_END_TIME:
+        raise argparse.ArgumentTypeError(f"expected an end time of at least {MIN_END_TIME:g} s, got {text!r}")
     return v
 
 
@@ -119,6 +138,19 @@ def _int_list(text: str) -> list[int]:
 
 
 # ============================================================================ helpers
+def _writable_dir(path: Path, what: str = "output") -> None:
+    """Create ``path`` and check that a file can be written there, before any run starts."""
+    if path.exists() and not path.is_dir():
+        raise CliError(f"cannot write {what} to {path}: it is a file, not a folder", EXIT_OUTPUT)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".wcmps-write-test.", dir=path)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise CliError(f"cannot write {what} to {path}: {exc.strerror or exc}", EXIT_OUTPUT) from None
+
+
 def _progress(args: argparse.Namespace) -> bool | None:
     return False if getattr(args, "no_progress", False) else None
 
@@ -256,6 +288,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     if not results.is_dir():
         raise CliError(f"results directory {results} does not exist (run `wcmps validate` first,"
                        " or give --results DIR)", EXIT_USAGE)
+    if not any(results.glob("*.json")):
+        print(f"wcmps: warning: {results} holds no results (*.json): the report will say there is nothing to"
+              " report", file=sys.stderr)
     t0 = time.perf_counter()
     paths = _build_report(results, Path(args.out), pdf=not args.no_pdf, note=args.note)
     _info(f"report: {paths.markdown}" + (f" and {paths.pdf}" if paths.pdf else "")
@@ -265,16 +300,25 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 # ============================================================================ run
 def _params_from(args_params: Sequence[str] | None) -> dict[str, Any]:
+    from .errors import WcmpsError
     from .sweep import parse_param
 
     out: dict[str, Any] = {}
     for text in args_params or []:
-        name, vals = parse_param(text)
+        try:
+            name, vals = parse_param(text)
+        except WcmpsError as exc:
+            raise CliError(str(exc), EXIT_USAGE) from None
         if len(vals) != 1:
-            raise CliError(f"--param {text!r}: `run` takes one value per parameter (use `wcmps sweep` for lists)",
-                           EXIT_USAGE)
+            raise CliError(f"--param {text!r}: `run` takes one value per parameter (use `wcmps sweep` for lists;"
+                           " a vector goes in brackets, NAME=[X,Y])", EXIT_USAGE)
+        if name in out:
+            raise CliError(f"--param {name} given twice", EXIT_USAGE)
         out[name] = vals[0]
     return out
+
+
+MAX_OUTPUTS = 100_000  #: the most VTU files one `wcmps run` may be asked to write
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -289,26 +333,49 @@ def cmd_run(args: argparse.Namespace) -> int:
         t_end = args.t_end if args.t_end is not None else spec.t_end
         if t_end is None:
             raise CliError(f"case {spec.name!r} has no default end time (T_END): give --t-end SECONDS", EXIT_USAGE)
+        every = None
+        if not args.no_output:
+            every = args.output_every if args.output_every else t_end / 20
+            if t_end / every > MAX_OUTPUTS:
+                raise CliError(f"--output-every {every:g} s would write {t_end / every:.3g} VTU files to t = {t_end:g} s"
+                               f" (at most {MAX_OUTPUTS}): give a larger interval", EXIT_USAGE)
+        out = Path(args.out) if args.out else Path("runs") / spec.name
+        if args.restart and (out / "checkpoint.h5").exists() and not (out / "checkpoint.h5").is_file():
+            raise CliError(f"{out / 'checkpoint.h5'} is not a file: it cannot be a checkpoint to restart from",
+                           EXIT_USAGE)
         sim = make_simulation(spec, overrides, threads=args.threads)
     except WcmpsError as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
-    out = Path(args.out) if args.out else Path("runs") / spec.name
+    if not args.no_output or args.checkpoint_every:
+        _writable_dir(out)  # before the run: a folder that cannot be written fails now, not after it
     ck = None
     vtu = None
-    if not args.no_output:
-        every = args.output_every if args.output_every else t_end / 20
-        vtu = io.VtuOutput(out, Every(dt=every), fluid_only=args.fluid_only, append=args.restart).attach(sim)
-    if args.checkpoint_every:
-        ck = io.CheckpointEvery(out / "checkpoint.h5", Every(dt=args.checkpoint_every), keep_previous=True)
-        ck.attach(sim)
+    pvd_path = out / "particles.pvd"
+    pvd_was_there = pvd_path.exists()
+    try:
+        if every is not None:
+            vtu = io.VtuOutput(out, Every(dt=every), fluid_only=args.fluid_only, append=args.restart).attach(sim)
+        if args.checkpoint_every:
+            ck = io.CheckpointEvery(out / "checkpoint.h5", Every(dt=args.checkpoint_every), keep_previous=True)
+            ck.attach(sim)
+    except WcmpsError as exc:
+        raise CliError(str(exc), EXIT_USAGE) from None
+    except OSError as exc:
+        raise CliError(f"cannot write output to {out}: {exc}", EXIT_OUTPUT) from None
     if args.restart:
         path = out / "checkpoint.h5"
         if path.exists():
             try:
                 (ck or io.CheckpointEvery(path)).resume(sim)
             except WcmpsError as exc:
+                if vtu is not None and not pvd_was_there:  # the failed restart leaves no empty collection behind
+                    vtu.close()
+                    pvd_path.unlink(missing_ok=True)
                 raise CliError(str(exc), EXIT_USAGE) from None
             _info(f"restarted from {path} at t = {sim.time:.6g} s (step {sim.step})")
+            if sim.time > t_end * (1 + 1e-12):
+                raise CliError(f"the checkpoint {path} is at t = {sim.time:.6g} s, after the end time {t_end:g} s:"
+                               " give a later --t-end to continue it", EXIT_USAGE)
         else:
             _info(f"no checkpoint at {path}: starting from t = 0")
     _info(f"wcmps run {spec.name}: {sim.n_active} particles ({sim.n_fluid} fluid), l0 = {sim.params.spacing:g} m,"
@@ -322,6 +389,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         status, message, code = "diverged", str(exc), EXIT_FAILED
     except KeyboardInterrupt:
         status, message, code = "interrupted", "interrupted", EXIT_INTERRUPTED
+    except OSError as exc:  # an output or checkpoint written during the run
+        status, message, code = "output-error", f"cannot write output to {out}: {exc}", EXIT_OUTPUT
     finally:
         if vtu is not None:
             vtu.close()
@@ -345,7 +414,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         _info(f"output: {vtu.pvd.path} ({len(vtu.files)} VTU files)")
     if ck is not None and status == "ok":
         _info(f"checkpoint: {ck.path}")
-    if code == EXIT_FAILED:
+    if code == EXIT_OUTPUT:
+        _err(message or "output error")
+    elif code == EXIT_FAILED:
         _err(message or "diverged")
         if not args.no_output:
             _info(f"the last good state is in {out / 'last_good.vtu'}")
@@ -448,6 +519,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             grid[name] = vals
         if not grid:
             raise CliError("give at least one --param NAME=V1,V2,...", EXIT_USAGE)
+        if args.scheduler is not None and not re.fullmatch(r"([a-z][a-z0-9+.-]*://)?[^\s/:]+:\d+", args.scheduler):
+            raise CliError(f"--scheduler {args.scheduler!r}: give the address as tcp://host:port", EXIT_USAGE)
+        _writable_dir(Path(args.out), "sweep results")
         table = sweep(args.case, grid, t_end=args.t_end, out_dir=args.out, scheduler=args.scheduler,
                       n_workers=args.workers, threads=args.threads, max_steps=args.max_steps, force=args.force,
                       progress=_progress(args), log=_info)
@@ -519,7 +593,7 @@ def build_parser() -> argparse.ArgumentParser:
             [thr, prog])
     p.add_argument("case", metavar="CASE", help="a rung name (`wcmps list`) or a Python file defining setup()"
                                                " (returning a Simulation or (scene, params)) or scene and params")
-    p.add_argument("--t-end", type=_positive_float, metavar="SECONDS",
+    p.add_argument("--t-end", type=_end_time, metavar="SECONDS",
                    help="end time [s] (default: the case's T_END)")
     p.add_argument("--max-steps", type=_positive_int, metavar="N", help="stop after N steps")
     p.add_argument("--out", metavar="DIR", help="output folder (default runs/<case>)")
@@ -532,7 +606,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--restart", action="store_true",
                    help="continue from OUT/checkpoint.h5 if it exists (appending to the PVD)")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
-                   help="a setup() argument or SolverParams field (repeatable)")
+                   help="a setup() argument or SolverParams field (repeatable; true/false for flags, [X,Y] for"
+                        " a vector such as gravity)")
     p.set_defaults(func=cmd_run)
 
     p = add("list", "list the validation rungs with their runtime estimates per level", [])
@@ -551,7 +626,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("case", metavar="CASE", help="a rung name or a case file (as for `run`)")
     p.add_argument("--param", action="append", metavar="NAME=V1,V2,...",
                    help="values of a setup() argument or SolverParams field (repeatable; all combinations run)")
-    p.add_argument("--t-end", type=_positive_float, metavar="SECONDS",
+    p.add_argument("--t-end", type=_end_time, metavar="SECONDS",
                    help="end time of each run [s] (default: the case's T_END)")
     p.add_argument("--max-steps", type=_positive_int, metavar="N", help="step budget of each run")
     p.add_argument("--out", default="sweep", metavar="DIR", help="result folder (default sweep)")

@@ -76,7 +76,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Union
 
 import numpy as np
 
-from .errors import CheckpointError
+from .errors import CheckpointError, ParameterError
 from .scene import Kind
 from .simulation import Every, Simulation, State
 
@@ -208,7 +208,9 @@ class PvdWriter:
     Args:
         path: the ``.pvd`` file.
         append: keep the entries of an existing file at ``path`` (e.g. after a restart);
-            by default an existing file is started afresh.
+            by default an existing file is started afresh. An existing file that is not a
+            readable collection raises :class:`~wcmps.errors.ParameterError` (it is not
+            overwritten).
 
     Use as a context manager or call :meth:`close`::
 
@@ -222,7 +224,11 @@ class PvdWriter:
         self.entries: list[tuple[float, str]] = []
         self.closed = False
         if append and self.path.exists():
-            self.entries = read_pvd(self.path)
+            try:
+                self.entries = read_pvd(self.path)
+            except (ET.ParseError, ValueError) as exc:
+                raise ParameterError(f"cannot append to {self.path}: it is not a readable PVD collection ({exc});"
+                                     " move it away or write to another folder") from None
         self._write()
 
     def add(self, time: float, vtu_path: PathLike) -> None:

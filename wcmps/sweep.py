@@ -57,9 +57,9 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .errors import ParameterError, SimulationDiverged, WcmpsError
+from .errors import GeometryError, ParameterError, SimulationDiverged, WcmpsError
 
-__all__ = ["CaseSpec", "load_case", "make_simulation", "parse_value", "parse_param", "combinations", "run_task",
+__all__ = ["CaseSpec", "load_case", "check_overrides", "make_simulation", "parse_value", "parse_param", "combinations", "run_task",
            "write_json_atomic",
            "sweep", "STATUS_OK", "STATUS_DIVERGED", "STATUS_ERROR", "STATUS_FAILED"]
 
@@ -67,6 +67,9 @@ STATUS_OK = "ok"
 STATUS_DIVERGED = "diverged"  #: the divergence guard stopped the run (SimulationDiverged)
 STATUS_ERROR = "error"        #: the case raised (invalid parameter, geometry error, bug)
 STATUS_FAILED = "failed"      #: the task never returned (worker died, cluster lost)
+
+MIN_END_TIME = 1e-9  #: the shortest end time [s] a case or the command line may ask for (far below any time step)
+MAX_THREADS = 1024   #: the most OpenMP threads a task may ask for (the OpenMP runtime fails far beyond it)
 
 
 # ============================================================================ cases
@@ -82,7 +85,16 @@ class CaseSpec:
     def t_end(self) -> float | None:
         """The case's default end time (module attribute ``T_END``), if it has one."""
         t = getattr(self.module, "T_END", None)
-        return None if t is None else float(t)
+        if t is None:
+            return None
+        try:
+            v = float(t)
+        except (TypeError, ValueError):
+            v = math.nan
+        if isinstance(t, bool) or not math.isfinite(v) or v < MIN_END_TIME:
+            raise ParameterError(f"case {self.name!r}: T_END must be a positive number of seconds"
+                                 f" (at least {MIN_END_TIME:g}), got {t!r}")
+        return v
 
     @property
     def measure(self) -> Callable[[Any], Mapping[str, Any]] | None:
@@ -116,7 +128,14 @@ def _load_file(path: Path) -> ModuleType:
     sys.modules[modname] = mod
     try:
         spec.loader.exec_module(mod)
-    except BaseException:
+    except SystemExit as exc:
+        sys.modules.pop(modname, None)
+        raise ParameterError(f"case file {path} called sys.exit({exc.code!r}) while being imported: a case file"
+                             " defines setup() (or scene and params) and runs nothing at import") from None
+    except Exception as exc:
+        sys.modules.pop(modname, None)
+        raise ParameterError(f"case file {path} failed to import: {type(exc).__name__}: {exc}") from exc
+    except BaseException:  # KeyboardInterrupt
         sys.modules.pop(modname, None)
         raise
     return mod
@@ -141,6 +160,8 @@ def load_case(case: str | os.PathLike[str]) -> CaseSpec:
         return CaseSpec(s, mod, "rung")
     p = Path(s)
     if p.suffix == ".py" or os.sep in s or "/" in s:
+        if p.is_dir():
+            raise ParameterError(f"case {s} is a directory: give a Python case file (or a rung name)")
         if not p.is_file():
             raise ParameterError(f"case file {s} does not exist")
         mod = _load_file(p)
@@ -161,6 +182,56 @@ def _param_fields() -> set[str]:
     return {f.name for f in fields(SolverParams)} - {"extra", "spacing"}
 
 
+def _field_defaults() -> dict[str, Any]:
+    from dataclasses import MISSING
+
+    from .params import SolverParams
+
+    return {f.name: f.default for f in fields(SolverParams) if f.default is not MISSING}
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+
+
+def _check_value_types(case: str, ov: Mapping[str, Any], setup: Callable[..., Any] | None) -> None:
+    """Reject a value whose type cannot be meant, before it reaches setup() or the core:
+    a SolverParams flag that is not true/false, a vector field that is not a pair of
+    numbers, and a setup() argument whose default is a number (or a flag, or text) given
+    something else (``resolution=true`` would otherwise run as resolution 1)."""
+    defaults = _field_defaults()
+    for k, v in ov.items():
+        d = defaults.get(k)
+        if isinstance(d, bool) and not isinstance(v, (bool, np.bool_)):
+            raise ParameterError(f"{k} is a flag: give true or false, got {v!r}")
+        if isinstance(d, tuple) and not (isinstance(v, (tuple, list)) and len(v) == len(d)
+                                         and all(_is_number(x) for x in v)):
+            raise ParameterError(f"{k} is a vector of {len(d)} numbers: give it in brackets, e.g."
+                                 f" {k}=[{','.join(repr(float(x)) for x in d)}], got {v!r}")
+    if setup is None:
+        return
+    try:
+        sig = inspect.signature(setup)
+    except (TypeError, ValueError):
+        return
+    for k, v in ov.items():
+        prm = sig.parameters.get(k)
+        if prm is None or prm.default is inspect.Parameter.empty or prm.default is None:
+            continue
+        d = prm.default
+        if isinstance(d, bool):
+            ok, what = isinstance(v, (bool, np.bool_)), "true or false"
+        elif _is_number(d):
+            ok, what = _is_number(v), "a number"
+        elif isinstance(d, str):
+            ok, what = isinstance(v, str), "text"
+        else:
+            continue
+        if not ok:
+            raise ParameterError(f"case {case!r}: setup() argument {k} takes {what} (its default is {d!r}),"
+                                 f" got {v!r}")
+
+
 def _accepts(func: Callable[..., Any]) -> tuple[set[str], bool]:
     """Keyword names a function accepts, and whether it takes **kwargs."""
     try:
@@ -173,6 +244,26 @@ def _accepts(func: Callable[..., Any]) -> tuple[set[str], bool]:
     return names, var
 
 
+def check_overrides(case: CaseSpec, overrides: Mapping[str, Any]) -> None:
+    """Raise :class:`ParameterError` for an override the case cannot take, before anything
+    is built: a name that is neither a ``setup()`` argument (unless it takes ``**kwargs``)
+    nor a :class:`~wcmps.SolverParams` field, or a value of the wrong kind (see
+    :func:`make_simulation`)."""
+    setup = getattr(case.module, "setup", None)
+    setup = setup if callable(setup) else None
+    if setup is not None:
+        names, var = _accepts(setup)
+        rest = set() if var else set(overrides) - names
+    else:
+        rest = set(overrides)
+    unknown = sorted(rest - _param_fields())
+    if unknown:
+        acc = ", ".join(sorted(_accepts(setup)[0] - {"threads"})) if setup is not None else "(no setup)"
+        raise ParameterError(f"unknown parameter(s) {', '.join(unknown)} for case {case.name!r}: use"
+                             f" setup() arguments ({acc}) or SolverParams fields")
+    _check_value_types(case.name, overrides, setup)
+
+
 def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[str, Any] | None = None,
                     *, threads: int | None = None) -> Any:
     """Build the :class:`~wcmps.Simulation` of a case with some parameters changed.
@@ -181,7 +272,11 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
     ``**kwargs``); the others must be :class:`~wcmps.SolverParams` fields and are
     applied with ``params.replace`` (the simulation is rebuilt from its scene). With
     ``threads`` the simulation uses that many OpenMP threads (passed to ``setup`` when it
-    accepts ``threads``, else set in the parameters).
+    accepts ``threads``, else set in the parameters; not also as an override).
+
+    Raises :class:`ParameterError` before building anything for an unknown name or a value
+    of the wrong kind (:func:`check_overrides`), and with the case and the overrides named
+    when ``setup()`` rejects them or raises.
     """
     from .params import SolverParams
     from .scene import Scene
@@ -191,6 +286,12 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
     ov = dict(overrides or {})
     mod = spec.module
     setup = getattr(mod, "setup", None)
+    if threads is not None:
+        if not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or not 0 <= threads <= MAX_THREADS:
+            raise ParameterError(f"threads must be an integer from 0 (all processors) to {MAX_THREADS}, got {threads!r}")
+        if "threads" in ov:
+            raise ParameterError("threads is set by the thread count (--threads), not as a parameter")
+    check_overrides(spec, ov)
     rest: dict[str, Any] = {}
     if callable(setup):
         names, var = _accepts(setup)
@@ -198,13 +299,24 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
         rest = {k: v for k, v in ov.items() if k not in kw}
         if threads is not None and (var or "threads" in names):
             kw["threads"] = threads
+        given = ", ".join(f"{k}={v!r}" for k, v in ov.items())
+        try:
+            inspect.signature(setup).bind(**kw)
+        except TypeError as exc:
+            raise ParameterError(f"case {spec.name!r}: setup() cannot be called with"
+                                 f" ({', '.join(sorted(kw)) or 'no arguments'}): {exc}") from None
+        except ValueError:  # no signature: let the call tell
+            pass
         try:
             obj = setup(**kw)
-        except TypeError as exc:
-            if "argument" not in str(exc):
+        except (ParameterError, GeometryError) as exc:
+            if not given:
                 raise
-            raise ParameterError(f"case {spec.name!r}: setup() rejected the parameters"
-                                 f" {', '.join(sorted(ov)) or '(none)'}: {exc}") from None
+            raise type(exc)(f"case {spec.name!r} with {given}: {exc}") from exc
+        except WcmpsError:
+            raise
+        except Exception as exc:
+            raise ParameterError(f"case {spec.name!r}: setup({given}) raised {type(exc).__name__}: {exc}") from exc
         if isinstance(obj, Simulation):
             sim = obj
         elif isinstance(obj, tuple) and len(obj) == 2 and isinstance(obj[1], SolverParams):
@@ -218,11 +330,6 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
             raise ParameterError(f"case {spec.name!r}: scene must be a Scene and params a SolverParams")
         sim = Simulation(scene, params)
         rest = ov
-    unknown = sorted(set(rest) - _param_fields())
-    if unknown:
-        acc = ", ".join(sorted(_accepts(setup)[0])) if callable(setup) else "(no setup)"
-        raise ParameterError(f"unknown parameter(s) {', '.join(unknown)} for case {spec.name!r}: use"
-                             f" setup() arguments ({acc}) or SolverParams fields")
     if threads is not None and sim.params.threads != threads:
         rest["threads"] = threads
     if rest:
@@ -232,14 +339,25 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
 
 
 # ============================================================================ parameters
+_TRUE = ("true", "yes", "on")
+_FALSE = ("false", "no", "off")
+
+
 def parse_value(text: str) -> Any:
-    """``"3"`` -> 3, ``"0.2"`` -> 0.2, ``"true"`` -> True, ``"none"`` -> None, else the string."""
+    """``"3"`` -> 3, ``"0.2"`` -> 0.2, ``"true"`` / ``"yes"`` / ``"on"`` -> True (``false``,
+    ``no``, ``off`` -> False), ``"none"`` -> None, ``"[0,-9.81]"`` -> ``(0, -9.81)`` (a
+    vector, brackets or parentheses), else the string."""
     t = text.strip()
     low = t.lower()
-    if low in ("true", "false"):
-        return low == "true"
+    if low in _TRUE or low in _FALSE:
+        return low in _TRUE
     if low in ("none", "null"):
         return None
+    if len(t) >= 2 and (t[0], t[-1]) in (("[", "]"), ("(", ")")):
+        items = _split_top(t[1:-1])
+        if any(not x.strip() for x in items):
+            raise ParameterError(f"empty item in the vector {text!r}")
+        return tuple(parse_value(x) for x in items)
     for conv in (int, float):
         try:
             return conv(t)
@@ -254,7 +372,32 @@ def parse_param(text: str) -> tuple[str, list[Any]]:
     name = name.strip()
     if not sep or not name.isidentifier() or not vals.strip():
         raise ParameterError(f"--param must look like NAME=VALUE[,VALUE...], got {text!r}")
-    return name, [parse_value(v) for v in vals.split(",")]
+    items = _split_top(vals)
+    if any(not v.strip() for v in items):
+        raise ParameterError(f"--param {text!r} has an empty value: give NAME=V1,V2,... with no empty item")
+    return name, [parse_value(v) for v in items]
+
+
+def _split_top(text: str) -> list[str]:
+    """Split on the commas outside brackets and parentheses (``"[0,-1],[0,-2]"`` -> two
+    items); unbalanced brackets are an error."""
+    items, depth, cur = [], 0, ""
+    for ch in text:
+        if ch in "[(":
+            depth += 1
+        elif ch in "])":
+            depth -= 1
+            if depth < 0:
+                raise ParameterError(f"unbalanced brackets in {text!r}")
+        if ch == "," and depth == 0:
+            items.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    if depth != 0:
+        raise ParameterError(f"unbalanced brackets in {text!r}")
+    items.append(cur)
+    return items
 
 
 def combinations(grid: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
@@ -436,10 +579,14 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
         raise ParameterError("the sweep is empty: give a grid (--param NAME=V1,V2) or combinations")
     if t_end is None:
         t_end = spec.t_end
-    if t_end is None or not math.isfinite(float(t_end)) or float(t_end) <= 0:
+    if t_end is None or not math.isfinite(float(t_end)) or float(t_end) < MIN_END_TIME:
         raise ParameterError(f"the sweep needs a positive end time t_end (--t-end); got {t_end!r}")
-    if not isinstance(threads, int) or isinstance(threads, bool) or threads < 0:
-        raise ParameterError(f"threads per task must be an integer >= 0, got {threads!r}")
+    if not isinstance(threads, int) or isinstance(threads, bool) or not 0 <= threads <= MAX_THREADS:
+        raise ParameterError(f"threads per task must be an integer from 0 to {MAX_THREADS}, got {threads!r}")
+    for c in todo:  # in the caller, before a cluster starts: a bad name or value fails every task alike
+        if "threads" in c:
+            raise ParameterError("threads is set by the thread count per task (--threads), not swept")
+        check_overrides(spec, c)
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
     keys: list[str] = []
