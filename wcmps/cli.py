@@ -362,20 +362,23 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise CliError(str(exc), EXIT_USAGE) from None
     except OSError as exc:
         raise CliError(f"cannot write output to {out}: {exc}", EXIT_OUTPUT) from None
+    def refuse_restart(message: str) -> CliError:
+        if vtu is not None and not pvd_was_there:  # a refused restart leaves no empty collection behind
+            vtu.close()
+            pvd_path.unlink(missing_ok=True)
+        return CliError(message, EXIT_USAGE)
+
     if args.restart:
         path = out / "checkpoint.h5"
         if path.exists():
             try:
                 (ck or io.CheckpointEvery(path)).resume(sim)
             except WcmpsError as exc:
-                if vtu is not None and not pvd_was_there:  # the failed restart leaves no empty collection behind
-                    vtu.close()
-                    pvd_path.unlink(missing_ok=True)
-                raise CliError(str(exc), EXIT_USAGE) from None
+                raise refuse_restart(str(exc)) from None
             _info(f"restarted from {path} at t = {sim.time:.6g} s (step {sim.step})")
             if sim.time > t_end * (1 + 1e-12):
-                raise CliError(f"the checkpoint {path} is at t = {sim.time:.6g} s, after the end time {t_end:g} s:"
-                               " give a later --t-end to continue it", EXIT_USAGE)
+                raise refuse_restart(f"the checkpoint {path} is at t = {sim.time:.6g} s, after the end time"
+                                     f" {t_end:g} s: give a later --t-end to continue it")
         else:
             _info(f"no checkpoint at {path}: starting from t = 0")
     _info(f"wcmps run {spec.name}: {sim.n_active} particles ({sim.n_fluid} fluid), l0 = {sim.params.spacing:g} m,"

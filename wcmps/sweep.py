@@ -59,8 +59,8 @@ import numpy as np
 
 from .errors import GeometryError, ParameterError, SimulationDiverged, WcmpsError
 
-__all__ = ["CaseSpec", "load_case", "check_overrides", "make_simulation", "parse_value", "parse_param", "combinations", "run_task",
-           "write_json_atomic",
+__all__ = ["CaseSpec", "load_case", "check_overrides", "make_simulation", "parse_value", "parse_param",
+           "combinations", "run_task", "write_json_atomic", "MIN_END_TIME", "MAX_THREADS",
            "sweep", "STATUS_OK", "STATUS_DIVERGED", "STATUS_ERROR", "STATUS_FAILED"]
 
 STATUS_OK = "ok"
