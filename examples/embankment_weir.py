@@ -51,16 +51,18 @@ UPSTREAM = 0.6  #: from the inlet section to the upstream toe [m]
 Q = 0.03  #: discharge per metre [m2/s]
 HEAD_GUESS = 1.5 * (Q**2 / G) ** (1 / 3)  #: first guess of the head: 1.5 critical depths [m]
 X_HEAD = -0.3  #: head probe [m], twice the crest length upstream of the toe
-X_CREST = UP_SLOPE * P + 0.5 * CREST  #: discharge section on the crest [m]
+X_CREST = round(UP_SLOPE * P + 0.5 * CREST, 12)  #: discharge section on the crest [m]
 
 
 def walls(x_end_wall: float, top: float) -> np.ndarray:
     """The solid surface, fluid on its left: the upstream end wall, the bed, the weir,
     the apron and the brink [m]."""
-    x_crest0 = UP_SLOPE * P
-    x_crest1 = x_crest0 + CREST
-    x_toe = x_crest1 + DOWN_SLOPE * P
-    x_brink = x_toe + APRON
+    # stations rounded to 1e-12 m, so that sums like 0.6 + 0.3 give the literal 0.9 of the
+    # user guide's block of this case, which is then bitwise this one
+    x_crest0 = round(UP_SLOPE * P, 12)
+    x_crest1 = round(x_crest0 + CREST, 12)
+    x_toe = round(x_crest1 + DOWN_SLOPE * P, 12)
+    x_brink = round(x_toe + APRON, 12)
     return np.array([[x_end_wall, top], [x_end_wall, 0.0], [0.0, 0.0], [x_crest0, P], [x_crest1, P],
                      [x_toe, 0.0], [x_brink, 0.0], [x_brink, -0.15]])
 

@@ -108,8 +108,9 @@ def test_embankment_weir_example_keeps_its_water_and_measures_it() -> None:
 @pytest.mark.slow
 def test_user_guide_weir_block_gives_the_numbers_the_guide_states(tmp_path: Path) -> None:
     """Section 5's embankment weir as written (l0 = 0.01 m, 5 s, a few minutes): it prints
-    the head, the crest discharge and C that the paragraph after it quotes (within 3 %: the
-    run is deterministic on one machine, but another CPU's rounding moves a long run)."""
+    the head, the crest discharge and C that the paragraph after it quotes (within 3 %, the
+    drift within 2 mm: the run is deterministic on one machine, and the example script is
+    bitwise the same case, but another CPU's rounding moves a long run)."""
     guide = (REPO / "docs" / "user_guide.md").read_text(encoding="utf-8")
     code = next(x for x in _blocks(REPO / "docs" / "user_guide.md") if "Outlet(x=1.0" in x)
     (tmp_path / "weir.py").write_text(code)
@@ -121,7 +122,7 @@ def test_user_guide_weir_block_gives_the_numbers_the_guide_states(tmp_path: Path
     assert got, r.stdout
     assert stated, "the guide's paragraph after the weir block no longer quotes the printed line"
     for g, w in zip(got.groups(), stated.groups()):
-        if g.lstrip("+-") != g:  # the drift: within 1 mm
-            assert float(g) == pytest.approx(float(w), abs=1.0)
+        if g.lstrip("+-") != g:  # the drift, a difference of two noisy means: within 2 mm
+            assert float(g) == pytest.approx(float(w), abs=2.0), got.group(0)
         else:
-            assert float(g) == pytest.approx(float(w), rel=0.03)
+            assert float(g) == pytest.approx(float(w), rel=0.03), got.group(0)
