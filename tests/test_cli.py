@@ -298,9 +298,10 @@ def test_bad_command_lines_get_one_clear_line_and_the_right_code(args: list[str]
                                                                  capsys: pytest.CaptureFixture[str]) -> None:
     monkeypatch.chdir(tmp_path)
     assert main(args) == code
-    err = capsys.readouterr().err
-    assert message in err and "Traceback" not in err
-    assert not list(tmp_path.rglob("*.vtu"))  # nothing ran
+    out, err = capsys.readouterr()
+    assert message in err.strip().splitlines()[-1] and "Traceback" not in err  # one line (after argparse's usage)
+    assert "particles (" not in out  # refused before the run's banner: nothing was built or run
+    assert not any(tmp_path.iterdir())  # and no folder was made
 
 
 def test_bad_case_files_and_output_folders(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,

@@ -126,3 +126,20 @@ def test_user_guide_weir_block_gives_the_numbers_the_guide_states(tmp_path: Path
             assert float(g) == pytest.approx(float(w), abs=2.0), got.group(0)
         else:
             assert float(g) == pytest.approx(float(w), rel=0.03), got.group(0)
+
+
+def test_user_guide_weir_block_is_the_example_case() -> None:
+    """The guide's block and examples/embankment_weir.py build one case, bitwise (the guide
+    quotes the script's numbers for the block): particles, parameters, inlet and outlet."""
+    block = next(x for x in _blocks(REPO / "docs" / "user_guide.md") if "Outlet(x=1.0" in x)
+    ns: dict[str, object] = {}
+    exec(compile(block.split("sim.run(")[0], "guide_block", "exec"), ns)  # everything before the run
+    a = ns["sim"].state()  # type: ignore[attr-defined]
+    ew = _example("embankment_weir")
+    sim = ew.setup(0.01)
+    b = sim.state()
+    for k in ("x", "y", "u", "v", "kind"):
+        np.testing.assert_array_equal(getattr(a, k), getattr(b, k), err_msg=k)
+    assert ns["sim"].params == sim.params  # type: ignore[attr-defined]
+    assert ns["sim"].inlets == sim.inlets and ns["sim"].outlets == sim.outlets  # type: ignore[attr-defined]
+    assert ns["crest"].x == ew.X_CREST  # type: ignore[attr-defined]

@@ -33,7 +33,7 @@ exit codes:
   0    the command ran (validate: even if targets missed, unless --strict)
   1    validate --strict: at least one target missed
   2    usage or input error (bad option, unknown rung or case, a case file that
-       does not import or a setup() that fails on its parameters, invalid
+       does not import or (run) a setup() that fails on its parameters, invalid
        parameter, missing file, a restart that cannot continue)
   3    a simulation failed (diverged, or a rung, case or sweep task raised while
        running; for sweep: at least one task did not finish, the others' results
@@ -375,10 +375,10 @@ def cmd_run(args: argparse.Namespace) -> int:
                 (ck or io.CheckpointEvery(path)).resume(sim)
             except WcmpsError as exc:
                 raise refuse_restart(str(exc)) from None
-            _info(f"restarted from {path} at t = {sim.time:.6g} s (step {sim.step})")
             if sim.time > t_end * (1 + 1e-12):
                 raise refuse_restart(f"the checkpoint {path} is at t = {sim.time:.6g} s, after the end time"
                                      f" {t_end:g} s: give a later --t-end to continue it")
+            _info(f"restarted from {path} at t = {sim.time:.6g} s (step {sim.step})")
         else:
             _info(f"no checkpoint at {path}: starting from t = 0")
     _info(f"wcmps run {spec.name}: {sim.n_active} particles ({sim.n_fluid} fluid), l0 = {sim.params.spacing:g} m,"
@@ -400,7 +400,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         if ck is not None and status == "ok":
             io.save_checkpoint(sim, ck.path, keep_previous=True)
-        if status != "ok" and not args.no_output:
+        if status not in ("ok", "output-error") and not args.no_output:
             io.write_vtu(sim, out / "last_good.vtu", fluid_only=args.fluid_only)
         st = sim.stats
         summary = {"case": spec.name, "status": status, "error": message, "time": sim.time, "step": sim.step,
@@ -511,7 +511,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 # ============================================================================ sweep
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .errors import WcmpsError
-    from .sweep import STATUS_OK, parse_param, sweep
+    from .sweep import STATUS_OK, check_overrides, combinations, load_case, parse_param, sweep
 
     grid: dict[str, list[Any]] = {}
     try:
@@ -522,14 +522,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             grid[name] = vals
         if not grid:
             raise CliError("give at least one --param NAME=V1,V2,...", EXIT_USAGE)
-        if args.scheduler is not None and not re.fullmatch(r"([a-z][a-z0-9+.-]*://)?[^\s/:]+:\d+", args.scheduler):
+        if args.scheduler is not None and "://" not in args.scheduler and not re.search(r":\d+$", args.scheduler):
             raise CliError(f"--scheduler {args.scheduler!r}: give the address as tcp://host:port", EXIT_USAGE)
+        spec = load_case(args.case)
+        for combo in combinations(grid):  # the case and its values first: a bad one is exit 2, and makes no folder
+            check_overrides(spec, combo)
         _writable_dir(Path(args.out), "sweep results")
         table = sweep(args.case, grid, t_end=args.t_end, out_dir=args.out, scheduler=args.scheduler,
                       n_workers=args.workers, threads=args.threads, max_steps=args.max_steps, force=args.force,
                       progress=_progress(args), log=_info)
     except WcmpsError as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
+    except OSError as exc:  # a task file or sweep.csv
+        raise CliError(f"cannot write sweep results to {args.out}: {exc}", EXIT_OUTPUT) from None
     cols = [c for c in table.columns if c not in ("file", "error", "index")]
     _info("")
     _info(_table(["task"] + cols, [[r["index"]] + [r[c] for c in cols] for _, r in table.iterrows()]))

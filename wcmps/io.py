@@ -274,8 +274,12 @@ class PvdWriter:
 
 
 def read_pvd(path: PathLike) -> list[tuple[float, str]]:
-    """The ``(time, file)`` entries of a ``.pvd`` collection (file names as stored)."""
+    """The ``(time, file)`` entries of a ``.pvd`` collection (file names as stored). Raises
+    ``ValueError`` for a file that is not one (``xml.etree.ElementTree.ParseError`` for one
+    that is not XML)."""
     root = ET.parse(Path(path)).getroot()
+    if root.tag != "VTKFile" or root.get("type") != "Collection" or root.find("Collection") is None:
+        raise ValueError(f"the root element is <{root.tag} type={root.get('type')!r}>, not a VTKFile Collection")
     return [(float(d.get("timestep", "0")), d.get("file", "")) for d in root.iter("DataSet")]
 
 

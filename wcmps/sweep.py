@@ -195,24 +195,36 @@ def _is_number(v: Any) -> bool:
 
 
 def _check_value_types(case: str, ov: Mapping[str, Any], setup: Callable[..., Any] | None) -> None:
-    """Reject a value whose type cannot be meant, before it reaches setup() or the core:
-    a SolverParams flag that is not true/false, a vector field that is not a pair of
-    numbers, and a setup() argument whose default is a number (or a flag, or text) given
-    something else (``resolution=true`` would otherwise run as resolution 1)."""
+    """Reject a value whose kind cannot be meant, before it reaches setup() or the core: for
+    a SolverParams field (one that setup() does not declare itself), a flag that is not
+    true/false, a vector that is not numbers of the field's length, a number field given
+    something else (None where the field may be None); for a setup() argument with a default,
+    a value of another kind than the default's: a number, a flag or text
+    (``resolution=true`` would otherwise run as resolution 1)."""
+    sig = None
+    if setup is not None:
+        try:
+            sig = inspect.signature(setup)
+        except (TypeError, ValueError):
+            sig = None
+    own = set(sig.parameters) if sig is not None else set()
     defaults = _field_defaults()
     for k, v in ov.items():
-        d = defaults.get(k)
-        if isinstance(d, bool) and not isinstance(v, (bool, np.bool_)):
-            raise ParameterError(f"{k} is a flag: give true or false, got {v!r}")
-        if isinstance(d, tuple) and not (isinstance(v, (tuple, list)) and len(v) == len(d)
-                                         and all(_is_number(x) for x in v)):
-            raise ParameterError(f"{k} is a vector of {len(d)} numbers: give it in brackets, e.g."
-                                 f" {k}=[{','.join(repr(float(x)) for x in d)}], got {v!r}")
-    if setup is None:
-        return
-    try:
-        sig = inspect.signature(setup)
-    except (TypeError, ValueError):
+        if k in own or k not in defaults or k in ("threads", "extra"):
+            continue
+        d = defaults[k]
+        if isinstance(d, bool):
+            if not isinstance(v, (bool, np.bool_)):
+                raise ParameterError(f"{k} is a flag: give true or false, got {v!r}")
+        elif isinstance(d, tuple):
+            vec = np.asarray(v, dtype=object) if isinstance(v, (tuple, list, np.ndarray)) else None
+            if vec is None or vec.shape != (len(d),) or not all(_is_number(x) for x in vec):
+                raise ParameterError(f"{k} is a vector of {len(d)} numbers: give it in brackets, e.g."
+                                     f" {k}=[{','.join(repr(float(x)) for x in d)}], got {v!r}")
+        elif (_is_number(d) or d is None) and not isinstance(d, str) and not _is_number(v) \
+                and not (d is None and v is None):
+            raise ParameterError(f"{k} takes a number{' (or none)' if d is None else ''}, got {v!r}")
+    if sig is None:
         return
     for k, v in ov.items():
         prm = sig.parameters.get(k)
@@ -565,9 +577,10 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
 
     Returns a DataFrame with one row per task: ``index``, the swept parameters,
     ``status``, ``time_s``, ``steps``, ``particles``, ``wall_s``,
-    ``particle_steps_per_s``, ``error``, ``file``. Raises :class:`ParameterError` for an
-    unknown case, a missing ``t_end``, an empty sweep or a bad ``threads``; task
-    failures do not raise.
+    ``particle_steps_per_s``, ``error``, ``file``. Raises :class:`ParameterError`, before
+    any cluster starts, for an unknown case, a missing ``t_end``, an empty sweep, a bad
+    ``threads`` or a parameter the case cannot take (:func:`check_overrides`: an unknown
+    name, a value of the wrong kind); task failures do not raise.
     """
     import pandas as pd
 
