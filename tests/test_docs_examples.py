@@ -73,14 +73,10 @@ def test_user_guide_tutorial_runs_in_sequence(tmp_path: Path) -> None:
 
 
 def _example(name: str):  # type: ignore[no-untyped-def]
-    import importlib.util
+    """The example file as a module, loaded the way ``wcmps run`` loads a case file."""
+    from wcmps.sweep import load_case
 
-    spec = importlib.util.spec_from_file_location(f"_example_{name}", REPO / "examples" / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod  # its dataclass needs the module registered
-    spec.loader.exec_module(mod)
-    return mod
+    return load_case(REPO / "examples" / f"{name}.py").module
 
 
 def test_embankment_weir_example_runs_from_the_command_line(tmp_path: Path) -> None:

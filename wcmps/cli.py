@@ -511,7 +511,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 # ============================================================================ sweep
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .errors import WcmpsError
-    from .sweep import STATUS_OK, check_overrides, combinations, load_case, parse_param, sweep
+    from .sweep import STATUS_OK, parse_param, sweep
 
     grid: dict[str, list[Any]] = {}
     try:
@@ -524,10 +524,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             raise CliError("give at least one --param NAME=V1,V2,...", EXIT_USAGE)
         if args.scheduler is not None and "://" not in args.scheduler and not re.search(r":\d+$", args.scheduler):
             raise CliError(f"--scheduler {args.scheduler!r}: give the address as tcp://host:port", EXIT_USAGE)
-        spec = load_case(args.case)
-        for combo in combinations(grid):  # the case and its values first: a bad one is exit 2, and makes no folder
-            check_overrides(spec, combo)
-        _writable_dir(Path(args.out), "sweep results")
+        if Path(args.out).exists() and not Path(args.out).is_dir():
+            raise CliError(f"cannot write sweep results to {args.out}: it is a file, not a folder", EXIT_OUTPUT)
+        # sweep() checks the case and every combination before it makes the folder (exit 2),
+        # then that the folder can be written (an OSError: exit 4), before any task runs
         table = sweep(args.case, grid, t_end=args.t_end, out_dir=args.out, scheduler=args.scheduler,
                       n_workers=args.workers, threads=args.threads, max_steps=args.max_steps, force=args.force,
                       progress=_progress(args), log=_info)

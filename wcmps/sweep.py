@@ -104,14 +104,25 @@ class CaseSpec:
         return m if callable(m) and _takes_one_argument(m) else None
 
 
+def _signature(func: Callable[..., Any] | None) -> inspect.Signature | None:
+    """``func``'s signature, or None where it has none to read (a builtin, a C function)."""
+    if func is None:
+        return None
+    try:
+        return inspect.signature(func)
+    except (TypeError, ValueError):
+        return None
+
+
 def _takes_one_argument(func: Callable[..., Any]) -> bool:
     """Whether ``func(sim)`` is a valid call (one positional argument, nothing else required)."""
+    sig = _signature(func)
+    if sig is None:  # no signature: assume it does
+        return True
     try:
-        inspect.signature(func).bind(object())
+        sig.bind(object())
     except TypeError:
         return False
-    except ValueError:  # no signature (a builtin): assume it does
-        return True
     return True
 
 
@@ -201,12 +212,7 @@ def _check_value_types(case: str, ov: Mapping[str, Any], setup: Callable[..., An
     something else (None where the field may be None); for a setup() argument with a default,
     a value of another kind than the default's: a number, a flag or text
     (``resolution=true`` would otherwise run as resolution 1)."""
-    sig = None
-    if setup is not None:
-        try:
-            sig = inspect.signature(setup)
-        except (TypeError, ValueError):
-            sig = None
+    sig = _signature(setup)
     own = set(sig.parameters) if sig is not None else set()
     defaults = _field_defaults()
     for k, v in ov.items():
@@ -246,9 +252,8 @@ def _check_value_types(case: str, ov: Mapping[str, Any], setup: Callable[..., An
 
 def _accepts(func: Callable[..., Any]) -> tuple[set[str], bool]:
     """Keyword names a function accepts, and whether it takes **kwargs."""
-    try:
-        sig = inspect.signature(func)
-    except (TypeError, ValueError):
+    sig = _signature(func)
+    if sig is None:
         return set(), True
     names = {n for n, p in sig.parameters.items()
              if p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)}
@@ -312,13 +317,13 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
         if threads is not None and (var or "threads" in names):
             kw["threads"] = threads
         given = ", ".join(f"{k}={v!r}" for k, v in ov.items())
+        sig = _signature(setup)
         try:
-            inspect.signature(setup).bind(**kw)
+            if sig is not None:  # no signature: let the call tell
+                sig.bind(**kw)
         except TypeError as exc:
             raise ParameterError(f"case {spec.name!r}: setup() cannot be called with"
                                  f" ({', '.join(sorted(kw)) or 'no arguments'}): {exc}") from None
-        except ValueError:  # no signature: let the call tell
-            pass
         try:
             obj = setup(**kw)
         except (ParameterError, GeometryError) as exc:
@@ -602,6 +607,9 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
         check_overrides(spec, c)
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
+    fd, probe = tempfile.mkstemp(prefix=".sweep-write-test.", dir=out)  # OSError now, not after the runs
+    os.close(fd)
+    os.unlink(probe)
     keys: list[str] = []
     for c in todo:
         keys += [k for k in c if k not in keys]
