@@ -87,6 +87,25 @@ def test_bad_open_boundary_input_is_rejected() -> None:
         open_simulation(scene2, params, store=-3)
 
 
+def test_zero_depth_or_velocity_and_an_inlet_outside_the_domain_are_rejected() -> None:
+    """The issue's bad-input list, each before a run: a depth of zero, a velocity (or a
+    profile) of zero, an inlet section or buffer outside the scene's domain box."""
+    for kw in ({"depth": 0.0, "velocity": 1.0}, {"depth": 0.05, "velocity": 0.0}):
+        with pytest.raises(ParameterError, match="positive"):
+            Inlet(x=0.0, bed=0.0, **kw)
+    with pytest.raises(ParameterError, match="positive"):
+        Inlet.from_discharge(x=0.0, bed=0.0, depth=0.0, discharge=0.05)
+    with pytest.raises(ParameterError, match="positive"):
+        Inlet(x=0.0, bed=0.0, depth=0.05, velocity=lambda eta: 0.0 * eta).rows(L0)
+    scene = wcmps.Scene(spacing=L0, domain=(-0.45, -0.2, 0.85, 0.6))
+    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
+    params = default_params(L0, velocity_scale=2.0, threads=1)
+    for x in (0.9, -0.42):  # the section beyond the box; the buffer (about 4 l0 long) starting before it
+        with pytest.raises(GeometryError, match="outside the scene's domain"):
+            open_simulation(scene, params, inlets=[Inlet(x=x, bed=0.0, depth=0.05, velocity=1.0)])
+
+
 def test_open_boundaries_are_deterministic() -> None:
     a, b = _channel(), _channel()
     a.run(0.05)
