@@ -72,6 +72,52 @@ def test_make_simulation_routes_parameters(tmp_path: Path) -> None:
     assert load_case(good).measure is not None
 
 
+OPEN_CASE = textwrap.dedent("""
+    import numpy as np
+    import wcmps
+    from wcmps.defaults import default_params
+    from wcmps.open_boundary import Inlet, Outlet, open_simulation
+
+    T_END = 0.01
+
+    def setup(spacing=0.02):  # takes neither threads nor SolverParams overrides
+        scene = wcmps.Scene(spacing=spacing, domain=(-0.5, -0.2, 0.9, 0.6))
+        scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
+        scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.06))
+        params = default_params(spacing, velocity_scale=2.0, threads=2)
+        return open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.06, velocity=1.0)],
+                               outlets=[Outlet(x=0.55, y_min=-0.1)], store=500)
+""")
+
+
+def test_make_simulation_keeps_what_setup_built(tmp_path: Path) -> None:
+    """A thread count that setup() does not take is set in place, so an open-boundary case
+    keeps its inlets, outlets and store (a rebuild from its particles silently lost them:
+    the buffer drifted through the domain with nothing entering); a SolverParams override
+    that would need that rebuild is refused with what to do instead."""
+    case = tmp_path / "open_case.py"
+    case.write_text(OPEN_CASE)
+    ref = make_simulation(str(case), {})
+    sim = make_simulation(str(case), {}, threads=1)
+    assert sim.threads == 1 and sim.params.threads == 1 and ref.threads == 2
+    assert sim.core.capacity == ref.core.capacity and len(sim.inlets) == 1 and len(sim.outlets) == 1
+    assert list(sim.core.inlet_travel) == list(ref.core.inlet_travel)
+    sim.run(0.05, progress=False)
+    assert sim.core.entered > 0  # the inlet works (a row enters every l0 / u = 0.02 s)
+    with pytest.raises(ParameterError, match="inlets or outlets .* would lose"):
+        make_simulation(str(case), {"courant": 0.1}, threads=1)
+    plain = tmp_path / "plain.py"  # scene and params at module level: a rebuild loses nothing
+    plain.write_text(textwrap.dedent("""
+        import numpy as np
+        import wcmps
+        from wcmps.defaults import default_params
+        scene = wcmps.Scene(spacing=0.02).add_box(0.0, 0.0, 0.4, 0.3).add_fluid(wcmps.Rectangle(0.0, 0.0, 0.2, 0.1))
+        params = default_params(0.02, velocity_scale=2.0, threads=2)
+    """))
+    sim = make_simulation(str(plain), {"courant": 0.1}, threads=1)
+    assert sim.params.courant == 0.1 and sim.threads == 1
+
+
 def test_a_rung_helper_named_measure_is_not_a_sweep_hook() -> None:
     # the performance rung's measure(n, re, threads, ...) times the core; a sweep must not call it
     spec = load_case("performance")
@@ -114,6 +160,28 @@ def test_sweep_on_local_cluster_reports_failures_per_task(tmp_path: Path) -> Non
     assert list(again["steps"]) == list(table["steps"][:2])
 
 
+def test_a_stored_task_is_reused_only_under_the_same_code(tmp_path: Path) -> None:
+    """Reuse matched case, values, end time and step budget but not the code: a sweep rerun
+    after editing its case file handed back the old file's results. The task now carries
+    the case's code fingerprint (physics modules, core, wcmps version, the case file's bytes)."""
+    from wcmps.sweep import _same_task, case_code, run_task
+
+    case = tmp_path / "case.py"
+    case.write_text(OPEN_CASE)
+    code = case_code(load_case(case))
+    assert code == case_code(load_case(case)) and code != case_code(load_case("hydrostatic"))
+    task = {"case": str(case.resolve()), "index": 0, "params": {}, "t_end": 0.002, "max_steps": None,
+            "threads": 1, "code": code, "path": str(tmp_path / "000.json")}
+    res = run_task(task)
+    assert res["status"] == "ok" and res["code"] == code
+    assert json.loads(Path(task["path"]).read_text())["code"] == code
+    assert _same_task(res, task)
+    case.write_text(OPEN_CASE.replace("velocity=1.0", "velocity=1.5"))
+    edited = dict(task, code=case_code(load_case(case)))
+    assert edited["code"] != code and not _same_task(res, edited)
+    assert not _same_task({k: v for k, v in res.items() if k != "code"}, task)  # a file from before: rerun
+
+
 def test_sweep_rejects_bad_input(tmp_path: Path) -> None:
     with pytest.raises(ParameterError, match="empty"):
         sweep("hydrostatic", {}, t_end=0.1, out_dir=tmp_path)
@@ -121,6 +189,13 @@ def test_sweep_rejects_bad_input(tmp_path: Path) -> None:
         sweep("hydrostatic", {"courant": [0.2]}, out_dir=tmp_path)
     with pytest.raises(ParameterError, match="unknown case"):
         sweep("nope", {"courant": [0.2]}, t_end=0.1, out_dir=tmp_path)
+    out = tmp_path / "never"  # refused before a cluster starts and before the folder is made
+    with pytest.raises(ParameterError, match="end time"):
+        sweep("hydrostatic", {"courant": [0.2]}, t_end="abc", out_dir=out)  # type: ignore[arg-type]
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ParameterError, match="max_steps"):
+            sweep("hydrostatic", {"courant": [0.2]}, t_end=0.1, max_steps=bad, out_dir=out)  # type: ignore[arg-type]
+    assert not out.exists()
 
 
 @pytest.mark.filterwarnings(*DASK_WARNINGS)

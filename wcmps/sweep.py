@@ -23,8 +23,10 @@ tasks go on. The table (a pandas DataFrame, one row per task) is also written to
 ``out_dir/sweep.csv``.
 
 Result file fields (``"format": "wcmps-sweep-task"``, ``"schema": 1``): ``case``,
-``index``, ``params`` (the swept values), ``t_end``, ``max_steps``, ``status`` (``ok``,
-``diverged``, ``error`` or ``failed``), ``error`` (message or null), ``time`` [s]
+``index``, ``params`` (the swept values), ``t_end``, ``max_steps``, ``code`` (the
+fingerprint of :func:`case_code`), ``status`` (``ok``, ``diverged``, ``error`` or
+``failed``), ``error`` (message or null), ``diverged_at`` (``{"step", "time"}``, for a
+diverged task only), ``time`` [s]
 reached, ``steps``, ``particles``, ``wall_s``, ``particle_steps_per_s``, ``threads``,
 ``metrics`` (at the end, or at the last good state of a diverged run:
 ``kinetic_energy_J_per_m``, ``potential_energy_J_per_m``, ``max_speed_m_per_s``,
@@ -347,12 +349,39 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
             raise ParameterError(f"case {spec.name!r}: scene must be a Scene and params a SolverParams")
         sim = Simulation(scene, params)
         rest = ov
-    if threads is not None and sim.params.threads != threads:
-        rest["threads"] = threads
-    if rest:
-        params = sim.params.replace(**rest)
-        sim = Simulation(sim.scene if sim.scene is not None else sim.particles, params)
+    if threads is not None and sim.params.threads != threads and not rest:
+        # the thread count alone needs no rebuild: the core takes it in place, so what
+        # setup() built (inlets, outlets, store, callbacks) is kept
+        sim.core.threads = int(threads)
+        sim.params = sim.params.replace(threads=int(threads))
+    elif rest:
+        if threads is not None:
+            rest["threads"] = threads
+        sim = _rebuilt(spec.name, sim, sim.params.replace(**rest), sorted(rest))
     return sim
+
+
+def _rebuilt(case: str, sim: Any, params: Any, names: list[str]) -> Any:
+    """``sim`` built anew with ``params``: only for a simulation made of a scene (or particle
+    set) and parameters alone. One that ``setup()`` gave open boundaries, callbacks or other
+    settings would lose them silently in a rebuild (an inlet's buffer drifting through the
+    domain with nothing entering): that is refused, naming what to do instead."""
+    from .simulation import DENSITY_BOUND, Simulation
+
+    kept = []
+    if getattr(sim, "inlets", ()) or getattr(sim, "outlets", ()) or list(sim.core.inlet_travel):
+        kept.append("inlets or outlets")
+    if sim._scheduled:
+        kept.append("callbacks")
+    if int(sim.core.capacity) != len(sim.particles):
+        kept.append("a particle capacity")
+    if sim.on_divergence is not None or sim.density_bound != DENSITY_BOUND:
+        kept.append("divergence settings")
+    if kept:
+        raise ParameterError(f"case {case!r}: setup() does not take {', '.join(names)}, and the simulation it"
+                             f" returns has {' and '.join(kept)} that a rebuild with other parameters would lose:"
+                             " let setup() accept them (for instance **overrides passed on to its SolverParams)")
+    return Simulation(sim.scene if sim.scene is not None else sim.particles, params)
 
 
 # ============================================================================ parameters
@@ -504,7 +533,7 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
     res: dict[str, Any] = {
         "format": "wcmps-sweep-task", "schema": 1, "case": task["case"], "index": int(task["index"]),
         "params": params, "t_end": float(task["t_end"]), "max_steps": task.get("max_steps"),
-        "status": STATUS_OK, "error": None, "time": None, "steps": 0, "particles": None, "wall_s": 0.0,
+        "code": task.get("code"), "status": STATUS_OK, "error": None, "time": None, "steps": 0, "particles": None, "wall_s": 0.0,
         "particle_steps_per_s": None, "threads": None, "metrics": {}, "provenance": _provenance(),
     }
     sim = None
@@ -550,10 +579,30 @@ def _row(res: Mapping[str, Any], keys: Sequence[str], path: Path | None) -> dict
     return row
 
 
+def case_code(spec: CaseSpec) -> str:
+    """A fingerprint of the code a case's runs depend on: the physics modules and the compiled
+    core (as the validation input hash reads them), the wcmps version, and the case itself
+    (a rung's sources and data, or the case file's bytes). A stored sweep result is reused
+    only under the same fingerprint, so editing a case file or upgrading wcmps reruns it."""
+    from types import SimpleNamespace
+
+    from . import __version__
+    from .validation import _code_hash
+
+    h = hashlib.sha256(__version__.encode())
+    if spec.source == "rung":
+        h.update(_code_hash(spec.module).encode())
+    else:
+        h.update(_code_hash(SimpleNamespace()).encode())  # type: ignore[arg-type]
+        h.update(Path(spec.source).read_bytes())
+    return h.hexdigest()
+
+
 def _same_task(old: Mapping[str, Any], task: Mapping[str, Any]) -> bool:
     return (old.get("format") == "wcmps-sweep-task" and old.get("status") == STATUS_OK
             and old.get("case") == task["case"] and old.get("params") == _jsonable(task["params"])
-            and old.get("t_end") == float(task["t_end"]) and old.get("max_steps") == task.get("max_steps"))
+            and old.get("t_end") == float(task["t_end"]) and old.get("max_steps") == task.get("max_steps")
+            and old.get("code") is not None and old.get("code") == task.get("code"))
 
 
 def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None = None, *,
@@ -576,16 +625,24 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
         client: an existing ``distributed.Client`` to use (then ``scheduler`` is ignored).
         threads: OpenMP threads per task (default 1: one task per core).
         max_steps: step budget of each run (None: no limit).
-        force: rerun tasks whose result file already holds a successful run of the
-            same case, parameters, ``t_end`` and ``max_steps`` (default: reuse them).
+        force: rerun every task. Without it a task is not rerun when its result file
+            holds a successful ("ok") run of the same case, parameters, ``t_end`` and
+            ``max_steps`` under the same code (:func:`case_code`: an edited case file, rung
+            or core, or another wcmps version, reruns it); failed, diverged and errored
+            tasks are always rerun.
         progress: a tqdm bar (default: when stderr is a terminal).
+        n_workers: worker processes of the local cluster (default: the CPU count, at most
+            the number of tasks); not used with ``scheduler`` or ``client``.
+        log: called with progress messages (cluster start, reused and failed tasks).
 
     Returns a DataFrame with one row per task: ``index``, the swept parameters,
     ``status``, ``time_s``, ``steps``, ``particles``, ``wall_s``,
     ``particle_steps_per_s``, ``error``, ``file``. Raises :class:`ParameterError`, before
-    any cluster starts, for an unknown case, a missing ``t_end``, an empty sweep, a bad
-    ``threads`` or a parameter the case cannot take (:func:`check_overrides`: an unknown
-    name, a value of the wrong kind); task failures do not raise.
+    any cluster starts and before ``out_dir`` is made, for an unknown case, a missing or
+    non-positive ``t_end``, a bad ``max_steps`` or ``threads``, an empty sweep or a
+    parameter the case cannot take (:func:`check_overrides`: an unknown name, a value of
+    the wrong kind); ``OSError`` when ``out_dir`` cannot be made or written. Task failures
+    do not raise.
     """
     import pandas as pd
 
@@ -597,8 +654,13 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
         raise ParameterError("the sweep is empty: give a grid (--param NAME=V1,V2) or combinations")
     if t_end is None:
         t_end = spec.t_end
-    if t_end is None or not math.isfinite(float(t_end)) or float(t_end) < MIN_END_TIME:
-        raise ParameterError(f"the sweep needs a positive end time t_end (--t-end); got {t_end!r}")
+    t = t_end if _is_number(t_end) else math.nan
+    if not math.isfinite(float(t)) or float(t) < MIN_END_TIME:
+        raise ParameterError(f"the sweep needs a positive end time t_end (--t-end, at least {MIN_END_TIME:g} s);"
+                             f" got {t_end!r}")
+    if max_steps is not None and (not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool)
+                                  or max_steps < 0):
+        raise ParameterError(f"max_steps must be an integer >= 0 or None, got {max_steps!r}")
     if not isinstance(threads, int) or isinstance(threads, bool) or not 0 <= threads <= MAX_THREADS:
         raise ParameterError(f"threads per task must be an integer from 0 to {MAX_THREADS}, got {threads!r}")
     for c in todo:  # in the caller, before a cluster starts: a bad name or value fails every task alike
@@ -613,10 +675,11 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
     keys: list[str] = []
     for c in todo:
         keys += [k for k in c if k not in keys]
+    code = case_code(spec)
     tasks = []
     for i, c in enumerate(todo):
         tasks.append({"case": case_id, "index": i, "params": c, "t_end": float(t_end), "max_steps": max_steps,
-                      "threads": threads, "path": str(out / f"{i:03d}_{_slug(c)}.json")})
+                      "threads": threads, "code": code, "path": str(out / f"{i:03d}_{_slug(c)}.json")})
 
     rows: dict[int, dict[str, Any]] = {}
     pending = []
@@ -693,7 +756,7 @@ def _run_on_cluster(pending: list[dict[str, Any]], rows: dict[int, dict[str, Any
                 except Exception as exc:  # noqa: BLE001 - the task never returned: record it
                     res = {"format": "wcmps-sweep-task", "schema": 1, "case": t["case"], "index": t["index"],
                            "params": t["params"], "t_end": t["t_end"], "max_steps": t["max_steps"],
-                           "status": STATUS_FAILED, "error": f"{type(exc).__name__}: {exc}", "time": None,
+                           "code": t.get("code"), "status": STATUS_FAILED, "error": f"{type(exc).__name__}: {exc}", "time": None,
                            "steps": None, "particles": None, "wall_s": None, "particle_steps_per_s": None,
                            "threads": t["threads"], "metrics": {}, "provenance": _provenance()}
                     try:
