@@ -448,6 +448,11 @@ def test_simulation_from_snapshot_continues_bitwise(tmp_path: Path) -> None:
     np.testing.assert_array_equal(ps.x, ref.particles.x)
     with h5py.File(path, "r") as f:
         assert set(f["scene"]) == {"x", "y", "u", "v", "kind", "wall_of"}
+    for bad in (-1, 1.5, True):  # the caller's value, not the file, is named
+        with pytest.raises(wcmps.ParameterError, match="threads must be an integer"):
+            io.simulation_from_snapshot(path, threads=bad)  # type: ignore[arg-type]
+    with pytest.raises(wcmps.ParameterError, match="stored capacity"):
+        io.simulation_from_snapshot(path, capacity=10**6)
     sim = io.simulation_from_snapshot(path, threads=2)
     assert sim.threads == 2 and sim.step == 60 and sim.scene is None
     ref.run(T_END, max_steps=60)
@@ -479,3 +484,22 @@ def test_vtu_snapshot_counts_for_a_scene(tmp_path: Path) -> None:
         m = meshio.read(io.write_vtu(sim, tmp_path / f"s{fluid_only}.vtu", fluid_only=fluid_only))
         assert len(m.points) == n and len(m.point_data) == 6
         assert all(len(v) == n for v in m.point_data.values())
+
+
+def test_checkpoint_folder_without_a_slash_and_a_closed_vtu_output(tmp_path: Path) -> None:
+    """``CheckpointEvery("run")`` with no such folder yet wrote a file named ``run``; a new
+    path without a suffix is now a folder. A closed VtuOutput wrote its next VTU file and
+    only then failed (a file the collection did not list): it now fails first."""
+    ck = io.CheckpointEvery(tmp_path / "run", Every(steps=10))
+    assert ck.path == tmp_path / "run" / "checkpoint.h5"
+    (tmp_path / "plain").write_text("")  # an existing file without a suffix stays the file
+    assert io.CheckpointEvery(tmp_path / "plain").path == tmp_path / "plain"
+    assert io.CheckpointEvery(tmp_path / "ck.h5").path == tmp_path / "ck.h5"
+    sim = make_sim()
+    out = io.VtuOutput(tmp_path / "vtu", Every(steps=10)).attach(sim)
+    sim.run(T_END, max_steps=10)
+    n = len(list((tmp_path / "vtu").glob("*.vtu")))
+    out.close()
+    with pytest.raises(ValueError, match="closed"):
+        sim.run(T_END, max_steps=10)
+    assert len(list((tmp_path / "vtu").glob("*.vtu"))) == n

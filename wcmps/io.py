@@ -329,6 +329,8 @@ class VtuOutput:
         return self
 
     def __call__(self, sim: Simulation) -> None:
+        if self.pvd.closed:  # before writing: no VTU file that the collection does not list
+            raise ValueError(f"VtuOutput for {self.pvd.path} is closed: attach a new VtuOutput(..., append=True)")
         if self._append:
             self.pvd.drop_from(sim.time * (1 - 1e-12))
             self.index = len(self.pvd.entries)
@@ -824,17 +826,29 @@ def simulation_from_snapshot(path: PathLike, *, threads: int | None = None, **si
     parameters and initial particle set), with the saved state loaded: continuing it is
     bitwise the same as continuing the run that wrote the file. ``threads`` overrides the
     stored thread count (results do not depend on it); ``sim_kwargs`` go to
-    :class:`Simulation` (e.g. ``on_divergence``). ``sim.scene`` is None (the scene
-    definition is not stored, its fingerprint is)."""
+    :class:`Simulation` (e.g. ``on_divergence``; not ``capacity``: the stored one is used).
+    ``sim.scene`` is None (the scene definition is not stored, its fingerprint is).
+
+    Only for closed scenes: a run with inlets or outlets is rebuilt with ``open_simulation``
+    and continued with :func:`load_checkpoint` (this function raises CheckpointError for
+    it). Raises CheckpointError for a file that cannot be read, holds no scene particles
+    (an older wcmps) or parameters this wcmps does not accept; ParameterError for a bad
+    ``threads`` or a ``capacity`` among ``sim_kwargs``."""
     from .params import SolverParams
+
+    if "capacity" in sim_kwargs:
+        raise ParameterError("simulation_from_snapshot uses the stored capacity: do not pass capacity")
 
     snap = read_snapshot(path)
     if snap["initial_particles"] is None:
         raise CheckpointError(f"{path} holds no scene particles (written by an older wcmps): build the"
                               " Simulation from its scene and use load_checkpoint")
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
+                                or threads < 0):
+        raise ParameterError(f"threads must be an integer >= 0 (0 = all processors), got {threads!r}")
     d = dict(snap["params"])
     if threads is not None:
-        d["threads"] = threads
+        d["threads"] = int(threads)
     try:
         params = SolverParams(**d)
     except (TypeError, ValueError) as exc:
@@ -869,7 +883,9 @@ class CheckpointEvery:
     :func:`save_checkpoint`), keeping the latest and optionally the previous one.
 
     Args:
-        path: the checkpoint file, or a directory (then ``<directory>/checkpoint.h5``).
+        path: the checkpoint file, or a directory (then ``<directory>/checkpoint.h5``):
+            an existing directory, a path ending in ``/`` or a new path without a suffix
+            (``"run"``); any other path is the file itself.
         every: the schedule, used by :meth:`attach`.
         keep_previous: also keep the one before as ``checkpoint.prev.h5``.
 
@@ -888,7 +904,7 @@ class CheckpointEvery:
     def __init__(self, path: PathLike = "checkpoint.h5", every: Every | None = None, *,
                  keep_previous: bool = False) -> None:
         p = Path(path)
-        if p.is_dir() or str(path).endswith(("/", os.sep)):
+        if p.is_dir() or str(path).endswith(("/", os.sep)) or (p.suffix == "" and not p.exists()):
             p = p / "checkpoint.h5"
         self.path = p
         self.every = every
