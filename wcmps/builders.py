@@ -7,7 +7,10 @@ the last: a bed drawn upstream to downstream (+x) has its fluid above.
 
 This module imports only NumPy and the standard library, so it can be loaded by
 path (``importlib.util.spec_from_file_location``) before the compiled extension
-``wcmps._core`` exists.
+``wcmps._core`` exists. For the same reason invalid arguments raise ``ValueError``
+(not the wcmps error types). The x arguments of :func:`wes_downstream_profile` and
+:func:`wes_crest_elevation` must be finite (NaN is not checked), and
+:func:`offset_polyline` needs ``miter_limit >= 1``.
 
 Contents
 --------
@@ -182,7 +185,8 @@ def arc(center: _FloatPair, radius: float, theta0: float, theta1: float,
     Angles in radians; the arc runs counter-clockwise when ``theta1 > theta0`` and
     clockwise otherwise. Both end points are included; consecutive vertices are at most
     ``max_segment`` apart (chord length ``2 R sin(dt/2)``) and there are at least ``n``
-    segments (default 1).
+    segments (default 1). Without ``max_segment`` and ``n`` the arc is a single chord
+    (its two end points): give ``max_segment`` (e.g. the particle spacing) for a curve.
     """
     c = _point(center, "center")
     r = _positive(radius, "radius")
@@ -303,7 +307,9 @@ def polyline_from_segments(start: _FloatPair, segments: Iterable[Sequence], *,
 
     After each segment the heading is the direction at its end, so consecutive arcs and
     lines are tangent (C1) unless a ``to``/``by``/``points`` segment changes direction.
-    Straight pieces and arcs are sampled at most ``max_segment`` apart when given.
+    Straight pieces and arcs are sampled at most ``max_segment`` apart when given;
+    without it every arc is replaced by its chord (one segment), so pass ``max_segment``
+    whenever the segments contain arcs.
 
     Example: a 3H:2V chute ending in a 7 m bucket that turns back up by 60 degrees::
 
@@ -373,8 +379,8 @@ def offset_polyline(poly, distance: float, *, miter_limit: float = 4.0) -> np.nd
 
     Vertices move along the bisector of the adjacent segment normals by
     ``distance / cos(half turning angle)`` (a miter join), the miter factor capped at
-    ``miter_limit``. Valid while ``|distance|`` is smaller than the radius of curvature
-    of the curve and the segment lengths; self-intersections are not removed.
+    ``miter_limit`` (>= 1). Valid while ``|distance|`` is smaller than the radius of
+    curvature of the curve and the segment lengths; self-intersections are not removed.
     """
     p = _as_polyline(poly)
     d = _finite(distance, "distance")

@@ -40,10 +40,12 @@ class SimulationDiverged(WcmpsError, RuntimeError):
 
     Attributes: ``reason`` (what tripped, in words), ``status`` (the guard's code:
     ``non_finite``, ``velocity_bound``, ``left_domain``, ``neighbor_overflow``,
-    ``density_collapse``, ...), ``step`` and ``time`` where it tripped, ``particle_ids``
-    (the offending particles, at most 16), ``good_step`` / ``good_time`` of the restored
-    state and ``saved`` (the files the last good state was written to, when the
-    simulation was given an ``on_divergence`` folder).
+    ``store_empty`` (an open-boundary store ran out) or ``density_collapse``), ``step``
+    and ``time`` where the guard detected it (for ``density_collapse`` the end of the
+    checked chunk of up to 50 steps), ``particle_ids`` (the offending particles, at most
+    16; empty for ``neighbor_overflow`` and ``store_empty``), ``good_step`` /
+    ``good_time`` of the restored state and ``saved`` (the files the last good state was
+    written to, when the simulation was given an ``on_divergence`` folder).
     """
 
     def __init__(self, reason: str, *, step: int, time: float, particle_ids: list[int],

@@ -106,7 +106,9 @@ def _lattice(bounds: tuple[float, float, float, float], l0: float,
 
 @dataclass(frozen=True)
 class Rectangle:
-    """Axis-aligned fluid rectangle [x0, x1] x [y0, y1], optionally with a velocity."""
+    """Axis-aligned fluid rectangle [x0, x1] x [y0, y1] [m] with an optional initial
+    velocity (u, v) [m/s]. Raises GeometryError for corners that are not finite numbers,
+    x1 <= x0 or y1 <= y0, or a velocity that is not a finite pair."""
 
     x0: float
     y0: float
@@ -134,7 +136,15 @@ class Rectangle:
 
 @dataclass(frozen=True, eq=False)
 class Polygon:
-    """Fluid region bounded by a simple polygon (vertices in order, closed implicitly)."""
+    """Fluid region bounded by a simple polygon: (M, 2) vertices [m] in boundary order
+    (either orientation, closed implicitly; a repeated closing vertex is dropped), filled
+    by the even-odd rule, with an optional initial velocity (u, v) [m/s].
+
+    Raises InputArrayError (not an (M, 2) array of numbers, fewer than 3 points, NaN/inf,
+    |coordinate| > 1e9 m) or GeometryError (fewer than 3 vertices without the closing
+    one, zero area, self-intersection, a bad velocity). Self-intersection is checked only
+    for polygons of at most 2000 vertices.
+    """
 
     vertices: np.ndarray
     velocity: tuple[float, float] = (0.0, 0.0)
@@ -257,6 +267,12 @@ class Polyline:
     ``layers`` of solid particles are generated behind it (None: enough for the kernel,
     chosen by the scene from re/l0). ``corner_angle`` (degrees) is the turn above which a
     vertex is treated as a sharp corner (offset layers are not blended across it).
+
+    Consecutive duplicate vertices are dropped. With ``fluid_side="right"`` the vertices
+    are stored reversed (``vertices`` and ``oriented`` both have the fluid on the left).
+    Raises InputArrayError (bad vertex array) or GeometryError (fewer than 2 distinct
+    vertices, bad fluid_side, layers not an integer in 1..16 or None, corner_angle not in
+    (0, 180)).
     """
 
     vertices: np.ndarray

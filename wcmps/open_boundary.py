@@ -65,14 +65,20 @@ class Inlet:
     Attributes:
         x: the inlet section [m]; the INFLOW buffer lies upstream of it (smaller x).
         bed: bed elevation at the section [m] (the bottom of the lowest row).
-        depth: flow depth [m] (rounded to whole lattice rows).
+        depth: flow depth [m] (rounded to whole lattice rows, at least one row).
         velocity: u [m/s] (> 0, flow in +x): a number, or a function of the height above
             the bed (array in, array out) for a profile.
-        buffer_length: buffer length [m]; default: the kernel radius plus one spacing.
+        buffer_length: buffer length [m], rounded up to whole spacings and at least
+            2 l0; default: the kernel radius plus one spacing.
         q: a discharge per metre [m2/s] to deliver exactly (set by :meth:`from_discharge`):
             the uniform velocity is then q over the depth rounded to whole rows at the
             spacing of the run, and ``velocity`` (q / depth) is only nominal. None: the
             velocity is the given one.
+
+    Raises ParameterError for a value that is not a finite number, a depth, constant
+    velocity, buffer_length or q <= 0, or q together with a velocity profile. A profile
+    is checked (right shape, positive and finite on every row) only when the inlet is
+    laid out, by :meth:`rows` (so by :func:`open_simulation`).
     """
 
     x: float
@@ -147,6 +153,10 @@ class Outlet:
         y_min_from_x: ``y_min`` applies downstream of this x [m] (None: everywhere).
         level: imposed free-surface elevation at the outlet [m] (None: free outflow).
         buffer_length: length of the imposed-level buffer [m].
+
+    ``y_min`` removes water below it at every x beyond ``y_min_from_x`` (upstream of
+    ``x`` too). Raises ParameterError for a value that is not a finite number,
+    y_min_from_x without y_min, or buffer_length without level (or <= 0).
     """
 
     x: float
@@ -185,7 +195,20 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
 
     ``store`` is the number of spare particles allocated for the inlets (default: twice
     the fluid and buffer particles, at least 2000); removed particles return to it.
-    Other keyword arguments go to :class:`Simulation`.
+    Other keyword arguments go to :class:`Simulation`, except ``capacity`` (it is the
+    scene's particles plus the buffers plus ``store``). The domain box is enlarged to
+    hold 2 re upstream of, below and above every inlet buffer. The returned Simulation
+    has ``sim.inlets`` / ``sim.outlets`` (tuples) and ``sim.core.entered`` /
+    ``removed`` counters.
+
+    Raises:
+        ParameterError: scene / params / inlets / outlets of the wrong type, store not a
+            non-negative integer, scene spacing != params.spacing, a bad inlet velocity
+            profile.
+        GeometryError: fluid inside an inlet buffer, an inlet buffer crossing a wall or
+            outside the domain box, an outlet upstream of an inlet or outside the box, an
+            outlet level / y_min / buffer end outside the box, no bed under an
+            imposed-level buffer; and whatever :meth:`Scene.build` raises.
     """
     if not isinstance(scene, Scene):
         raise ParameterError(f"scene must be a Scene, got {type(scene).__name__}")

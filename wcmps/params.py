@@ -74,8 +74,10 @@ class SolverParams:
 
     Either ``c0`` (artificial sound speed, m/s) or ``velocity_scale`` (the largest flow
     speed expected, m/s, from which ``c0 = sound_speed_factor * velocity_scale``) must be
-    given. A ``c0`` below ten times a declared ``velocity_scale`` gives a warning (density
-    errors above 1 %).
+    given. When both are given, ``c0`` is used (``sound_speed_factor`` is then ignored
+    and ``velocity_scale`` only feeds the warning): a ``c0`` below ten times a declared
+    ``velocity_scale`` gives a :class:`WcmpsWarning` (density errors above 1 %). The enum
+    fields also accept their string values (``"min"``, ``"dynamic"``, ...).
 
     Attributes:
         spacing: initial particle spacing l0 [m].
@@ -83,11 +85,15 @@ class SolverParams:
         c0: artificial sound speed [m/s], or None to derive it from velocity_scale.
         velocity_scale: expected maximum flow speed [m/s].
         sound_speed_factor: c0 / velocity_scale when c0 is derived.
-        courant: Courant number C in dt = C l0 / (c0 + u_max), 0 < C <= 1.
+        courant: Courant number C, 0 < C <= 1. The time step is the smallest of
+            C l0 / (c0 + u_max), the viscous limit 0.125 l0^2 / (nu + nu_art + zeta +
+            max nu_t) and the gravity limit 0.25 sqrt(l0 / |g|) (then shortened to land
+            on callback and end times).
         beta: free-surface threshold, a particle with n* < beta n0 gets p = 0.
         gamma: Tait exponent.
         density: reference density [kg/m3].
-        viscosity: laminar kinematic viscosity [m2/s] (0 switches the pass off with cs = 0).
+        viscosity: laminar kinematic viscosity [m2/s], >= 0 (the viscous pass is skipped
+            only when viscosity, artificial_viscosity and smagorinsky_cs are all 0).
         smagorinsky_cs: Smagorinsky constant Cs of the sub-particle-scale model (0 = off).
         artificial_viscosity: alpha of a numerical viscosity nu_art = alpha c0 l0 added to the
             viscous pass (damps acoustic noise; 0 = off). It acts on every velocity difference,
@@ -107,17 +113,29 @@ class SolverParams:
         gravity: gravity vector [m/s2].
         gravity_ramp: time over which gravity is ramped smoothly from 0 [s] (0 = none).
         pressure_gradient: gradient form, see :class:`PressureGradient`.
-        clip_negative_pressure: clip negative EOS pressures to 0.
-        free_slip: free-slip walls (no-slip by default).
+        clip_negative_pressure: clip negative EOS pressures to 0 (True or False).
+        free_slip: free-slip walls (no-slip by default; True or False).
         wall_pressure: how wall particles get pressure, see :class:`WallPressure`.
         wall_pressure_floor: the lowest pressure an extrapolated wall particle (and its
             ghosts) may take [Pa], <= 0. 0 (default): walls are never sub-atmospheric,
             the fluid's own pressure is clipped the same way (``clip_negative_pressure``);
             below 0 the walls may pull on the fluid (crest suction) while the fluid keeps
             its clip. Only with ``EXTRAPOLATED`` or ``DYNAMIC`` wall pressure.
-        fixed_dt: a fixed time step [s] instead of the CFL limit (for tests; 0 = CFL).
+        fixed_dt: a fixed time step [s] that replaces all three limits of ``courant``,
+            stability unchecked (for tests; 0 = automatic).
         velocity_bound: divergence guard bound on |u| [m/s]; None = 0.5 c0.
-        threads: OpenMP threads (0 = all the processors OpenMP sees).
+        threads: OpenMP threads, a Python int (0 = all the processors OpenMP sees).
+        extra: free-form user data; ignored by the solver, by comparisons and by
+            :meth:`to_dict` (so not stored in snapshots).
+
+    Accepted values (anything else raises :class:`ParameterError`): spacing, gamma,
+    density, sound_speed_factor, c0, velocity_scale, velocity_bound > 0 and finite;
+    re_ratio in [1, 8]; courant in (0, 1]; beta in (0, 1); viscosity >= 0;
+    smagorinsky_cs, artificial_viscosity, bulk_viscosity, shifting in [0, 1];
+    wall_contact 0 or in [0.5, 1); gravity a pair of finite numbers; gravity_ramp,
+    fixed_dt >= 0; wall_pressure_floor <= 0 (< 0 only with EXTRAPOLATED or DYNAMIC wall
+    pressure); threads >= 0; c0 or velocity_scale given. The flags
+    clip_negative_pressure and free_slip must be True or False (not validated yet).
     """
 
     spacing: float

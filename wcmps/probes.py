@@ -107,6 +107,10 @@ def pressure_at(sim: "Simulation", points: object, *, min_support: float = 0.2,
     Fluid particles (and wall particles, which carry pressure, when ``include_walls``)
     within re contribute with weight W(r). Points whose *fluid* weight sum is below
     ``min_support * n0`` (no fluid support: dry) get NaN.
+
+    Returns an array of shape (M,). Ghost, inflow and outflow (buffer) particles are not
+    used. Raises InputArrayError for points that are not finite (M, 2) / (2,) numbers and
+    ParameterError for min_support outside (0, 1].
     """
     sim = _check_sim(sim)
     P = _points(points)
@@ -135,8 +139,9 @@ def pressure_at(sim: "Simulation", points: object, *, min_support: float = 0.2,
 
 
 def water_level(sim: "Simulation", x: object, *, width: float | None = None) -> np.ndarray:
-    """Free-surface elevation [m] at abscissae x: the top of the highest fluid particle
-    within ``width`` (default l0) of x, plus l0/2. NaN where no fluid is there."""
+    """Free-surface elevation [m] at abscissae x (a number or 1-D array; returns an array
+    of the same length): the top of the highest FLUID particle with |x_i - x| <= width
+    (a half-width; default l0), plus l0/2, spray included. NaN where there is none."""
     sim = _check_sim(sim)
     xs = _coords(x, "water_level x")
     half = _number("width", width, positive=True, allow_none=True) or sim.params.spacing
@@ -150,11 +155,15 @@ def water_level(sim: "Simulation", x: object, *, width: float | None = None) -> 
 
 
 def section(sim: "Simulation", x: float, *, bed: float | None = None, width: float | None = None) -> dict[str, float]:
-    """Discharge per metre q [m2/s], depth h [m] and mean velocity U [m/s] through the
-    vertical section at x (particles within ``width``, default l0, of x).
+    """Discharge per metre, depth and mean velocity through the vertical section at x, as
+    a dict ``{"q": [m2/s], "depth": [m], "velocity": [m/s]}``, from the FLUID particles
+    with |x_i - x| <= width (a half-width; default l0).
 
-    q = sum(u_i) l0^2 / (2 * half width); depth from the bed elevation (default: the
-    lowest fluid particle minus l0/2) to the water level. NaN when dry.
+    q = sum(u_i) l0^2 / (2 width); depth from ``bed`` (default: the lowest of those
+    particles minus l0/2) to the top one plus l0/2; velocity = q / depth. All NaN when
+    no fluid particle is in the strip; depth and velocity NaN when depth <= 0. Inflow
+    and outflow (buffer) particles are not counted: keep the section out of inlet and
+    outlet buffers. Raises ParameterError / InputArrayError for a bad x, bed or width.
 
     A sample of q sees the particle lattice at one phase: when the flow moves a whole
     number of spacings between samples (fast flow, fixed sample interval) every sample
@@ -182,9 +191,10 @@ def section(sim: "Simulation", x: float, *, bed: float | None = None, width: flo
 
 def front_position(sim: "Simulation", *, bed_y: float = 0.0, band: float | None = None,
                    min_neighbors: int = 3) -> float:
-    """x of the leading fluid particle touching the bed region (within ``band``, default
-    2 l0, above ``bed_y``) that has at least ``min_neighbors`` fluid particles within
-    re (not a lone splash particle); NaN if none."""
+    """Largest x [m] of a FLUID particle with y <= bed_y + band (default band 2 l0) that
+    has at least ``min_neighbors`` fluid particles within re (not a lone splash
+    particle); the flow is taken to advance in +x. Only the 200 candidates with the
+    largest x are tested; NaN if none of them qualifies."""
     sim = _check_sim(sim)
     bed_y = _number("bed_y", bed_y)  # type: ignore[assignment]
     if not isinstance(min_neighbors, (int, np.integer)) or isinstance(min_neighbors, bool) or min_neighbors < 0:
@@ -206,7 +216,11 @@ def front_position(sim: "Simulation", *, bed_y: float = 0.0, band: float | None 
 
 
 def grid_field(sim: "Simulation", name: str, xs: np.ndarray, ys: np.ndarray, *, min_support: float = 0.2) -> np.ndarray:
-    """Kernel interpolation of a fluid field (p, u, v) onto a regular grid (ny, nx); NaN where dry."""
+    """Shepard (kernel) interpolation of a FLUID field ``name`` ("p" [Pa], "u" or "v"
+    [m/s]) onto the grid xs x ys; returns an array (len(ys), len(xs)), NaN where the
+    fluid weight is below ``min_support * n0``. Raises ParameterError (another name,
+    min_support outside (0, 1], more than 4e6 points) or InputArrayError (xs / ys not
+    finite numbers or 1-D arrays)."""
     sim = _check_sim(sim)
     if name not in ("p", "u", "v"):
         raise ParameterError(f"grid_field supports p, u, v; got {name!r}")
@@ -250,7 +264,9 @@ class ProbeSet:
 
     A ProbeSet is a callback: ``probes.attach(sim, Every(dt=0.01))`` (or
     ``sim.add_callback(Every(dt=0.01), probes)``); ``probes.sample(sim)`` records one row.
-    Its rows are not part of a checkpoint.
+    Its rows are not part of a checkpoint. A ``min_support`` of 0 (:meth:`pressure`) and
+    ``min_neighbors`` (:meth:`front`) are checked only when the probe is first evaluated:
+    the ParameterError then comes from the first sample (inside ``sim.run``).
     """
 
     def __init__(self) -> None:
@@ -317,6 +333,7 @@ class ProbeSet:
 
     @property
     def columns(self) -> list[str]:
+        """The column names of :meth:`dataframe`, in order."""
         return ["time_s", "step", *self._columns]
 
     def sample(self, sim: "Simulation") -> dict[str, float]:
@@ -331,7 +348,9 @@ class ProbeSet:
     __call__ = sample
 
     def attach(self, sim: "Simulation", every: "Every") -> "ProbeSet":
-        """Sample on a schedule (also once now)."""
+        """Sample ``sim`` on the schedule ``every``: the first row is recorded at the
+        start of the next ``sim.run()``, then one row per scheduled step or time.
+        Returns the ProbeSet."""
         sim = _check_sim(sim)
         sim.add_callback(every, self)
         return self

@@ -18,7 +18,10 @@ __all__ = ["Kind", "Scene", "ParticleSet"]
 
 
 class Kind:
-    """Particle kind codes shared with the compiled core."""
+    """Particle kind codes shared with the compiled core: FLUID 0; WALL 1 (first wall
+    layer, carries pressure); GHOST 2 (deeper wall layers); INFLOW 3 (an inlet's buffer,
+    moving at the prescribed velocity); STORED 4 (the open-boundary store, never active,
+    never in views); OUTFLOW 5 (an imposed-level outlet's buffer)."""
 
     FLUID = 0
     WALL = 1
@@ -30,7 +33,23 @@ class Kind:
 
 @dataclass
 class ParticleSet:
-    """Particles of a built scene, static (wall, ghost) first, then fluid."""
+    """Particles of a built scene, static (wall, ghost) first, then fluid.
+
+    Attributes: ``x``, ``y`` [m], ``u``, ``v`` [m/s] (1-D float arrays of equal length),
+    ``kind`` (int8 :class:`Kind` codes), ``wall_of`` (int32; for a ghost the index of its
+    WALL particle, else -1), ``spacing`` l0 [m], ``bounds`` (xmin, ymin, xmax, ymax) the
+    domain box [m], ``layers`` (the wall layers the kernel needs; a wall may have more),
+    ``notes`` (messages from the build). :attr:`n_fluid` / :attr:`n_static` count FLUID /
+    WALL and GHOST particles.
+
+    A ParticleSet passed to :class:`~wcmps.Simulation` directly must have: at least one
+    particle, equal lengths, finite values, integer kind and wall_of, only FLUID, WALL,
+    GHOST or INFLOW codes, all static particles first, at least one fluid particle, a
+    ghost's wall_of indexing a WALL particle, finite bounds (max > min) holding every
+    particle, and spacing equal to ``params.spacing``; otherwise InputArrayError
+    (ParameterError for the spacing). INFLOW particles need the inlets of
+    :func:`~wcmps.open_boundary.open_simulation`: without them they keep their velocity.
+    """
 
     x: np.ndarray
     y: np.ndarray
@@ -45,10 +64,12 @@ class ParticleSet:
 
     @property
     def n_fluid(self) -> int:
+        """Particles of kind FLUID."""
         return int(np.count_nonzero(self.kind == Kind.FLUID))
 
     @property
     def n_static(self) -> int:
+        """Particles of kind WALL or GHOST."""
         return int(np.count_nonzero((self.kind == Kind.WALL) | (self.kind == Kind.GHOST)))
 
     def __len__(self) -> int:
@@ -67,9 +88,18 @@ class Scene:
 
     Args:
         spacing: particle spacing l0 [m].
-        origin: lattice origin; fluid particle centres sit at ``origin + (i + 1/2) l0``.
-        domain: optional (xmin, ymin, xmax, ymax) box; particles leaving it stop the run.
-            By default the box of all particles with a margin of 10 % of the scene size.
+        origin: lattice origin [m]; fluid particle centres sit at
+            ``origin + (i + 1/2) l0``.
+        domain: optional (xmin, ymin, xmax, ymax) box [m]; a particle leaving it stops the
+            run (SimulationDiverged, status ``left_domain``), and :meth:`build` raises
+            GeometryError when any wall, ghost or fluid particle lies outside it.
+            Default: the box of all particles plus a margin of 10 % of its larger side
+            plus 4 l0. :func:`~wcmps.open_boundary.open_simulation` enlarges the box to
+            hold 2 re around each inlet buffer.
+
+    Raises:
+        GeometryError: spacing not a positive finite number, or a bad domain.
+        InputArrayError: origin not a pair of finite numbers.
     """
 
     def __init__(self, spacing: float, origin: tuple[float, float] = (0.0, 0.0),
@@ -99,21 +129,31 @@ class Scene:
 
     # ---------------------------------------------------------------- building blocks
     def add_fluid(self, shape: FluidShape | np.ndarray) -> "Scene":
-        """Add a fluid region (a Rectangle, a Polygon, or an (M, 2) vertex array)."""
+        """Add a fluid region (a Rectangle, a Polygon, or an (M, 2) vertex array, made a
+        Polygon) and return the scene. Raises InputArrayError / GeometryError for an
+        invalid array (see :class:`Polygon`)."""
         if not isinstance(shape, (Rectangle, Polygon)):
             shape = Polygon(shape)  # type: ignore[arg-type]  # validates (InputArrayError/GeometryError)
         self.fluids.append(shape)
         return self
 
     def add_wall(self, wall: Polyline | np.ndarray, fluid_side: str = "left", layers: int | None = None) -> "Scene":
-        """Add a wall on the solid surface given by a polyline (fluid on ``fluid_side``)."""
+        """Add a wall on the solid surface given by a polyline and return the scene.
+
+        ``wall`` is a :class:`Polyline` or an (M, 2) vertex array; ``fluid_side`` and
+        ``layers`` apply only to an array (a Polyline keeps its own). Raises
+        InputArrayError / GeometryError for invalid vertices, side or layers.
+        """
         if not isinstance(wall, Polyline):
             wall = Polyline(wall, fluid_side=fluid_side, layers=layers)  # type: ignore[arg-type]
         self.walls.append(wall)
         return self
 
     def add_box(self, x0: float, y0: float, x1: float, y1: float, closed_top: bool = False) -> "Scene":
-        """Add the walls of a tank with inner faces x0, x1 (sides), y0 (floor), y1 (top)."""
+        """Add the walls of a rectangular tank (one polyline, fluid inside) with inner
+        faces x0, x1 (sides) and y0 (floor); the side walls end at y1, which is also the
+        lid when ``closed_top``. Returns the scene; raises GeometryError unless the
+        values are finite with x1 > x0 and y1 > y0."""
         Rectangle(x0, y0, x1, y1)  # validates
         if closed_top:
             pts = [[x0, y1], [x0, y0], [x1, y0], [x1, y1], [x0, y1]]
@@ -130,6 +170,16 @@ class Scene:
         particles within ``l0/2`` in front of a wall surface are removed (the solid
         starts at the surface); fluid behind a wall surface is an overlap error unless
         ``trim_fluid`` is set, which removes it.
+
+        Returns a :class:`ParticleSet` (wall, ghost, then fluid particles). Overlapping
+        fluid regions are merged; a shared particle takes the velocity of the region
+        added first.
+
+        Raises GeometryError: re_ratio not in [1, 8]; no fluid region, or no fluid
+        particle at this spacing (or none left after trimming); a wall with fewer layers
+        than needed; fluid behind a wall (without trim_fluid) or within l0/2 of a wall
+        or ghost particle; a particle outside ``Scene(domain=...)``; a fluid region or
+        wall too large (more than 5e7 lattice points or particles).
         """
         l0 = self.spacing
         try:

@@ -49,7 +49,18 @@ def _real(name: str, v: object) -> float | None:
 class SectionFlux:
     """Net number of water particles crossing the vertical section at ``x`` in +x (only
     those with ``y_min <= y <= y_max`` when given), sampled each time it is called with a
-    :class:`~wcmps.Simulation` (use it as a callback)."""
+    :class:`~wcmps.Simulation` (use it as a callback).
+
+    Args: ``x``, ``y_min``, ``y_max`` [m], finite numbers with y_max > y_min. Raises
+    ParameterError for invalid arguments and for samples not in time order.
+
+    Only particles present (as water, inside the y band) in two consecutive samples are
+    counted, so the crossing of a particle that enters or leaves the y band, turns from
+    inflow into fluid or is removed by an outlet between them is missed: keep the
+    section further than one sample interval of travel (u * dt_sample) from an inlet
+    section and from an outlet's removal line (a free outlet's x, the end of an
+    imposed-level buffer, y_min).
+    """
 
     def __init__(self, x: float, *, y_min: float | None = None, y_max: float | None = None) -> None:
         self.x = _finite("SectionFlux x", x)

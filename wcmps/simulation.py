@@ -116,7 +116,17 @@ _GRADIENT = {
 
 @dataclass(frozen=True)
 class Every:
-    """A schedule: every ``steps`` steps or every ``dt`` seconds of simulated time."""
+    """A callback schedule: every ``steps`` steps, or every ``dt`` seconds of simulated
+    time.
+
+    Give exactly one: ``steps`` an integer >= 1, or ``dt`` a positive finite number [s];
+    anything else raises :class:`ParameterError`. Both count from the step or time at
+    which the callback was registered. :meth:`Simulation.run` shortens the step that
+    would pass a ``dt`` time so that it lands on it: a ``dt`` below the solver's time
+    step makes every step that short, and adding a ``dt`` schedule changes the
+    trajectory (slightly) compared with a run without it. A ``steps`` schedule leaves
+    the steps alone.
+    """
 
     steps: int | None = None
     dt: float | None = None
@@ -143,7 +153,14 @@ class Every:
 
 @dataclass
 class State:
-    """A copy of the particle state sorted by particle id (safe to keep)."""
+    """A copy of the particle state sorted by particle id (safe to keep).
+
+    Attributes: ``time`` [s], ``step``, ``id`` (int32), ``x``, ``y`` [m], ``u``, ``v``
+    [m/s], ``p`` [Pa], ``n`` (number density [-]), ``kind`` (int8 :class:`Kind` codes:
+    fluid, wall, ghost and, with open boundaries, inflow and outflow) and ``surface``
+    (int8, 1 = free-surface particle), all of the active particles (the open-boundary
+    store is not included).
+    """
 
     time: float
     step: int
@@ -176,7 +193,15 @@ class _Scheduled:
 
 @dataclass
 class RunStats:
-    """Cost of the steps run so far."""
+    """Cost counters of all ``run()`` calls of a simulation (not checkpointed).
+
+    Attributes:
+        steps: steps taken, including steps that a divergence rolled back.
+        wall_s: wall-clock time spent in the compiled core's stepping [s] (callbacks
+            excluded).
+        particle_steps: sum over the steps of the number of *active* particles (wall,
+            ghost, inflow/outflow and fluid).
+    """
 
     steps: int = 0
     wall_s: float = 0.0
@@ -184,6 +209,9 @@ class RunStats:
 
     @property
     def particle_steps_per_s(self) -> float:
+        """``particle_steps / wall_s`` (NaN before the first step). All active particles
+        count: the fluid particle-steps per second of ``wcmps bench`` and the performance
+        rung count fluid particles only."""
         return self.particle_steps / self.wall_s if self.wall_s > 0 else float("nan")
 
 
@@ -198,19 +226,29 @@ class Simulation:
         on_divergence: a folder; when the divergence guard stops a run, the last good
             state is written there (``last_good_step<N>.h5`` checkpoint, ``.vtu`` and the
             error message as ``.txt``) before :class:`SimulationDiverged` is raised.
-        density_bound: number-density collapse bound of the guard: a fluid particle with
-            n > density_bound * n0 stops the run (checked every ``guard_interval`` = 50
-            steps, where the state is also kept; None switches it off). The core checks
-            NaN/inf, the velocity bound (``params.velocity_bound``, default 0.5 c0), the
-            domain box and neighbour-list overflow at every step.
+        density_bound: number-density collapse bound of the guard (> 1): a fluid particle
+            with n > density_bound * n0 stops the run (checked after each stepping chunk,
+            at most 50 steps apart and at every callback time; the state before the chunk
+            is restored; None switches it off). The core checks NaN/inf, the
+            velocity bound (``params.velocity_bound``, default 0.5 c0), the domain box and
+            neighbour-list overflow at every step.
 
     After a divergence the simulation holds the last good state (``sim.step`` is the
     error's ``good_step``) and ``sim.divergence`` the error.
 
     Particle arrays are available as zero-copy numpy views in the core's internal order
-    (``sim.view("x")``); a view stays valid until the next call that steps the
-    simulation (particles are reordered by cell while stepping). ``sim.state()`` returns
-    safe copies sorted by particle id.
+    (``sim.view("x")``); a view stays valid until the next call that steps or restores
+    the simulation (particles are reordered by cell while stepping). ``sim.state()``
+    returns safe copies sorted by particle id.
+
+    Raises:
+        ParameterError: ``params`` not a SolverParams, scene spacing != params.spacing,
+            ``scene`` neither a Scene nor a ParticleSet, ``density_bound`` not a number
+            > 1 (or None), ``capacity`` not an integer or below the particle count.
+        GeometryError: the scene cannot be built (see :meth:`Scene.build`) or its domain
+            box needs more than 5e7 neighbour-grid cells.
+        InputArrayError: a ParticleSet given directly is malformed (see
+            :class:`ParticleSet`).
     """
 
     def __init__(self, scene: Scene | ParticleSet, params: SolverParams, *, capacity: int | None = None,
@@ -288,14 +326,18 @@ class Simulation:
     # ------------------------------------------------------------------ properties
     @property
     def time(self) -> float:
+        """Simulated time [s]."""
         return float(self._core.time)
 
     @property
     def step(self) -> int:
+        """Steps taken since t = 0."""
         return int(self._core.step)
 
     @property
     def dt(self) -> float:
+        """The time step the next step will use [s] (before it is shortened to land on a
+        callback or end time)."""
         return float(self._core.dt)
 
     @property
@@ -307,18 +349,23 @@ class Simulation:
 
     @property
     def n0(self) -> float:
+        """Reference number density of the full lattice [-]."""
         return float(self._core.n0)
 
     @property
     def n_active(self) -> int:
+        """Active particles: wall, ghost, inflow/outflow and fluid."""
         return int(self._core.n_active)
 
     @property
     def n_fluid(self) -> int:
+        """Particles of kind FLUID only."""
         return int(np.count_nonzero(self.view("kind") == Kind.FLUID))
 
     @property
     def threads(self) -> int:
+        """OpenMP threads of the core (``params.threads``, 0 resolved to the number of
+        processors)."""
         return int(self._core.threads)
 
     @property
@@ -327,8 +374,16 @@ class Simulation:
         return self._core
 
     def view(self, name: str) -> np.ndarray:
-        """Zero-copy view of an active particle array in internal order (valid until the
-        next step). Fields: x, y, u, v, p, n, kind, surface, id, xb, yb, nut."""
+        """Read-only zero-copy view of an active particle array, in the core's internal
+        order and of length ``n_active`` at the time of the call.
+
+        Fields: x, y [m], u, v [m/s], p [Pa], n [-], kind (int8 :class:`Kind` codes),
+        surface (int8 0/1), id (int32), xb, yb (positions at the last neighbour-list
+        build [m]), nut (eddy viscosity [m2/s], only with ``smagorinsky_cs > 0``). The
+        view goes stale at anything that steps or restores the simulation (run,
+        load_checkpoint, a divergence). Raises KeyError for an unknown field or for
+        ``nut`` when it is not allocated.
+        """
         v = self._core.view(name)
         if v is None:
             raise KeyError(f"field {name!r} is not allocated in this simulation")
@@ -344,7 +399,10 @@ class Simulation:
 
     # ------------------------------------------------------------------ schedules
     def add_callback(self, every: Every, func: Callable[["Simulation"], None]) -> None:
-        """Call ``func(sim)`` on a schedule (also once at the current time)."""
+        """Call ``func(sim)`` on the schedule ``every`` (an :class:`Every`; not checked
+        here): the first time at the start of the next :meth:`run` (at the current time),
+        then at each scheduled step or time. Raises ParameterError when ``func`` is not
+        callable."""
         if not callable(func):
             raise ParameterError("callback must be callable")
         self._scheduled.append(_Scheduled(every, func, next_time=self.time, next_step=self.step))
@@ -354,7 +412,10 @@ class Simulation:
         self.add_callback(every, lambda s: s.energy_log.append(s.energies()))
 
     def energies(self) -> dict[str, float]:
-        """Kinetic and potential energy of the fluid per metre of width [J/m]."""
+        """Energies of the FLUID particles per metre of width: a dict with ``"time"`` [s],
+        ``"kinetic"`` [J/m] and ``"potential"`` [J/m] (-m sum g.r, relative to the
+        origin, with the full gravity vector even during gravity_ramp; particle mass
+        rho l0^2)."""
         k = self.view("kind") == Kind.FLUID
         m = self.params.density * self.params.spacing ** 2
         u, v = self.view("u")[k], self.view("v")[k]
@@ -364,16 +425,36 @@ class Simulation:
         return {"time": self.time, "kinetic": ke, "potential": pe}
 
     def energy(self) -> pd.DataFrame:
-        """Energy time series as a DataFrame (columns time [s], kinetic [J/m], potential [J/m])."""
+        """The energies recorded by :meth:`log_energy` as a DataFrame with columns
+        ``time_s`` [s], ``kinetic_J_per_m`` and ``potential_J_per_m`` [J per metre of
+        width] (no rows without log_energy)."""
         df = pd.DataFrame(self.energy_log, columns=["time", "kinetic", "potential"])
         return df.rename(columns={"time": "time_s", "kinetic": "kinetic_J_per_m", "potential": "potential_J_per_m"})
 
     # ------------------------------------------------------------------ running
     def run(self, t_end: float, *, max_steps: int | None = None, progress: bool | None = None) -> RunStats:
-        """Advance to time ``t_end`` [s], firing callbacks on their schedules.
+        """Advance to simulated time ``t_end`` [s] (an absolute time, not a duration),
+        firing the callbacks on their schedules; steps are shortened to land on every
+        ``Every(dt=...)`` time and on ``t_end``.
 
-        Raises :class:`SimulationDiverged` when the divergence guard trips; the state is
-        then the last good one.
+        Args:
+            t_end: end time [s]; at or below ``sim.time`` nothing is stepped (callbacks
+                that are due still fire once).
+            max_steps: at most this many steps in this call (None: no limit); stopping
+                on it is not an error (``sim.time`` is then below ``t_end``).
+            progress: show a tqdm progress bar (default: when stderr is a terminal).
+
+        Returns:
+            ``sim.stats``, the :class:`RunStats` accumulated over all ``run()`` calls.
+
+        Raises:
+            ParameterError: ``t_end`` not a finite number, ``max_steps`` not an integer
+                >= 0.
+            SimulationDiverged: the divergence guard tripped; the simulation then holds
+                the last good state (``sim.step == exc.good_step``) and
+                ``sim.divergence`` the error.
+            Exception: whatever a callback raises propagates (the state is the one the
+                callback saw).
         """
         t_end = _real_param("t_end", t_end)
         if not math.isfinite(t_end):
