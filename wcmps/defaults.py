@@ -53,7 +53,12 @@ DEFAULTS: dict[str, Any] = {
 
 
 def default_params(spacing: float, *, velocity_scale: float, **overrides: Any) -> SolverParams:
-    """SolverParams with the ladder's defaults for a spacing and a velocity scale."""
+    """SolverParams with the ladder's defaults for a spacing l0 [m] and a velocity scale
+    [m/s]: the values of ``DEFAULTS`` (re/l0 3.1, Courant 0.2, beta 0.97, c0 = 15 times the
+    velocity scale, bulk viscosity 0.05, no artificial viscosity, viscosity 1e-6 m2/s,
+    shifting 0.01), every other field the SolverParams default. ``overrides`` replace any
+    field but ``spacing`` and ``velocity_scale`` (``c0=...`` takes precedence over the
+    factor). Raises ParameterError as SolverParams does."""
     kw = dict(DEFAULTS)
     kw.update(overrides)
     return SolverParams(spacing=spacing, velocity_scale=velocity_scale, **kw)
