@@ -838,14 +838,14 @@ def simulation_from_snapshot(path: PathLike, *, threads: int | None = None, **si
 
     if "capacity" in sim_kwargs:
         raise ParameterError("simulation_from_snapshot uses the stored capacity: do not pass capacity")
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
+                                or threads < 0):
+        raise ParameterError(f"threads must be an integer >= 0 (0 = all processors), got {threads!r}")
 
     snap = read_snapshot(path)
     if snap["initial_particles"] is None:
         raise CheckpointError(f"{path} holds no scene particles (written by an older wcmps): build the"
                               " Simulation from its scene and use load_checkpoint")
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
-                                or threads < 0):
-        raise ParameterError(f"threads must be an integer >= 0 (0 = all processors), got {threads!r}")
     d = dict(snap["params"])
     if threads is not None:
         d["threads"] = int(threads)
