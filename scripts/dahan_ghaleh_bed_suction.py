@@ -57,20 +57,40 @@ def _cpu() -> str:
     return platform.processor() or "unknown"
 
 
-def _reach_minima(ch: np.ndarray, pb: np.ndarray) -> dict[str, Any]:
+def _reach_minima(ch: np.ndarray, pb: np.ndarray, wet: np.ndarray) -> dict[str, Any]:
+    """Per reach: the lowest time-averaged pressure over the wetted wall particles (those
+    with a cavitation index, i.e. flow above 1 m/s over them, as the rung defines it) and
+    over all of them (a never-wetted particle averages exactly 0), with chainage and the
+    share below 0."""
     g = geo.DEFAULT
     st = geo.stations(g)
     c = {k: float(geo.chainage(g, np.array([v]))[0]) for k, v in st.items()}
     out: dict[str, Any] = {}
     for name, a, b in REACHES:
-        m = (ch >= c[a]) & (ch <= c[b]) & np.isfinite(pb)
-        if not np.any(m):
-            out[name] = {"from": c[a], "to": c[b], "min_pressure": math.nan, "chainage": math.nan}
-            continue
-        i = int(np.argmin(np.where(m, pb, np.inf)))
-        out[name] = {"from": c[a], "to": c[b], "min_pressure": float(pb[i]), "chainage": float(ch[i]),
-                     "negative_share": float(np.mean(pb[m] < 0.0))}
+        row: dict[str, Any] = {"from": c[a], "to": c[b]}
+        for tag, mask in (("", np.ones(ch.size, bool)), ("wet_", wet)):
+            m = (ch >= c[a]) & (ch <= c[b]) & np.isfinite(pb) & mask
+            if not np.any(m):
+                row.update({f"{tag}min_pressure": None, f"{tag}chainage": None, f"{tag}negative_share": None})
+                continue
+            i = int(np.argmin(np.where(m, pb, np.inf)))
+            row.update({f"{tag}min_pressure": float(pb[i]), f"{tag}chainage": float(ch[i]),
+                        f"{tag}negative_share": float(np.mean(pb[m] < 0.0))})
+        out[name] = row
     return out
+
+
+def _clean(o: Any) -> Any:
+    """NaN and inf to null (strict JSON), numpy scalars to Python numbers."""
+    if isinstance(o, dict):
+        return {k: _clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_clean(v) for v in o]
+    if isinstance(o, (float, np.floating)):
+        return float(o) if math.isfinite(o) else None
+    if isinstance(o, np.integer):
+        return int(o)
+    return o
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -88,19 +108,22 @@ def main(argv: list[str] | None = None) -> int:
         rec = {k: r.get(k) for k in KEYS}
         rec.update(wall_pressure=WallPressure.DYNAMIC.value, wall_pressure_floor=FLOOR,
                    min_bed_chainage=float(ch[int(np.nanargmin(pb))]) if np.any(np.isfinite(pb)) else math.nan,
-                   reaches=_reach_minima(ch, pb), cpu=_cpu(), t_end=T_END, discharge=DISCHARGE)
+                   reaches=_reach_minima(ch, pb, np.isfinite(sigma)), cpu=_cpu(), t_end=T_END,
+                   discharge=DISCHARGE)
         data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
         data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")
         data["command"] = "python scripts/dahan_ghaleh_bed_suction.py --spacing S --threads 1"
         data["records"] = [x for x in data["records"] if x["spacing"] != s] + [rec]
         data["records"].sort(key=lambda x: -x["spacing"])
         a.out.parent.mkdir(parents=True, exist_ok=True)
-        a.out.write_text(json.dumps(data, indent=1, default=float) + "\n")
+        a.out.write_text(json.dumps(_clean(data), indent=1, allow_nan=False) + "\n")
         print(json.dumps({k: rec[k] for k in ("label", "min_bed_pressure", "min_bed_chainage", "min_cavitation_index",
                                               "min_cavitation_chainage", "wall_s")}), flush=True)
         for name, v in rec["reaches"].items():
-            print(f"  {name:8s} chainage {v['from']:.1f}-{v['to']:.1f} m: min {v['min_pressure'] / 1e3:.2f} kPa"
-                  f" at {v['chainage']:.1f} m", flush=True)
+            def kpa(x: Any) -> str:
+                return "-" if x is None else f"{x / 1e3:.2f} kPa"
+            print(f"  {name:8s} chainage {v['from']:.1f}-{v['to']:.1f} m: min {kpa(v['min_pressure'])}"
+                  f" (wetted: {kpa(v['wet_min_pressure'])} at {v['wet_chainage']} m)", flush=True)
     return 0
 
 

@@ -21,9 +21,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import sys
 from pathlib import Path
+from typing import Any
 
 from wcmps.benchmarks.dam_break import case as db
 from wcmps.validation import Level
@@ -37,6 +39,21 @@ def _cpu() -> str:
     except OSError:
         pass
     return platform.processor() or "unknown"
+
+
+def _clean(o: Any) -> Any:
+    """NaN and inf to null (strict JSON, as the rung writes its map)."""
+    if isinstance(o, dict):
+        return {k: _clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_clean(v) for v in o]
+    if isinstance(o, float):
+        return o if math.isfinite(o) else None
+    return o
+
+
+def _f(x: Any, spec: str) -> str:
+    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,23 +79,28 @@ def main(argv: list[str] | None = None) -> int:
         row.update({k: r[k] for k in db._MAP_KEYS})
         rows.append(row)
         print(f"C={courant} c0/U={factor:g} re/l0={rer}: stable={r['stable']} T_div={r['diverged_T']}"
-              f" front {r['front_error_mm']:.4f} hf {r['wall_p_hf_rms_rel']:.3g} {r['wall_s']:.1f} s", flush=True)
+              f" front {_f(r['front_error_mm'], '.4f')} hf {_f(r['wall_p_hf_rms_rel'], '.3g')} {r['wall_s']:.1f} s", flush=True)
     data = {"description": __doc__.split("\n\n")[0].replace("\n", " "), "changes": changes,
             "resolution": res, "T_end": t_end, "threads": a.threads, "cpu": _cpu(),
             "command": "python scripts/dam_break_stabiliser_map.py " + " ".join(sys.argv[1:] if argv is None else argv),
             "runs": rows}
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(data, indent=1, default=float) + "\n")
+    out.write_text(json.dumps(_clean(data), indent=1, allow_nan=False) + "\n")
     if a.reference.exists():
-        ref = {(r["courant"], r["c0_over_U"], r["re_over_l0"]): r for r in json.loads(a.reference.read_text())["runs"]}
+        rd = json.loads(a.reference.read_text())
+        if (rd.get("resolution"), rd.get("T_end")) != (res, t_end):
+            print(f"\n{a.reference} is a map at a/l0 = {rd.get('resolution')}, T = {rd.get('T_end')}, not"
+                  f" {res}, {t_end}: not compared")
+            return 0
+        ref = {(r["courant"], r["c0_over_U"], r["re_over_l0"]): r for r in rd["runs"]}
         print("\npoint (C, c0/U, re/l0): rung default -> changed  [stable, front error, wall-pressure noise]")
         for r in rows:
             o = ref.get((r["courant"], r["c0_over_U"], r["re_over_l0"]))
             if o is None:
                 continue
             print(f"{r['courant']:.1f} {r['c0_over_U']:4.0f} {r['re_over_l0']:.1f}: "
-                  f"{o['stable']} {o['front_error_mm']:.4f} {o['wall_p_hf_rms_rel']:.3g} -> "
-                  f"{r['stable']} {r['front_error_mm']:.4f} {r['wall_p_hf_rms_rel']:.3g}")
+                  f"{o['stable']} {_f(o['front_error_mm'], '.4f')} {_f(o['wall_p_hf_rms_rel'], '.3g')} -> "
+                  f"{r['stable']} {_f(r['front_error_mm'], '.4f')} {_f(r['wall_p_hf_rms_rel'], '.3g')}")
         n_ref = sum(int(ref[k]["stable"]) for k in ref)
         print(f"stable: {n_ref} of {len(ref)} (rung) -> {sum(int(r['stable']) for r in rows)} of {len(rows)}")
     return 0

@@ -106,6 +106,9 @@ def test_make_simulation_keeps_what_setup_built(tmp_path: Path) -> None:
     assert sim.core.entered > 0  # the inlet works (a row enters every l0 / u = 0.02 s)
     with pytest.raises(ParameterError, match="inlets or outlets .* would lose"):
         make_simulation(str(case), {"courant": 0.1}, threads=1)
+    with pytest.raises(ParameterError, match="does not take courant, and"):  # in the caller: no cluster, no folder
+        sweep(str(case), {"courant": [0.1, 0.2]}, t_end=0.01, out_dir=tmp_path / "never")
+    assert not (tmp_path / "never").exists()
     plain = tmp_path / "plain.py"  # scene and params at module level: a rebuild loses nothing
     plain.write_text(textwrap.dedent("""
         import numpy as np

@@ -524,10 +524,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             raise CliError("give at least one --param NAME=V1,V2,...", EXIT_USAGE)
         if args.scheduler is not None and "://" not in args.scheduler and not re.search(r":\d+$", args.scheduler):
             raise CliError(f"--scheduler {args.scheduler!r}: give the address as tcp://host:port", EXIT_USAGE)
-        if Path(args.out).exists() and not Path(args.out).is_dir():
-            raise CliError(f"cannot write sweep results to {args.out}: it is a file, not a folder", EXIT_OUTPUT)
         # sweep() checks the case and every combination before it makes the folder (exit 2),
-        # then that the folder can be written (an OSError: exit 4), before any task runs
+        # then that the folder can be made and written (an OSError: exit 4), before any task runs
         table = sweep(args.case, grid, t_end=args.t_end, out_dir=args.out, scheduler=args.scheduler,
                       n_workers=args.workers, threads=args.threads, max_steps=args.max_steps, force=args.force,
                       progress=_progress(args), log=_info)

@@ -289,9 +289,15 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
 
     ``overrides`` go to the case's ``setup()`` where it accepts them by name (or takes
     ``**kwargs``); the others must be :class:`~wcmps.SolverParams` fields and are
-    applied with ``params.replace`` (the simulation is rebuilt from its scene). With
-    ``threads`` the simulation uses that many OpenMP threads (passed to ``setup`` when it
-    accepts ``threads``, else set in the parameters; not also as an override).
+    applied with ``params.replace`` and a rebuild of the simulation from its scene (or
+    particle set). With ``threads`` the simulation uses that many OpenMP threads: passed to
+    ``setup`` when it accepts ``threads``, else set on the built simulation in place (not
+    also as an override).
+
+    A rebuild would lose what ``setup()`` added to its simulation, so it is refused
+    (:class:`ParameterError`, naming the parameters ``setup()`` should accept) for one with
+    inlets or outlets, callbacks, a capacity of its own, divergence settings, a state past
+    step 0 or a type other than :class:`~wcmps.Simulation`.
 
     Raises :class:`ParameterError` before building anything for an unknown name or a value
     of the wrong kind (:func:`check_overrides`), and with the case and the overrides named
@@ -310,6 +316,7 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
             raise ParameterError(f"threads must be an integer from 0 (all processors) to {MAX_THREADS}, got {threads!r}")
         if "threads" in ov:
             raise ParameterError("threads is set by the thread count (--threads), not as a parameter")
+        threads = int(threads)
     check_overrides(spec, ov)
     rest: dict[str, Any] = {}
     if callable(setup):
@@ -355,9 +362,10 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
         sim.core.threads = int(threads)
         sim.params = sim.params.replace(threads=int(threads))
     elif rest:
+        names = sorted(rest)  # what setup() did not take (the thread count is not among them)
         if threads is not None:
             rest["threads"] = threads
-        sim = _rebuilt(spec.name, sim, sim.params.replace(**rest), sorted(rest))
+        sim = _rebuilt(spec.name, sim, sim.params.replace(**rest), names)
     return sim
 
 
@@ -369,6 +377,10 @@ def _rebuilt(case: str, sim: Any, params: Any, names: list[str]) -> Any:
     from .simulation import DENSITY_BOUND, Simulation
 
     kept = []
+    if type(sim) is not Simulation:
+        kept.append(f"the type {type(sim).__name__}")
+    if sim.step != 0:
+        kept.append(f"a state at step {sim.step}")
     if getattr(sim, "inlets", ()) or getattr(sim, "outlets", ()) or list(sim.core.inlet_travel):
         kept.append("inlets or outlets")
     if sim._scheduled:
@@ -579,17 +591,36 @@ def _row(res: Mapping[str, Any], keys: Sequence[str], path: Path | None) -> dict
     return row
 
 
+def _trial_builds(spec: CaseSpec, combos: Sequence[Mapping[str, Any]], threads: int) -> None:
+    """In the caller, before a cluster starts: build the simulation of the first combination
+    of each set of swept names once, so that a name the case cannot take (one a ``setup()``
+    with ``**kwargs`` passes on and fails on) or a simulation that cannot be rebuilt with a
+    SolverParams field (:func:`make_simulation`) is a ParameterError now, not an error in
+    every task. A value that fails for its own sake (``courant=1.5``) stays that task's
+    error."""
+    seen: set[frozenset[str]] = set()
+    for c in combos:
+        keys = frozenset(c)
+        if keys not in seen:
+            seen.add(keys)
+            make_simulation(spec, c, threads=threads)
+
+
 def case_code(spec: CaseSpec) -> str:
     """A fingerprint of the code a case's runs depend on: the physics modules and the compiled
     core (as the validation input hash reads them), the wcmps version, and the case itself
-    (a rung's sources and data, or the case file's bytes). A stored sweep result is reused
-    only under the same fingerprint, so editing a case file or upgrading wcmps reruns it."""
+    (a rung's sources and data, or the case file's bytes) and this module. A stored sweep
+    result is reused only under the same fingerprint, so editing a case file or upgrading
+    wcmps reruns it. Not covered: local modules a case file imports, and, with a remote
+    scheduler, the workers' own installation (the fingerprint is the caller's): use
+    ``force=True`` after changing those."""
     from types import SimpleNamespace
 
     from . import __version__
     from .validation import _code_hash
 
     h = hashlib.sha256(__version__.encode())
+    h.update(Path(__file__).read_bytes())  # the task runner and its metrics
     if spec.source == "rung":
         h.update(_code_hash(spec.module).encode())
     else:
@@ -641,8 +672,10 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
     any cluster starts and before ``out_dir`` is made, for an unknown case, a missing or
     non-positive ``t_end``, a bad ``max_steps`` or ``threads``, an empty sweep or a
     parameter the case cannot take (:func:`check_overrides`: an unknown name, a value of
-    the wrong kind); ``OSError`` when ``out_dir`` cannot be made or written. Task failures
-    do not raise.
+    the wrong kind; then a trial build of the first combination of each set of swept
+    names, which catches a name a ``setup(**kwargs)`` fails on and a simulation that
+    cannot be rebuilt); ``OSError`` when ``out_dir`` cannot be made or written (a file:
+    ``NotADirectoryError``). Task failures do not raise.
     """
     import pandas as pd
 
@@ -661,13 +694,17 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
     if max_steps is not None and (not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool)
                                   or max_steps < 0):
         raise ParameterError(f"max_steps must be an integer >= 0 or None, got {max_steps!r}")
-    if not isinstance(threads, int) or isinstance(threads, bool) or not 0 <= threads <= MAX_THREADS:
+    if not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or not 0 <= threads <= MAX_THREADS:
         raise ParameterError(f"threads per task must be an integer from 0 to {MAX_THREADS}, got {threads!r}")
+    threads = int(threads)
     for c in todo:  # in the caller, before a cluster starts: a bad name or value fails every task alike
         if "threads" in c:
             raise ParameterError("threads is set by the thread count per task (--threads), not swept")
         check_overrides(spec, c)
+    _trial_builds(spec, todo, threads)
     out = Path(out_dir).resolve()
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"{out_dir} is a file, not a folder")
     out.mkdir(parents=True, exist_ok=True)
     fd, probe = tempfile.mkstemp(prefix=".sweep-write-test.", dir=out)  # OSError now, not after the runs
     os.close(fd)
