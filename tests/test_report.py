@@ -383,3 +383,34 @@ def test_pdf_column_widths_stay_positive_with_one_long_cell() -> None:
     _, widths = fit
     assert all(w > 0 for w in widths)
     assert sum(widths) <= FRAME_W + 1e-6
+
+
+def test_studies_beside_the_report_are_listed_and_a_bad_one_does_not_stop_it(tmp_path):
+    res = _write_results(tmp_path)
+    out = tmp_path / "out"
+    sdir = out / "studies"
+    sdir.mkdir(parents=True)
+    (sdir / "b_suction.json").write_text(json.dumps(
+        {"description": "Bed pressure with suction walls.", "command": "python scripts/s.py --spacing 0.4",
+         "cpu": "AMD EPYC", "records": [{"x": 1}, {"x": 2}, {"x": 3}]}))
+    (sdir / "a_plain.json").write_text(json.dumps({"runs": [{"x": 1}]}))
+    (sdir / "c_broken.json").write_text('{"runs": [')
+    (sdir / "d_list.json").write_text("[1, 2]")
+    paths = build_report(res, out, pdf=True)
+    md = paths.markdown.read_text(encoding="utf-8")
+    sec = _section(md, "# Studies outside the ladder")
+    assert "[`b_suction.json`](studies/b_suction.json) (3 run(s), AMD EPYC): Bed pressure with suction walls." in sec
+    assert "Made by `python scripts/s.py --spacing 0.4`." in sec
+    assert "[`a_plain.json`](studies/a_plain.json) (1 run(s)): no description recorded" in sec
+    assert sec.index("a_plain.json") < sec.index("b_suction.json")          # sorted by name
+    rows = _table_rows(sec)
+    assert ["`c_broken.json`", "not readable as JSON (JSONDecodeError)"] in rows
+    assert ["`d_list.json`", "top level is a JSON list, not an object"] in rows
+    assert md.index("# Studies outside the ladder") < md.index("## Appendix")
+    assert paths.pdf is not None and paths.pdf.stat().st_size > 10_000
+
+
+def test_no_studies_folder_means_no_studies_section(tmp_path):
+    res = _write_results(tmp_path)
+    md = build_report(res, tmp_path / "out", pdf=False).markdown.read_text(encoding="utf-8")
+    assert "Studies outside the ladder" not in md

@@ -17,11 +17,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from ._load import (LoadedResults, ReportError, Rung, TargetResult, as_float, fmt_num,
-                    load_results)
+from ._load import (LoadedResults, ReportError, Rung, Study, TargetResult, as_float, fmt_num,
+                    load_results, load_studies)
 
-__all__ = ["build_report", "ReportPaths", "ReportError", "Rung", "TargetResult", "load_results",
-           "fmt_num", "main"]
+__all__ = ["build_report", "ReportPaths", "ReportError", "Rung", "Study", "TargetResult",
+           "load_results", "load_studies", "fmt_num", "main"]
 
 
 @dataclass(frozen=True)
@@ -122,7 +122,8 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
     ``out_dir/figures/*.png`` from the schema-1 JSON files in ``results_dir``.
 
     ``current_hashes`` maps rung -> the input hash the current code would give;
-    results whose ``provenance.input_hash`` differs are marked STALE.  Raises
+    results whose ``provenance.input_hash`` differs are marked STALE.  The studies in
+    ``out_dir/studies/*.json`` (see :class:`Study`) are listed in their own section.  Raises
     :class:`ReportError` for a missing results directory or a malformed file.
     """
     from ._doc import FigureOutcome, build_blocks
@@ -148,8 +149,10 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
             figures.setdefault(rung, []).append(fo)
 
     generated = _dt.datetime.now().astimezone()
+    studies, studies_skipped = load_studies(out / "studies")
     blocks = build_blocks(loaded, figures, pareto, hashes_given=current_hashes is not None,
-                          machine_note=machine_note, generated=generated)
+                          machine_note=machine_note, generated=generated, studies=studies,
+                          studies_skipped=studies_skipped)
     md_path = out / "validation.md"
     tmp = md_path.with_name(md_path.name + ".part")
     tmp.write_text(render_markdown(blocks), encoding="utf-8")

@@ -12,9 +12,9 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
-from ._load import OPS, LoadedResults, Rung, TargetResult, fmt_duration, fmt_num
+from ._load import OPS, LoadedResults, Rung, Study, TargetResult, fmt_duration, fmt_num
 
 REGENERATE = "wcmps report --results results --out reports"
 
@@ -168,7 +168,8 @@ def _is_numeric_col(values: list[Any]) -> bool:
 def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome]],
                  pareto: Mapping[str, FigureOutcome | None], *,
                  hashes_given: bool, machine_note: str | None,
-                 generated: _dt.datetime) -> list[Block]:
+                 generated: _dt.datetime, studies: Sequence[Study] = (),
+                 studies_skipped: Sequence[tuple[str, str]] = ()) -> list[Block]:
     rungs = loaded.rungs
     blocks: list[Block] = []
     provs = [r.provenance for r in rungs]
@@ -231,6 +232,11 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
         blocks.extend(rung_blocks(i, r, figures.get(r.rung, []), pareto.get(r.rung),
                                   hashes_given))
 
+    # ------------------------------------------------------------ studies
+    if studies or studies_skipped:
+        blocks.append(PageBreak())
+        blocks.extend(study_blocks(studies, studies_skipped))
+
     # ------------------------------------------------------------ appendix
     blocks.append(PageBreak())
     blocks.append(Heading(1, "Appendix: provenance", "appendix"))
@@ -268,6 +274,30 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
                            "note"))
     blocks.append(Para(f"Regenerate: `{REGENERATE}`"))
     return blocks
+
+
+def study_blocks(studies: Sequence[Study], skipped: Sequence[tuple[str, str]]) -> list[Block]:
+    """The studies kept beside the report: what each is, how many runs, how to remake it."""
+    out: list[Block] = [Heading(1, "Studies outside the ladder", "studies"), Para(
+        "Evidence made by the scripts in `scripts/` and kept in `studies/` beside this report; "
+        "the rung READMEs and the note cite their numbers. They have no targets and are not "
+        "checked for staleness: each records what it ran.")]
+    items = []
+    for st in studies:
+        head = f"[`{st.path.name}`](studies/{st.path.name})"
+        facts = [f"{st.runs} run(s)" if st.runs is not None else None, st.cpu]
+        facts_s = ", ".join(f for f in facts if f)
+        desc = st.description or "no description recorded (see the script that wrote it)"
+        line = f"{head}{f' ({facts_s})' if facts_s else ''}: {desc}"
+        if st.command:
+            line += f" Made by `{st.command}`."
+        items.append(line)
+    if items:
+        out.append(Bullets(items))
+    if skipped:
+        out.append(Table(["File", "Reason"], [[code(f), why] for f, why in skipped], kind="kv",
+                         title="Unreadable study files"))
+    return out
 
 
 def summary_table(rungs: list[Rung], hashes_given: bool) -> Table:

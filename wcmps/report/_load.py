@@ -176,6 +176,19 @@ class LoadedResults:
     results_dir: Path
 
 
+@dataclass(frozen=True)
+class Study:
+    """A study kept beside the report (``<report folder>/studies/*.json``): evidence outside
+    the ladder, made by a script, that a rung's README or the report's note cites. The report
+    lists it; it has no targets."""
+
+    path: Path
+    description: str | None   # its own ``description``, when it records one
+    command: str | None       # the command that made it, when recorded
+    runs: int | None          # entries under ``runs`` or ``records``
+    cpu: str | None
+
+
 # ------------------------------------------------------------------ formatting
 
 
@@ -488,3 +501,32 @@ def load_results(results_dir: str | Path,
             rung.stale = rung.input_hash != rung.current_hash
         rungs.append(rung)
     return LoadedResults(rungs, skipped, rdir)
+
+
+def load_studies(folder: str | Path) -> tuple[list[Study], list[tuple[str, str]]]:
+    """The studies in ``folder`` (sorted by name) and the files that could not be read as one
+    (name, reason). A missing folder is no studies. A bad study file never stops the report:
+    it is listed with its reason instead."""
+    sdir = Path(folder)
+    studies: list[Study] = []
+    skipped: list[tuple[str, str]] = []
+    if not sdir.is_dir():
+        return studies, skipped
+    for path in sorted(sdir.glob("*.json")):
+        try:
+            d = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+            skipped.append((path.name, f"not readable as JSON ({type(e).__name__})"))
+            continue
+        if not isinstance(d, dict):
+            skipped.append((path.name, f"top level is a JSON {type(d).__name__}, not an object"))
+            continue
+
+        def text(key: str) -> str | None:
+            v = d.get(key)
+            return v.strip() or None if isinstance(v, str) else None
+
+        entries = next((d[k] for k in ("runs", "records") if isinstance(d.get(k), (list, dict))), None)
+        studies.append(Study(path, text("description"), text("command"),
+                             len(entries) if entries is not None else None, text("cpu")))
+    return studies, skipped
