@@ -55,6 +55,14 @@ def _cpu() -> str:
     return platform.processor() or "unknown"
 
 
+#: What the report's studies section shows for the file this script writes.
+META = {"description": "Crest-length and resolution study of the broad-crested weir rung (not a rung): "
+                       "C against Bos (1989) for the rung's cases, by head, crest length and spacing, "
+                       "with the rung's own run function.",
+        "command": "python scripts/broad_crested_crest_length.py --spacing S [--head H] [--crest L] --threads 1 "
+                   "[--out F]"}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spacing", type=float, nargs="+", required=True, help="particle spacings l0 [m]")
@@ -77,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
             with open(a.out.with_name(f".{a.out.name}.lock"), "w") as lock:  # two runs may write at once
                 fcntl.flock(lock, fcntl.LOCK_EX)
                 data = json.loads(a.out.read_text()) if a.out.exists() else {"runs": []}
+                data.update(META)
                 data["runs"] = [x for x in data["runs"] if not (x["head_bos"] == a.head and x["spacing"] == dx
                                                                 and x["crest_length"] == L and x["t_end"] == a.t_end)]
                 data["runs"].append(rec)
