@@ -34,25 +34,15 @@ from __future__ import annotations
 import argparse
 import fcntl
 import json
-import platform
 import sys
 from pathlib import Path
 
 from wcmps.benchmarks.weirs import broad_crested as bc
+from wcmps.validation import cpu_model
 
 HEAD = 0.06
 KEYS = ("label", "head_bos", "crest_length", "spacing", "resolution", "head", "head_drift", "head_std", "C", "C_bos",
         "C_error", "particles", "steps", "wall_s", "threads", "stable", "message")
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 #: What the report's studies section shows for the file this script writes.
@@ -79,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     for dx in a.spacing:
         for L in a.crest:
             r = bc.run_one(a.head, dx, a.t_end, crest_length=L, threads=a.threads, progress=False)
-            rec = {k: r[k] for k in KEYS} | {"t_end": a.t_end, "cpu": _cpu()}
+            rec = {k: r[k] for k in KEYS} | {"t_end": a.t_end, "cpu": cpu_model()}
             print(json.dumps(rec), flush=True)
             a.out.parent.mkdir(parents=True, exist_ok=True)
             with open(a.out.with_name(f".{a.out.name}.lock"), "w") as lock:  # two runs may write at once

@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import platform
 import sys
 from pathlib import Path
 from typing import Any
@@ -36,6 +35,7 @@ from wcmps import WallPressure
 from wcmps.benchmarks.dahan_ghaleh import case as dg
 from wcmps.benchmarks.dahan_ghaleh import geometry as geo
 from wcmps.benchmarks.dahan_ghaleh import hydraulics1d as h1d
+from wcmps.validation import cpu_model
 
 DISCHARGE = 600.0
 T_END = 60.0
@@ -45,16 +45,6 @@ REACHES = (("weir", "crest_start", "weir_toe"), ("channel", "weir_toe", "chute_s
 KEYS = ("label", "spacing", "wall_pressure", "wall_pressure_floor", "particles", "steps", "wall_s", "threads",
         "stable", "message", "min_bed_pressure", "min_cavitation_index", "min_cavitation_chainage",
         *(f"{k}_error" for k in dg._ROWS), *dg._ROWS)
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def _reach_minima(ch: np.ndarray, pb: np.ndarray, wet: np.ndarray) -> dict[str, Any]:
@@ -108,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         rec = {k: r.get(k) for k in KEYS}
         rec.update(wall_pressure=WallPressure.DYNAMIC.value, wall_pressure_floor=FLOOR,
                    min_bed_chainage=float(ch[int(np.nanargmin(pb))]) if np.any(np.isfinite(pb)) else math.nan,
-                   reaches=_reach_minima(ch, pb, np.isfinite(sigma)), cpu=_cpu(), t_end=T_END,
+                   reaches=_reach_minima(ch, pb, np.isfinite(sigma)), cpu=cpu_model(), t_end=T_END,
                    discharge=DISCHARGE)
         data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
         data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")

@@ -22,23 +22,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import platform
 import sys
 from pathlib import Path
 from typing import Any
 
 from wcmps.benchmarks.dam_break import case as db
-from wcmps.validation import Level
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
+from wcmps.validation import Level, cpu_model
 
 
 def _clean(o: Any) -> Any:
@@ -81,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"C={courant} c0/U={factor:g} re/l0={rer}: stable={r['stable']} T_div={r['diverged_T']}"
               f" front {_f(r['front_error_mm'], '.4f')} hf {_f(r['wall_p_hf_rms_rel'], '.3g')} {r['wall_s']:.1f} s", flush=True)
     data = {"description": __doc__.split("\n\n")[0].replace("\n", " "), "changes": changes,
-            "resolution": res, "T_end": t_end, "threads": a.threads, "cpu": _cpu(),
+            "resolution": res, "T_end": t_end, "threads": a.threads, "cpu": cpu_model(),
             "command": "python scripts/dam_break_stabiliser_map.py " + " ".join(sys.argv[1:] if argv is None else argv),
             "runs": rows}
     out.parent.mkdir(parents=True, exist_ok=True)
