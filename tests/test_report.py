@@ -414,3 +414,12 @@ def test_no_studies_folder_means_no_studies_section(tmp_path):
     res = _write_results(tmp_path)
     md = build_report(res, tmp_path / "out", pdf=False).markdown.read_text(encoding="utf-8")
     assert "Studies outside the ladder" not in md
+
+
+def test_a_note_longer_than_a_page_still_gives_a_pdf(tmp_path):
+    res = _write_results(tmp_path)
+    note = " ".join(f"sentence {i} of a long machine note, with `code` and numbers 1.23 %." for i in range(300))
+    paths = build_report(res, tmp_path / "out", pdf=True, machine_note=note)
+    assert paths.pdf is not None and paths.pdf.read_bytes().rstrip().endswith(b"%%EOF")
+    md = paths.markdown.read_text(encoding="utf-8")
+    assert "sentence 299 of a long machine note" in md

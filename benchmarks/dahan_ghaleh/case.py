@@ -68,9 +68,9 @@ Runtime (2 cores)
     quick: 600 m3/s at 0.5 m spacing to 20 s, about a minute (qualitative: the flow reaches
     the lip, the jet lands, sigma is computed). default: 600 m3/s at 0.4, 0.3 and 0.2 m, the
     model-scale twin at 0.3 m, 461 and 904 m3/s at 0.3 m, to 60 s: about an hour on one
-    thread. full: the default's runs plus 600 m3/s at the paper's 0.1 m, to 60 s: about 2.5 h
-    on 2 cores (the 0.1 m run alone 5853 s, about 1.6 h: 3.1x the particles and 2x the steps of 0.2 m).
-    The other discharges and the model twin at 0.1 m are in no level (each another ~1.6 h on
+    thread. full: the default's runs plus 600 m3/s at the paper's 0.1 m, to 60 s: about 2.5-3 h
+    on 2 cores (the 0.1 m run alone 5853-7079 s on AMD EPYC VMs: 3.1x the particles and 2x the
+    steps of 0.2 m). The other discharges and the model twin at 0.1 m are in no level (each another ~2 h on
     2 cores; ``run_one(461, 0.1, 60)`` makes one). Every finished run is kept in
     ``results/runs/`` (``wcmps.validation.RunCache``), so the same command, repeated in the
     same checkout, resumes where it stopped. Why 60 s (measured at 600 m3/s, 0.3 m, in an earlier

@@ -413,7 +413,8 @@ def _rl_table(t: Table, st: dict[str, ParagraphStyle]) -> list[Any]:
         if col < ncol:
             cmds.append(("SPAN", (col, a + 1), (col, b + 1)))
     cls = _NoSplitTable if len(t.rows) <= 12 else RLTable
-    tbl = cls(data, colWidths=widths, repeatRows=1, hAlign="LEFT")
+    # a key-value table's value cell may be taller than a page (a long note): let it split
+    tbl = cls(data, colWidths=widths, repeatRows=1, hAlign="LEFT", splitInRow=int(t.kind == "kv"))
     tbl.setStyle(TableStyle(cmds))
     flow: list[Any] = []
     if t.title:
@@ -511,13 +512,21 @@ def _figure(b: Figure, st: dict[str, ParagraphStyle], state: dict[str, bool]) ->
     return [img, Paragraph(inline(b.caption), st["caption"])]
 
 
+#: Title-page entries longer than this (characters) are set below the table, not in it.
+_LONG_META = 1000
+
+
 def _title_page(b: TitlePage, st: dict[str, ParagraphStyle]) -> list[Any]:
     f = _fonts()
     flow: list[Any] = [Spacer(1, 45 * mm), Paragraph(inline(b.title), st["title"]),
                        Paragraph(inline(b.subtitle), st["subtitle"])]
     key = ParagraphStyle("tk", fontName=f["bold"], fontSize=10, leading=14, textColor=MUTED)
     val = ParagraphStyle("tv", fontName=f["regular"], fontSize=10, leading=14, textColor=INK)
-    rows = [[Paragraph(inline(k), key), Paragraph(inline(v), val)] for k, v in b.meta]
+    # a long entry (a machine note of a few thousand characters) would make one table row
+    # taller than the page: it follows the verdict as paragraphs, which can break across pages
+    short = [(k, v) for k, v in b.meta if len(plain(v)) <= _LONG_META]
+    long_ = [(k, v) for k, v in b.meta if len(plain(v)) > _LONG_META]
+    rows = [[Paragraph(inline(k), key), Paragraph(inline(v), val)] for k, v in short]
     tbl = RLTable(rows, colWidths=[42 * mm, FRAME_W - 42 * mm], hAlign="LEFT")
     tbl.setStyle(TableStyle([("VALIGN", (0, 0), (-1, -1), "TOP"),
                              ("LINEABOVE", (0, 0), (-1, 0), 0.8, ACCENT),
@@ -525,6 +534,8 @@ def _title_page(b: TitlePage, st: dict[str, ParagraphStyle]) -> list[Any]:
                              ("TOPPADDING", (0, 0), (-1, -1), 4),
                              ("BOTTOMPADDING", (0, 0), (-1, -1), 4)]))
     flow += [tbl, Paragraph(inline(b.verdict), st["verdict"])]
+    for k, v in long_:
+        flow += [Spacer(1, 4), Paragraph(inline(k), key), Paragraph(inline(v), val)]
     return flow
 
 
@@ -535,8 +546,8 @@ def _story(blocks: list[Block], st: dict[str, ParagraphStyle],
     toc: TableOfContents | None = None
     for n, b in enumerate(blocks):
         if isinstance(b, TitlePage):
+            flow.append(NextPageTemplate("body"))     # a title page that runs over continues as body
             flow += _title_page(b, st)
-            flow.append(NextPageTemplate("body"))
             flow.append(RLPageBreak())
             # table of contents on the page after the title
             flow.append(Paragraph("Contents", st["h1"]))
