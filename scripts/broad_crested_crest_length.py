@@ -46,9 +46,7 @@ KEYS = ("label", "head_bos", "crest_length", "spacing", "resolution", "head", "h
 
 
 #: What the report's studies section shows for the file this script writes.
-META = {"description": "Crest-length and resolution study of the broad-crested weir rung (not a rung): "
-                       "C against Bos (1989) for the rung's cases, by head, crest length and spacing, "
-                       "with the rung's own run function.",
+META = {"description": __doc__.split("\n\n")[0].replace("\n", " "),   # as the other study scripts write it
         "command": "python scripts/broad_crested_crest_length.py --spacing S [--head H] [--crest L] --threads 1 "
                    "[--out F]"}
 
