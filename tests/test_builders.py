@@ -461,3 +461,20 @@ def test_ogee_design_coefficient():
             R.ogee_design_coefficient(bad)
     with pytest.raises(ValueError):
         R.ogee_design_coefficient(1.0, -0.1)
+
+
+def test_offset_polyline_miter_limit_is_checked():
+    p = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    for bad in (0.5, 0.0, -1.0, float("nan"), float("inf"), None):
+        with pytest.raises(ValueError, match="miter_limit"):
+            B.offset_polyline(p, 0.1, miter_limit=bad)
+    # a 90 degree turn: miter factor sqrt(2), capped at the limit when the limit is lower
+    np.testing.assert_allclose(np.hypot(*(B.offset_polyline(p, 0.1)[1] - p[1])), 0.1 * math.sqrt(2))
+    np.testing.assert_allclose(np.hypot(*(B.offset_polyline(p, 0.1, miter_limit=1.0)[1] - p[1])), 0.1)
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), [0.1, float("nan")]])
+def test_wes_crest_elevation_refuses_non_finite_x(bad):
+    with pytest.raises(ValueError, match="finite"):
+        B.wes_crest_elevation(bad, 1.0)
+    assert np.all(np.isfinite(B.wes_crest_elevation(np.linspace(-0.28, 2.0, 50), 1.0)))

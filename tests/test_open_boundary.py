@@ -63,6 +63,38 @@ def test_store_running_out_is_a_clear_error() -> None:
         sim.run(0.2)
 
 
+def _no_outlet(store: int | None) -> wcmps.Simulation:
+    scene = wcmps.Scene(spacing=L0, domain=(-0.45, -0.2, 1.6, 0.6))
+    scene.add_wall(np.array([[-0.3, 0.0], [1.5, 0.0]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.2, 0.05))
+    params = default_params(L0, velocity_scale=2.0, threads=1)
+    return open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)], store=store)
+
+
+def test_a_store_too_small_without_an_outlet_is_refused_before_the_run() -> None:
+    # 5 rows at 1 m/s take 5 / l0 = 500 particles per second and none come back
+    sim = _no_outlet(store=120)
+    with pytest.raises(ParameterError, match=r"store holds 120 spare.*need up to 255 .*store=255"):
+        sim.run(0.5)
+    assert sim.step == 0 and sim.core.entered == 0  # nothing stepped
+    sim.run(0.2)  # 105 at most: enough
+    assert sim.core.entered == pytest.approx(100, abs=5)
+    with pytest.raises(ParameterError, match="from t = 0.2 s"):
+        sim.run(0.5)  # the store left (about 20) cannot feed another 0.3 s
+    ok = _no_outlet(store=255)
+    ok.run(0.5)  # exactly the bound: runs out never (the bound is an upper one)
+    assert ok.core.entered <= 255
+
+
+def test_open_simulation_refuses_a_capacity() -> None:
+    scene = wcmps.Scene(spacing=L0)
+    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
+    params = default_params(L0, velocity_scale=2.0, threads=1)
+    with pytest.raises(ParameterError, match="pass store="):
+        open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)], capacity=10_000)
+
+
 def test_bad_open_boundary_input_is_rejected() -> None:
     with pytest.raises(ParameterError):
         Inlet(x=0.0, bed=0.0, depth=-1.0, velocity=1.0)
@@ -328,3 +360,43 @@ def test_checkpoint_without_the_open_boundary_state_is_refused(tmp_path, monkeyp
     assert io.read_snapshot(f)["format_version"] == 1
     with pytest.raises(CheckpointError, match="format version 1"):
         io.load_checkpoint(_channel(outlet_x=0.3), f)
+
+
+def test_a_checkpoint_taken_right_after_an_entry_restarts_bitwise(tmp_path) -> None:
+    # the step that lets a particle enter (or leave) marks the neighbour list for a full
+    # rebuild at the next step: the checkpoint carries that, so the restart rebuilds too
+    from wcmps.io import save_checkpoint
+
+    a = _channel(outlet_x=0.3)
+    a.run(0.03)
+    for _ in range(200):
+        e0, r0 = a.core.entered, a.core.removed
+        a.run(1.0, max_steps=1)
+        if (a.core.entered, a.core.removed) != (e0, r0):
+            break
+    assert a.core.list_dirty
+    f = save_checkpoint(a, tmp_path / "dirty.h5")
+    t_end = a.time + 0.02
+    a.run(t_end)
+    got = _continue_from(f, _channel(outlet_x=0.3), t_end)
+    for k in _STATE:
+        np.testing.assert_array_equal(got[k], a.view(k), err_msg=k)
+
+
+def test_the_density_guard_restores_the_inlets_with_the_particles() -> None:
+    # a bound just above n0 trips within the first chunks; the state handed back (and
+    # written by on_divergence) is the last good one, the inlets' travel and ids included
+    scene = wcmps.Scene(spacing=L0, domain=(-0.45, -0.2, 0.85, 0.6))
+    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
+    params = default_params(L0, velocity_scale=2.0, threads=1)
+    sim = open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)],
+                          outlets=[Outlet(x=0.55, y_min=-0.1)], density_bound=1.0005)
+    seen: dict[int, tuple[list[float], int]] = {}
+    sim.add_callback(wcmps.Every(steps=1), lambda s: seen.setdefault(s.step, (list(s.core.inlet_travel),
+                                                                               int(s.core.next_id))))
+    with pytest.raises(SimulationDiverged, match="number-density collapse") as exc:
+        sim.run(0.5)
+    assert sim.step == exc.value.good_step and sim.step in seen
+    assert (list(sim.core.inlet_travel), int(sim.core.next_id)) == seen[sim.step]
+    assert exc.value.step > exc.value.good_step  # the rows had travelled on in the steps rolled back

@@ -73,6 +73,47 @@ def test_degenerate_polygons_raise(verts, match) -> None:
         Polygon(np.array(verts, dtype=float))
 
 
+def _crosses_brute_force(v: np.ndarray) -> bool:
+    """Every pair of non-adjacent edges of the closed polygon tested (the reference)."""
+    n = len(v)
+    for i in range(n):
+        for j in range(i + 2, n):
+            if i == 0 and j == n - 1:
+                continue
+            p, r = v[i], v[(i + 1) % n] - v[i]
+            q, s = v[j], v[(j + 1) % n] - v[j]
+            rxs = r[0] * s[1] - r[1] * s[0]
+            if abs(rxs) <= 1e-15:
+                continue
+            t = ((q - p)[0] * s[1] - (q - p)[1] * s[0]) / rxs
+            u = ((q - p)[0] * r[1] - (q - p)[1] * r[0]) / rxs
+            if 1e-12 < t < 1 - 1e-12 and 1e-12 < u < 1 - 1e-12:
+                return True
+    return False
+
+
+@settings(max_examples=150, deadline=None, derandomize=True, database=None)
+@given(st.lists(st.tuples(st.integers(-6, 6), st.integers(-6, 6)), min_size=4, max_size=12, unique=True))
+def test_self_intersection_matches_brute_force(pts) -> None:
+    from wcmps.geometry import _self_intersects
+
+    v = np.array(pts, dtype=float)
+    assert _self_intersects(v) == _crosses_brute_force(v)
+
+
+@pytest.mark.parametrize("n", [1500, 5000, 40_000])
+def test_self_intersection_is_found_on_outlines_of_many_vertices(n: int) -> None:
+    # a wavy star-shaped outline (simple), then the same with two vertices swapped (crossing)
+    th = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    r = 1.0 + 0.2 * np.sin(7 * th)
+    v = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    Polygon(v)  # simple: accepted
+    bad = v.copy()
+    bad[[n // 3, n // 3 + 2]] = bad[[n // 3 + 2, n // 3]]
+    with pytest.raises(GeometryError, match="self-intersecting"):
+        Polygon(bad)
+
+
 @pytest.mark.parametrize("bad, exc", [
     ([[0, np.nan], [1, 0], [0, 1]], InputArrayError),
     ([[0, np.inf], [1, 0], [0, 1]], InputArrayError),
@@ -164,6 +205,9 @@ def test_simulation_inputs_raise() -> None:
             sim.run(1.0, max_steps=ms)  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="callable"):
         sim.add_callback(Every(steps=1), 42)  # type: ignore[arg-type]
+    for every in (10, 0.1, None, {"steps": 1}):
+        with pytest.raises(ParameterError, match="must be an Every"):
+            sim.add_callback(every, lambda s: None)  # type: ignore[arg-type]
     for kw in ({}, {"steps": 1, "dt": 0.1}, {"steps": 0}, {"steps": 1.5}, {"steps": True}, {"dt": -1.0},
                {"dt": np.nan}, {"dt": "0.1"}):
         with pytest.raises(ParameterError, match="Every"):
@@ -225,10 +269,21 @@ def test_bad_particle_sets_raise() -> None:
     ({"threads": -1}, "threads"), ({"threads": 1.5}, "threads"), ({"velocity_bound": 0}, "velocity_bound"),
     ({"wall_contact": 0.3}, "wall_contact"), ({"wall_contact": 1.0}, "wall_contact"),
     ({"wall_contact": np.nan}, "wall_contact"),
+    ({"threads": np.bool_(True)}, "threads"), ({"free_slip": 1}, "free_slip"), ({"free_slip": "no"}, "free_slip"),
+    ({"free_slip": None}, "free_slip"), ({"clip_negative_pressure": 0}, "clip_negative_pressure"),
+    ({"clip_negative_pressure": "False"}, "clip_negative_pressure"),
 ])
 def test_bad_parameters_raise(kw, match) -> None:
     with pytest.raises(ParameterError, match=match):
         small_params(**kw)
+
+
+def test_numpy_integers_and_bools_are_taken_as_python_ones() -> None:
+    p = small_params(threads=np.int64(1), free_slip=np.bool_(True), clip_negative_pressure=np.True_)
+    assert type(p.threads) is int and p.threads == 1
+    assert p.free_slip is True and p.clip_negative_pressure is True
+    assert p == small_params(threads=1, free_slip=True)
+    Simulation(tank(), p).run(0.001, max_steps=2)  # the core takes them
 
 
 # ============================================================================ property-based
@@ -593,3 +648,78 @@ def test_wall_contact_holds_for_any_impact_speed_and_angle(speed: float, angle: 
         sim.run(float(t), progress=False)
         lowest = min(lowest, float(sim.view("y")[sim.view("kind") == Kind.FLUID].min()) - y_wall)
     assert lowest >= 0.25 * l0
+
+
+# ============================================================================ schedules never hang
+@pytest.fixture
+def no_hang():
+    """Fail (instead of hanging the suite) when the test runs past 60 s."""
+    import signal
+
+    if not hasattr(signal, "SIGALRM"):
+        yield
+        return
+
+    def boom(signum, frame):  # noqa: ARG001
+        raise AssertionError("the run hung (60 s)")
+
+    old = signal.signal(signal.SIGALRM, boom)
+    signal.alarm(60)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def test_a_period_the_time_cannot_resolve_is_an_error_not_an_endless_loop(no_hang) -> None:
+    sim = Simulation(tank(), small_params(fixed_dt=1e-4))
+    sim.run(0.01)
+    calls: list[float] = []
+    sim.add_callback(Every(dt=1e-18), lambda s: calls.append(s.time))  # far below 2e-14 t at t = 0.01
+    with pytest.raises(ParameterError, match=r"Every\(dt=1e-18\) is below what the simulated time resolves"):
+        sim.run(0.02)
+    assert calls == [pytest.approx(0.01)]  # it fired once, then the run stopped with the state kept
+    assert sim.time == pytest.approx(0.01) and sim.step == 100
+    assert_sane(sim)
+
+
+def test_a_period_just_above_the_time_resolution_still_steps(no_hang) -> None:
+    # a dt schedule of 1e-12 s at t = 1 s is coarse enough to resolve (2e-14 t = 2e-14 s):
+    # every step is shortened to it, and the run makes progress
+    sim = Simulation(tank(), small_params(fixed_dt=1e-4))
+    sim.run(1.0)
+    seen: list[float] = []
+    sim.add_callback(Every(dt=1e-12), lambda s: seen.append(s.time))
+    sim.run(1.0 + 5e-12)
+    assert len(seen) >= 5 and all(b > a for a, b in zip(seen, seen[1:]))
+    assert sim.time == pytest.approx(1.0 + 5e-12, abs=1e-15)
+
+
+def test_a_schedule_many_periods_behind_jumps_to_the_next_time(tmp_path: Path, no_hang) -> None:
+    # a dt schedule registered at t = 0 and a checkpoint loaded at t = 0.05 s: 5e10 periods
+    # of 1e-12 s behind. The next time is found at once (no loop over the periods) on the
+    # schedule's grid, and the run goes on landing on it
+    sim = Simulation(tank(), small_params(fixed_dt=1e-4))
+    sim.run(0.05)
+    ck = sim.save_checkpoint(tmp_path / "late.h5")
+    fresh = Simulation(tank(), small_params(fixed_dt=1e-4))
+    seen: list[float] = []
+    fresh.add_callback(Every(dt=1e-12), lambda s: seen.append(s.time))
+    fresh.load_checkpoint(ck)
+    fresh.run(0.05 + 3.5e-12)
+    assert 3 <= len(seen) <= 4
+    assert 0.05 - 1e-13 <= seen[0] <= 0.05 + 1e-12
+    np.testing.assert_allclose(np.diff(seen), 1e-12, rtol=1e-3)
+
+
+def test_scene_fingerprint_sees_every_wall_setting() -> None:
+    def scene(**wall) -> Scene:
+        s = Scene(spacing=0.02)
+        s.add_wall(Polyline(np.array([[0.0, 0.2], [0.0, 0.0], [0.4, 0.0]]), **wall))
+        return s.add_fluid(Rectangle(0.0, 0.0, 0.2, 0.1))
+
+    prints = {scene().fingerprint(), scene(corner_angle=40.0).fingerprint(), scene(layers=5).fingerprint(),
+              scene(fluid_side="right").fingerprint()}
+    assert len(prints) == 4
+    assert scene().fingerprint() == scene(corner_angle=25).fingerprint()

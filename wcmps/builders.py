@@ -379,18 +379,21 @@ def offset_polyline(poly, distance: float, *, miter_limit: float = 4.0) -> np.nd
 
     Vertices move along the bisector of the adjacent segment normals by
     ``distance / cos(half turning angle)`` (a miter join), the miter factor capped at
-    ``miter_limit`` (>= 1). Valid while ``|distance|`` is smaller than the radius of
+    ``miter_limit`` (a finite number >= 1, else ValueError). Valid while ``|distance|`` is smaller than the radius of
     curvature of the curve and the segment lengths; self-intersections are not removed.
     """
     p = _as_polyline(poly)
     d = _finite(distance, "distance")
+    ml = _finite(miter_limit, "miter_limit")
+    if ml < 1.0:
+        raise ValueError(f"miter_limit must be >= 1 (the largest miter factor), got {miter_limit!r}")
     n = left_normals(p)
     vn = np.empty_like(p)
     vn[0], vn[-1] = n[0], n[-1]
     if len(p) > 2:
         s = n[:-1] + n[1:]
         norm = np.hypot(s[:, 0], s[:, 1])
-        cosh = np.clip(norm / 2.0, 1.0 / miter_limit, 1.0)
+        cosh = np.clip(norm / 2.0, 1.0 / ml, 1.0)
         safe = np.where(norm > 0.0, norm, 1.0)[:, None]
         bis = np.where(norm[:, None] > 0.0, s / safe, n[:-1])
         vn[1:-1] = bis / cosh[:, None]
@@ -483,9 +486,13 @@ def wes_crest_elevation(x, design_head: float) -> np.ndarray:
 
     Upstream of the apex the three-radius compound circles, downstream the power law
     (extended indefinitely; the tangent to the downstream face is not applied here).
+    Raises ValueError for a design head that is not a positive finite number, an ``x``
+    that is NaN or infinite, or one upstream of the vertical face.
     """
     hd = _positive(design_head, "design_head")
     xa = np.asarray(x, dtype=float) / hd
+    if not np.all(np.isfinite(xa)):
+        raise ValueError("x must be finite (NaN or inf given)")
     if np.any(xa < -WES_UPSTREAM_FACE_X * (1.0 + 1e-12)):
         raise ValueError(f"x must be >= -{WES_UPSTREAM_FACE_X} Hd (the vertical face)")
     out = np.empty_like(xa)

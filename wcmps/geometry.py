@@ -142,8 +142,7 @@ class Polygon:
 
     Raises InputArrayError (not an (M, 2) array of numbers, fewer than 3 points, NaN/inf,
     |coordinate| > 1e9 m) or GeometryError (fewer than 3 vertices without the closing
-    one, zero area, self-intersection, a bad velocity). Self-intersection is checked only
-    for polygons of at most 2000 vertices.
+    one, zero area, two edges that cross, a bad velocity), at any vertex count.
     """
 
     vertices: np.ndarray
@@ -182,26 +181,60 @@ FluidShape = Rectangle | Polygon
 MAX_WALL_LAYERS = 16
 
 
+def _crossing(a: np.ndarray, b: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Whether segment i (a[i] -> b[i]) and segment j properly cross (each meets the other
+    strictly inside; parallel or merely touching segments do not count)."""
+    p, r = a[i], b[i] - a[i]
+    s = b[j] - a[j]
+    rxs = r[:, 0] * s[:, 1] - r[:, 1] * s[:, 0]
+    qp = a[j] - p
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        t = (qp[:, 0] * s[:, 1] - qp[:, 1] * s[:, 0]) / rxs
+        u = (qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / rxs
+    return (np.abs(rxs) > 1e-15) & (t > 1e-12) & (t < 1 - 1e-12) & (u > 1e-12) & (u < 1 - 1e-12)
+
+
+_PAIR_CHUNK = 1 << 20
+
+
 def _self_intersects(v: np.ndarray) -> bool:
+    """Whether two non-adjacent edges of the closed polygon ``v`` cross. Sweep and prune:
+    the edges sorted by the lower end of their extent along one axis (the one that gives
+    fewer candidate pairs), each tested only against the edges whose extent overlaps its
+    own along both axes, so an outline of many vertices costs about its vertex count."""
     n = len(v)
-    if n < 4 or n > 2000:
+    if n < 4:
         return False
     a = v
     b = np.roll(v, -1, axis=0)
-    for i in range(n):
-        p, r = a[i], b[i] - a[i]
-        q = a
-        s = b - a
-        rxs = r[0] * s[:, 1] - r[1] * s[:, 0]
-        qp = q - p
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            t = (qp[:, 0] * s[:, 1] - qp[:, 1] * s[:, 0]) / rxs
-            u = (qp[:, 0] * r[1] - qp[:, 1] * r[0]) / rxs
-        idx = np.arange(n)
-        adjacent = (idx == i) | (idx == (i + 1) % n) | (idx == (i - 1) % n)
-        hit = (np.abs(rxs) > 1e-15) & (t > 1e-12) & (t < 1 - 1e-12) & (u > 1e-12) & (u < 1 - 1e-12) & ~adjacent
-        if np.any(hit):
-            return True
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    best = None
+    for ax in (0, 1):
+        order = np.argsort(lo[:, ax], kind="stable")
+        ends = np.searchsorted(lo[order, ax], hi[order, ax], side="right")
+        counts = np.maximum(ends - np.arange(n) - 1, 0)  # sorted edges k in (i, ends_i) overlap edge i
+        total = int(counts.sum())
+        if best is None or total < best[0]:
+            best = (total, ax, order, counts)
+    _, ax, order, counts = best
+    other = 1 - ax
+    cum = np.concatenate([[0], np.cumsum(counts)])
+    first = 0
+    while first < n:  # chunks of sorted edges with at most about _PAIR_CHUNK candidate pairs
+        last = int(np.searchsorted(cum, cum[first] + _PAIR_CHUNK, side="right")) - 1
+        last = min(max(last, first + 1), n)
+        c = counts[first:last]
+        rows = np.repeat(np.arange(first, last), c)
+        if rows.size:
+            offs = np.arange(rows.size) - np.repeat(cum[first:last] - cum[first], c)
+            i, j = order[rows], order[rows + 1 + offs]
+            keep = (lo[i, other] <= hi[j, other]) & (lo[j, other] <= hi[i, other])
+            d = np.abs(i - j)
+            keep &= (d != 1) & (d != n - 1)  # neighbouring edges share a vertex
+            i, j = i[keep], j[keep]
+            if i.size and np.any(_crossing(a, b, i, j)):
+                return True
+        first = last
     return False
 
 

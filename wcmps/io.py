@@ -28,7 +28,9 @@ HDF5 snapshots
                                checksum (hex); format version 2 adds open_boundaries
                                (JSON: the inlets' rows and the outlets as laid out, the
                                inlets' travel since the last entry, the next particle id,
-                               the entered / removed counts; absent for a closed scene)
+                               the entered / removed counts and whether the next step
+                               rebuilds the neighbour list, ``list_dirty``, taken as
+                               false when absent; absent for a closed scene)
         /particles/<field>     1-D datasets, internal order, float64 / int8 / int32
         /scene/<field>         the initial particle set the simulation was built from
                                (x y u v kind wall_of; attrs bounds, spacing, layers),
@@ -46,7 +48,8 @@ Checkpoint / restart
     :func:`load_checkpoint` restores it into a :class:`~wcmps.simulation.Simulation`
     built from the same scene and parameters; the continued run is bitwise identical to
     an uninterrupted one (the core's ``set_state`` restores the build positions ``xb,
-    yb`` and the internal particle order, and rebuilds the same neighbour list).
+    yb``, the internal particle order and whether the next step rebuilds the neighbour
+    list, and rebuilds the same neighbour list).
     :class:`CheckpointEvery` is a callback that checkpoints on a schedule.
 
 What a checkpoint does *not* hold: ``Simulation.stats`` (run cost counters),
@@ -428,7 +431,9 @@ def _open_boundary_state(sim: Simulation) -> str | None:
     if not _is_open(layout):
         return None
     state = {"layout": layout, "inlet_travel": [float(v) for v in sim.core.inlet_travel],
-             "next_id": int(sim.core.next_id), "entered": int(sim.core.entered), "removed": int(sim.core.removed)}
+             "next_id": int(sim.core.next_id), "entered": int(sim.core.entered), "removed": int(sim.core.removed),
+             # an entry or removal in the last step: the next step rebuilds the neighbour list
+             "list_dirty": bool(sim.core.list_dirty)}
     return json.dumps(state, sort_keys=True, allow_nan=False)
 
 
@@ -813,7 +818,8 @@ def load_checkpoint(sim: Simulation, path: PathLike, *, strict_threads: bool = F
     if not (math.isfinite(snap["time"]) and math.isfinite(snap["dt"]) and snap["dt"] > 0 and snap["step"] >= 0):
         raise CheckpointError(f"{where}: invalid time {snap['time']!r}, dt {snap['dt']!r} or step {snap['step']!r}")
     sim.core.set_state(snap["time"], snap["dt"], snap["step"], a["x"], a["y"], a["u"], a["v"], a["p"], a["n"],
-                       a["xb"], a["yb"], a["kind"], a["surface"], a["id"])
+                       a["xb"], a["yb"], a["kind"], a["surface"], a["id"],
+                       bool(ob.get("list_dirty", False)) if ob is not None else False)  # older files: False
     if ob is not None:
         sim.core.inlet_travel = ob["inlet_travel"]   # when each inlet row takes its next particle
         sim.core.next_id = int(ob["next_id"])        # entering particles keep getting fresh ids
@@ -860,22 +866,8 @@ def simulation_from_snapshot(path: PathLike, *, threads: int | None = None, **si
 
 def _realign_schedules(sim: Simulation) -> None:
     """Move the callbacks registered before the load on to the restored time, as if the
-    run had gone on uninterrupted: a dt schedule keeps its grid (origin + k dt, by the
-    same repeated additions as ``Simulation._fire``), so a callback does not fire at an
-    off-grid restored time and the steps shortened to land on its times are the same.
-
-    Workaround until Simulation offers this itself (``Simulation.restore_state``); it
-    touches the private ``Simulation._scheduled`` list and does nothing without it.
-    """
-    eps = 1e-9 * max(sim.dt, 1e-300)  # the tolerance of Simulation._fire
-    t, step = sim.time, sim.step
-    for s in getattr(sim, "_scheduled", ()):
-        if s.every.dt is not None:
-            while s.next_time < t - eps:
-                s.next_time += s.every.dt
-        else:
-            while s.next_step < step:
-                s.next_step += int(s.every.steps)
+    run had gone on uninterrupted (``Simulation._catch_up_schedules``)."""
+    sim._catch_up_schedules()
 
 
 class CheckpointEvery:

@@ -189,12 +189,36 @@ class Outlet:
         return float(self.x + length)
 
 
+def _store_check(sim: Simulation, row_speeds: list[np.ndarray], l0: float) -> Callable[[float], None]:
+    """The check, before each run, that the store can feed inlets with no outlet (nothing
+    returns to the store) up to the run's end time: each lattice row takes a particle
+    each time it moves one spacing, so a row of speed u needs u (t_end - t) / l0 of them
+    (one more at most, for the row's travel since its last entry)."""
+    def check(t_end: float) -> None:
+        span = t_end - sim.time
+        if span <= 0.0:
+            return
+        need = int(sum(np.sum(np.floor(u * span / l0) + 1.0) for u in row_speeds))
+        free = int(sim.core.capacity) - int(sim.core.n_active)
+        if need > free:
+            q = sum(float(np.sum(u)) * l0 for u in row_speeds)
+            raise ParameterError(
+                f"the open-boundary store holds {free} spare particle(s), but the inlets (q = {q:.4g} m2/s,"
+                f" no outlet to return particles) need up to {need} to run from t = {sim.time:.6g} s to"
+                f" t_end = {t_end:.6g} s: pass open_simulation(..., store={need}) or more, or add an outlet")
+    return check
+
+
 def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inlet] = (),
                     outlets: Sequence[Outlet] = (), store: int | None = None, **kwargs: object) -> Simulation:
     """A :class:`Simulation` of ``scene`` with inlets and outlets.
 
     ``store`` is the number of spare particles allocated for the inlets (default: twice
-    the fluid and buffer particles, at least 2000); removed particles return to it.
+    the fluid and buffer particles, at least 2000); removed particles return to it. With
+    inlets and no outlet nothing returns, so :meth:`Simulation.run` checks before it steps
+    that the store can feed the inlets up to its ``t_end`` (ParameterError naming the
+    store needed otherwise); with an outlet the returns are not known in advance, and a
+    store that runs out stops the run with SimulationDiverged naming the cause.
     Other keyword arguments go to :class:`Simulation`, except ``capacity`` (it is the
     scene's particles plus the buffers plus ``store``). The domain box is enlarged to
     hold 2 re upstream of, below and above every inlet buffer. The returned Simulation
@@ -203,13 +227,16 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
 
     Raises:
         ParameterError: scene / params / inlets / outlets of the wrong type, store not a
-            non-negative integer, scene spacing != params.spacing, a bad inlet velocity
+            non-negative integer, a ``capacity`` keyword, scene spacing != params.spacing, a bad inlet velocity
             profile.
         GeometryError: fluid inside an inlet buffer, an inlet buffer crossing a wall or
             outside the domain box, an outlet upstream of an inlet or outside the box, an
             outlet level / y_min / buffer end outside the box, no bed under an
             imposed-level buffer; and whatever :meth:`Scene.build` raises.
     """
+    if "capacity" in kwargs:
+        raise ParameterError("open_simulation sets the capacity itself (the scene's particles, the inlet buffers and"
+                             " the store): pass store= (spare particles) instead of capacity=")
     if not isinstance(scene, Scene):
         raise ParameterError(f"scene must be a Scene, got {type(scene).__name__}")
     if not isinstance(params, SolverParams):
@@ -306,6 +333,8 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         length = 0.0 if o.level is None else o.buffer_end(params) - o.x
         sim.core.add_outlet(o.x, -1e300 if o.y_min is None else o.y_min,
                             -1e300 if o.y_min_from_x is None else o.y_min_from_x, level, length)
+    if specs and not outlets:
+        sim._pre_run_checks.append(_store_check(sim, [ru for _, _, _, ru, _ in specs], l0))
     sim.inlets = tuple(inlets)  # type: ignore[attr-defined]
     sim.outlets = tuple(outlets)  # type: ignore[attr-defined]
     return sim

@@ -8,6 +8,8 @@ import warnings
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
+import numpy as np
+
 from .errors import ParameterError
 
 __all__ = ["PressureGradient", "SolverParams", "WallPressure", "WcmpsWarning"]
@@ -124,7 +126,7 @@ class SolverParams:
         fixed_dt: a fixed time step [s] that replaces all three limits of ``courant``,
             stability unchecked (for tests; 0 = automatic).
         velocity_bound: divergence guard bound on |u| [m/s]; None = 0.5 c0.
-        threads: OpenMP threads, a Python int (0 = all the processors OpenMP sees).
+        threads: OpenMP threads, an integer (0 = all the processors OpenMP sees).
         extra: free-form user data; ignored by the solver, by comparisons and by
             :meth:`to_dict` (so not stored in snapshots).
 
@@ -134,8 +136,9 @@ class SolverParams:
     smagorinsky_cs, artificial_viscosity, bulk_viscosity, shifting in [0, 1];
     wall_contact 0 or in [0.5, 1); gravity a pair of finite numbers; gravity_ramp,
     fixed_dt >= 0; wall_pressure_floor <= 0 (< 0 only with EXTRAPOLATED or DYNAMIC wall
-    pressure); threads >= 0; c0 or velocity_scale given. The flags
-    clip_negative_pressure and free_slip must be True or False (not validated yet).
+    pressure); threads an integer >= 0 (a numpy integer is taken as the int); c0 or
+    velocity_scale given; the flags clip_negative_pressure and free_slip True or False
+    (a numpy bool is taken as the bool; 0, 1 or a string is refused).
     """
 
     spacing: float
@@ -241,8 +244,15 @@ class SolverParams:
             raise ParameterError("wall_pressure_floor applies to extrapolated wall pressures: use "
                                  "wall_pressure='extrapolated' or 'dynamic', or a floor of 0")
         set_(self, "wall_pressure_floor", floor)
-        if not isinstance(self.threads, int) or isinstance(self.threads, bool) or self.threads < 0:
+        if (not isinstance(self.threads, (int, np.integer)) or isinstance(self.threads, (bool, np.bool_))
+                or self.threads < 0):
             raise ParameterError(f"threads must be an integer >= 0 (0 = all), got {self.threads!r}")
+        set_(self, "threads", int(self.threads))
+        for flag in ("clip_negative_pressure", "free_slip"):
+            val = getattr(self, flag)
+            if not isinstance(val, (bool, np.bool_)):
+                raise ParameterError(f"{flag} must be True or False, got {val!r}")
+            set_(self, flag, bool(val))
         if self.c0 is None and self.velocity_scale is None:
             raise ParameterError("give c0 (artificial sound speed) or velocity_scale (from which c0 follows)")
         if self.velocity_scale is not None:

@@ -295,6 +295,7 @@ class Scene:
         for w in self.walls:
             h.update(np.ascontiguousarray(w.oriented).tobytes())
             h.update(str(w.layers).encode())
+            h.update(repr(float(w.corner_angle)).encode())  # it decides where wall layers blend
         return h.hexdigest()
 
 

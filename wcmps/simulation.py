@@ -320,6 +320,8 @@ class Simulation:
         self._core = _core.Solver(cfg, particles.x, particles.y, particles.u, particles.v, particles.kind,
                                   particles.wall_of, cap, params.threads)
         self._scheduled: list[_Scheduled] = []
+        # checks of what a run to t_end needs, made before it steps (open_simulation adds one)
+        self._pre_run_checks: list[Callable[[float], None]] = []
         self.stats = RunStats()
         self.energy_log: list[dict[str, float]] = []
 
@@ -399,10 +401,14 @@ class Simulation:
 
     # ------------------------------------------------------------------ schedules
     def add_callback(self, every: Every, func: Callable[["Simulation"], None]) -> None:
-        """Call ``func(sim)`` on the schedule ``every`` (an :class:`Every`; not checked
-        here): the first time at the start of the next :meth:`run` (at the current time),
-        then at each scheduled step or time. Raises ParameterError when ``func`` is not
-        callable."""
+        """Call ``func(sim)`` on the schedule ``every`` (an :class:`Every`): the first
+        time at the start of the next :meth:`run` (at the current time), then at each
+        scheduled step or time. Raises ParameterError when ``every`` is not an
+        :class:`Every` or ``func`` is not callable. A ``dt`` period too short for the
+        simulated time to resolve (below about 2e-14 t) raises ParameterError when the
+        run reaches it, with the state kept."""
+        if not isinstance(every, Every):
+            raise ParameterError(f"the schedule must be an Every (Every(steps=...) or Every(dt=...)), got {every!r}")
         if not callable(func):
             raise ParameterError("callback must be callable")
         self._scheduled.append(_Scheduled(every, func, next_time=self.time, next_step=self.step))
@@ -449,7 +455,10 @@ class Simulation:
 
         Raises:
             ParameterError: ``t_end`` not a finite number, ``max_steps`` not an integer
-                >= 0.
+                >= 0; a schedule the simulated time cannot step to (an ``Every(dt=...)``
+                period below about 2e-14 t), raised when reached, never an endless loop;
+                a pre-run check that fails (an open-boundary store too small for the
+                inflow up to ``t_end``).
             SimulationDiverged: the divergence guard tripped; the simulation then holds
                 the last good state (``sim.step == exc.good_step``) and
                 ``sim.divergence`` the error.
@@ -463,6 +472,8 @@ class Simulation:
             if not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool) or max_steps < 0:
                 raise ParameterError(f"max_steps must be an integer >= 0 or None, got {max_steps!r}")
             max_steps = int(max_steps)
+        for check in self._pre_run_checks:
+            check(t_end)
         if progress is None:
             progress = sys.stderr.isatty()
         bar = None
@@ -491,6 +502,7 @@ class Simulation:
                 t_before = self.time
                 n_before = self.n_active
                 w0 = _time.perf_counter()
+                t_step = self.time
                 res = self._core.advance(target, int(min(step_target, 1_000_000)))
                 wall = _time.perf_counter() - w0
                 self.stats.steps += res.steps
@@ -505,7 +517,14 @@ class Simulation:
                     self._check_density(good)
                 if bar is not None:
                     bar.update(self.time - t_before)
-                self._fire()
+                fired = self._fire()
+                if res.steps == 0 and self.time == t_step and not fired:
+                    # the core took the target as reached and no schedule moved on: a
+                    # further pass would do the same (never a silent endless loop)
+                    raise ParameterError(
+                        f"no progress at t = {self.time:.9g} s towards t_end = {t_end:.9g} s: the next"
+                        f" stop at {target:.9g} s lies within the time's resolution (a schedule"
+                        " period too short for this time?)")
         finally:
             if bar is not None:
                 bar.close()
@@ -517,11 +536,18 @@ class Simulation:
         return max(1, int(self._config.guard_interval))
 
     def _copy_state(self) -> tuple:
+        """The state the density guard restores: time, arrays, the neighbour list's
+        rebuild flag and, with open boundaries, the inlets' travel and the next id."""
         c = self._core
-        return (c.time, c.dt, c.step) + tuple(np.array(c.view(k)) for k in _STATE_FIELDS)
+        arrays = (c.time, c.dt, c.step) + tuple(np.array(c.view(k)) for k in _STATE_FIELDS) + (c.list_dirty,)
+        return arrays, (list(c.inlet_travel), int(c.next_id))
 
     def _restore(self, saved: tuple) -> None:
-        self._core.set_state(*saved)
+        arrays, (travel, next_id) = saved
+        self._core.set_state(*arrays)
+        if travel:
+            self._core.inlet_travel = travel
+        self._core.next_id = next_id
 
     def _check_density(self, good: tuple) -> None:
         """Number-density collapse: a fluid particle with n > density_bound * n0
@@ -577,15 +603,67 @@ class Simulation:
 
         return io.load_checkpoint(self, path, **kwargs)  # type: ignore[arg-type]
 
-    def _fire(self) -> None:
-        eps = 1e-9 * max(self.dt, 1e-300)
+    def _fire(self) -> int:
+        """Call the callbacks that are due; returns how many were called."""
+        fired = 0
         for s in self._scheduled:
             if s.every.dt is not None:
+                # the core counts a time within a relative 1e-14 as reached: so does the schedule
+                eps = max(1e-9 * max(self.dt, 1e-300), 2e-14 * abs(s.next_time))
                 if self.time >= s.next_time - eps:
                     s.func(self)
-                    while s.next_time <= self.time + eps:
-                        s.next_time += s.every.dt
+                    fired += 1
+                    s.next_time = self._next_time(s, eps)
             else:
                 if self.step >= s.next_step:
                     s.func(self)
+                    fired += 1
                     s.next_step = self.step + int(s.every.steps)  # type: ignore[arg-type]
+        return fired
+
+    def _catch_up_schedules(self) -> None:
+        """Move the schedules on to the current time after a restore (``load_checkpoint``),
+        as if the run had gone on uninterrupted: a ``dt`` schedule keeps its grid (origin
+        + k dt, by the repeated additions of :meth:`_fire`, so a restarted run shortens
+        its steps bitwise as the uninterrupted one; beyond a million periods behind, one
+        multiplication instead, equal to rounding), so a callback does not fire at an
+        off-grid restored time."""
+        t, step = self.time, self.step
+        for s in self._scheduled:
+            if s.every.dt is not None:
+                every = float(s.every.dt)
+                eps = max(1e-9 * max(self.dt, 1e-300), 2e-14 * abs(t))
+                nt = s.next_time
+                for _ in range(1_000_000):
+                    if nt >= t - eps:
+                        break
+                    nt += every
+                else:
+                    if nt < t - eps:
+                        nt += math.ceil((t - eps - nt) / every) * every
+                    while nt < t - eps:
+                        nt += every
+                s.next_time = nt
+            elif s.next_step < step:
+                k = -(-(step - s.next_step) // int(s.every.steps))  # type: ignore[arg-type]
+                s.next_step += k * int(s.every.steps)  # type: ignore[arg-type]
+
+    def _next_time(self, s: _Scheduled, eps: float) -> float:
+        """The first time of the schedule ``s`` after the current time (the usual case, one
+        period on, is plain addition). Raises ParameterError for a period the simulated
+        time cannot resolve (stepping to it would make no progress)."""
+        every, now = float(s.every.dt), self.time  # type: ignore[arg-type]
+        if every <= max(eps, 2e-14 * abs(now)):
+            raise ParameterError(
+                f"Every(dt={every:g}) is below what the simulated time resolves at t = {now:.6g} s"
+                f" (about {max(eps, 2e-14 * abs(now)):.2g} s): use a longer period or Every(steps=...)")
+        t = s.next_time
+        for _ in range(2):
+            if t > now + eps:
+                return t
+            t += every
+        if t <= now + eps:  # many periods behind (a checkpoint loaded at a later time): jump
+            t += (math.floor((now + eps - t) / every) + 1) * every
+        while t <= now + eps:  # rounding of the jump: at most a period or two
+            t += every
+        return t

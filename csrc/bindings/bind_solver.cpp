@@ -181,13 +181,18 @@ void register_solver(py::module_& m) {
             }
             throw py::key_error("unknown particle field: " + name);
         }, py::arg("name"), "Read-only-by-contract numpy view of an active particle array (internal order).")
+        .def_property_readonly("list_dirty", &Solver::list_dirty,
+                               "Whether the next step rebuilds the neighbour list in full (part of the state)")
         .def("set_state", [](Solver& s, double t, double dt, long long step, ArrD x, ArrD y, ArrD u, ArrD v,
-                             ArrD p, ArrD n, ArrD xb, ArrD yb, ArrI8 kind, ArrI8 surface, ArrI32 id) {
+                             ArrD p, ArrD n, ArrD xb, ArrD yb, ArrI8 kind, ArrI8 surface, ArrI32 id,
+                             bool list_dirty) {
             const auto na = static_cast<std::size_t>(x.size());
             for (auto sz : {y.size(), u.size(), v.size(), p.size(), n.size(), xb.size(), yb.size(), kind.size(),
                             surface.size(), id.size()})
                 if (static_cast<std::size_t>(sz) != na) throw std::invalid_argument("state arrays differ in length");
             s.set_state(t, dt, step, na, x.data(), y.data(), u.data(), v.data(), p.data(), n.data(), xb.data(),
-                        yb.data(), kind.data(), surface.data(), id.data());
-        });
+                        yb.data(), kind.data(), surface.data(), id.data(), list_dirty);
+        }, py::arg("t"), py::arg("dt"), py::arg("step"), py::arg("x"), py::arg("y"), py::arg("u"), py::arg("v"),
+           py::arg("p"), py::arg("n"), py::arg("xb"), py::arg("yb"), py::arg("kind"), py::arg("surface"),
+           py::arg("id"), py::arg("list_dirty") = false);
 }

@@ -54,6 +54,7 @@ struct StateBackup {
     std::size_t n_active = 0;
     double t = 0.0, dt = 0.0;
     long long step = 0;
+    bool list_dirty = false;  // the neighbour list is due for a full rebuild
     bool valid = false;
 
     void allocate(std::size_t cap) {

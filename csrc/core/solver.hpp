@@ -164,7 +164,8 @@ class Solver {
     void set_state(double t, double dt, long long step, std::size_t n_active,
                    const double* x, const double* y, const double* u, const double* v,
                    const double* p, const double* n, const double* xb, const double* yb,
-                   const std::int8_t* kind, const std::int8_t* surface, const std::int32_t* id) {
+                   const std::int8_t* kind, const std::int8_t* surface, const std::int32_t* id,
+                   bool list_dirty = false) {
         if (n_active > P_.capacity || n_active < P_.n_static)
             throw std::invalid_argument("state size does not match the scene");
         for (std::size_t i = 0; i < n_active; ++i) {
@@ -177,8 +178,14 @@ class Solver {
         for (auto* a : {&P_.accx, &P_.accy}) std::fill(a->begin(), a->end(), 0.0);
         t_ = t; dt_ = dt; step_ = step;
         build_list_from_build_positions();
+        // an open-boundary entry or removal in the step before the state was taken marks the
+        // list for a full rebuild at the next step: restored too, so a restart is bitwise
+        list_dirty_ = list_dirty;
         backup_.valid = false;
     }
+
+    // Whether the next step rebuilds the neighbour list in full (part of the state).
+    bool list_dirty() const noexcept { return list_dirty_; }
 
   private:
     enum Timer { TNeighbors = 0, TViscous, TPredict, TPressure, TCorrect, TOpen, TShift, NTimers };
@@ -595,6 +602,7 @@ class Solver {
         cp(P_.p, backup_.p); cp(P_.n, backup_.n); cp(P_.xb, backup_.xb); cp(P_.yb, backup_.yb);
         cp(P_.kind, backup_.kind); cp(P_.surface, backup_.surface); cp(P_.id, backup_.id);
         backup_.n_active = na; backup_.t = t_; backup_.dt = dt_; backup_.step = step_;
+        backup_.list_dirty = list_dirty_;
         backup_contacts_ = contacts_;
         backup_.valid = true;
         ob_.save_backup();
@@ -606,7 +614,8 @@ class Solver {
         contacts_ = backup_contacts_;
         set_state(backup_.t, backup_.dt, backup_.step, backup_.n_active, backup_.x.data(), backup_.y.data(),
                   backup_.u.data(), backup_.v.data(), backup_.p.data(), backup_.n.data(), backup_.xb.data(),
-                  backup_.yb.data(), backup_.kind.data(), backup_.surface.data(), backup_.id.data());
+                  backup_.yb.data(), backup_.kind.data(), backup_.surface.data(), backup_.id.data(),
+                  backup_.list_dirty);
     }
 
     static double wtime() noexcept {
