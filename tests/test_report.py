@@ -423,3 +423,28 @@ def test_a_note_longer_than_a_page_still_gives_a_pdf(tmp_path):
     assert paths.pdf is not None and paths.pdf.read_bytes().rstrip().endswith(b"%%EOF")
     md = paths.markdown.read_text(encoding="utf-8")
     assert "sentence 299 of a long machine note" in md
+
+
+def test_results_carried_over_a_code_change_say_so_with_the_evidence(tmp_path):
+    res = _write_results(tmp_path)
+    dam = json.loads((res / "dam_break.json").read_text())
+    dam["provenance"]["carried_over"] = [{
+        "from_hash": OLD_HASH, "to_hash": GOOD_HASH, "from_revision": "1111111", "to_revision": "2222222",
+        "cpu": "Test CPU, AVX2", "threads": 2, "date": "2026-12-22T16:00:00+00:00",
+        "evidence": "quick level bitwise identical", "quick_digest": "d" * 64}]
+    (res / "dam_break.json").write_text(json.dumps(dam))
+    md = build_report(res, tmp_path / "out", pdf=False,
+                      current_hashes={"dam_break": GOOD_HASH}).markdown.read_text(encoding="utf-8")
+    rows = _table_rows(_section(md, "## Summary"))
+    si = rows[0].index("Stale")
+    assert rows[1][si] == "current (carried over)"
+    section = _section(md, "## 1. Dam break")
+    assert "inputs current (carried over a code change, see below)" in section
+    assert ("Carried over without a rerun from git `1111111` to `2222222`" in section
+            and "quick level bitwise identical, on Test CPU, AVX2 with 2 thread(s)" in section)
+    # without the entry: plain "current", no carry line
+    dam["provenance"].pop("carried_over")
+    (res / "dam_break.json").write_text(json.dumps(dam))
+    md = build_report(res, tmp_path / "out2", pdf=False,
+                      current_hashes={"dam_break": GOOD_HASH}).markdown.read_text(encoding="utf-8")
+    assert "carried over" not in md.lower()

@@ -310,6 +310,8 @@ def summary_table(rungs: list[Rung], hashes_given: bool) -> Table:
         first = len(rows)
         if hashes_given:
             inputs = "STALE" if r.stale else ("current" if r.stale is False else "not checked")
+            if r.stale is False and r.carried_over:
+                inputs += " (carried over)"
         else:
             inputs = code(short_hash(r.input_hash, 10)) if r.input_hash else "–"
         rung_cell = f"{r.title} ({code(r.rung)})"
@@ -355,6 +357,8 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
     if hashes_given:
         line += " · inputs " + ("**STALE**" if r.stale else
                                 "current" if r.stale is False else "not checked")
+        if r.stale is False and r.carried_over:
+            line += " (carried over a code change, see below)"
     b.append(Para(line, "meta"))
     for para in re.split(r"\n\s*\n", r.description.strip()):
         if para.strip():
@@ -368,6 +372,8 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
         b.append(Para("Regenerate these results with:"))
         b.append(Code(cmd))
     b.append(Para("Provenance: " + provenance_line(r), "note"))
+    for c in r.carried_over:
+        b.append(Para(carried_over_line(c), "note"))
 
     # targets
     if r.targets:
@@ -473,6 +479,18 @@ def provenance_line(r: Rung) -> str:
     parts.append(f"input hash {code(short_hash(r.input_hash, 16))}" if r.input_hash
                  else "no input hash")
     return " · ".join(parts) if parts else "none recorded"
+
+
+def carried_over_line(c: dict[str, Any]) -> str:
+    """One code change a rung's results were carried over (not rerun), with its evidence."""
+    def txt(key: str) -> str:
+        v = c.get(key)
+        return str(v) if v not in (None, "") else "?"
+
+    return (f"Carried over without a rerun from git {code(txt('from_revision'))} to {code(txt('to_revision'))} "
+            f"(input hash {code(short_hash(txt('from_hash'), 12))} to {code(short_hash(txt('to_hash'), 12))}, "
+            f"{txt('date')}): {txt('evidence')}, on {txt('cpu')} with {txt('threads')} thread(s). The evidence is "
+            "the quick level only; `scripts/carry_over_equivalent.py` says what that covers.")
 
 
 def target_hlines(r: Rung, metric: str) -> list[dict[str, Any]]:

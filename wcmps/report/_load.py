@@ -108,6 +108,14 @@ class Rung:
         return str(h) if h not in (None, "") else None
 
     @property
+    def carried_over(self) -> list[dict[str, Any]]:
+        """The code changes these results were carried over without a rerun
+        (``scripts/carry_over_equivalent.py``: the rung's quick level gave bitwise the same
+        numbers before and after), oldest first; [] when none (or malformed)."""
+        c = self.provenance.get("carried_over")
+        return [e for e in c if isinstance(e, dict)] if isinstance(c, list) else []
+
+    @property
     def elapsed(self) -> float | None:
         """The rung's whole wall time (runs, studies, plots) as ``validate`` measured it;
         None for results written before it was recorded."""

@@ -1,0 +1,187 @@
+"""Carry stored results over a code change that leaves every number of the rungs' quick
+levels bitwise the same, without rerunning the long levels.
+
+The input hash (``wcmps.validation.input_hash``) marks a result stale at any change of
+the code that computes it, including one that cannot change the numbers of a valid run (a
+check that rejects bad input earlier, a guard against a hang in a degenerate schedule).
+Rerunning the whole ladder after such a change takes many hours. This script gives the
+evidence instead, in two phases on one machine with one thread count:
+
+1. ``record``, with the code that made the stored results installed: for every stored
+   result whose ``provenance.input_hash`` equals the installed code's hash (so the
+   installed code is the code that made it), run the rung's quick level and write the
+   digest of its numbers (``record.json`` in ``--work``);
+2. install the changed code; ``carry``: run each recorded rung's quick level again, and
+   where its digest equals the recorded one (every number of every run, table and series
+   bitwise equal; wall times and other timings left out) and the stored result has not
+   changed since ``record``, replace ``provenance.input_hash`` by the new code's hash and
+   append the evidence to ``provenance.carried_over`` (old and new hash, both git
+   revisions, CPU, thread count, date, the rung's quick-level digest). The report names it
+   under the rung. Every other result is left as it is (and shows as stale).
+
+The evidence is the quick level: a change that alters only what a longer level runs
+(a finer resolution, another discharge) would pass unseen, so use this only for changes
+meant to leave valid runs alone, and say which in the commit. A rung whose numbers are
+timings (``performance``) is never carried: rerun it (seconds).
+
+    cd /tmp && python /repo/scripts/carry_over_equivalent.py record --results /repo/results \\
+        --work /tmp/eq_old --threads 2
+    # install the changed code, then
+    cd /tmp && python /repo/scripts/carry_over_equivalent.py carry --results /repo/results \\
+        --work /tmp/eq_new --record /tmp/eq_old/record.json --threads 2
+
+(from /tmp, because the source tree has no compiled core and would shadow the package).
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import hashlib
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+from wcmps import validation as v
+
+NEVER_CARRY = frozenset({"performance"})
+"""Rungs whose measured numbers are timings: a digest that leaves timings out says nothing."""
+
+_TIMING_KEY = re.compile(r"(^|_)wall_s$|^wall_time|elapsed|per_s$|timestamp")
+_TIMING_COLUMN = re.compile(r"^(wall s|wall time.*|wall \[s\]|.*steps ?/ ?s.*|run time.*)$", re.IGNORECASE)
+_LEFT_OUT = frozenset({"provenance", "command", "pareto"})  # where and when, not what
+
+
+def numbers_only(data: Any, *, top: bool = True) -> Any:
+    """``data`` (a rung's result) less what differs between two runs of the same code on
+    one machine: provenance, the regenerate command, timings (keys such as ``wall_s``,
+    ``elapsed_s``, ``particle_steps_per_s``; table columns such as ``wall s``) and the
+    run-time-against-error summary."""
+    if isinstance(data, dict):
+        out = {}
+        cols = data.get("columns") if isinstance(data.get("columns"), list) else None
+        drop = {i for i, c in enumerate(cols or []) if isinstance(c, str) and _TIMING_COLUMN.match(c.strip())}
+        for k, val in data.items():
+            if (top and k in _LEFT_OUT) or _TIMING_KEY.search(k):
+                continue
+            if cols is not None and drop and k == "columns":
+                out[k] = [c for i, c in enumerate(cols) if i not in drop]
+            elif cols is not None and drop and k == "rows" and isinstance(val, list):
+                out[k] = [[c for i, c in enumerate(r) if i not in drop] if isinstance(r, list) else r for r in val]
+            else:
+                out[k] = numbers_only(val, top=False)
+        return out
+    if isinstance(data, list):
+        return [numbers_only(x, top=False) for x in data]
+    return data
+
+
+def digest(data: dict[str, Any]) -> str:
+    """SHA-256 of :func:`numbers_only` of a result, floats written exactly (``repr``)."""
+    return hashlib.sha256(json.dumps(numbers_only(data), sort_keys=True, allow_nan=True).encode()).hexdigest()
+
+
+def _git_rev(repo: Path) -> str:
+    out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=repo)
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
+                           text=True, cwd=repo).stdout.strip()
+    return (out.stdout.strip() or "unknown") + ("-dirty" if dirty else "")
+
+
+def _stored(results: Path) -> dict[str, tuple[Path, dict[str, Any]]]:
+    out = {}
+    for path in sorted(results.glob("*.json")):
+        try:
+            data = v.load_results(path)
+        except Exception:  # a rung's side file (no schema) or not a result
+            continue
+        out[data["rung"]] = (path, data)
+    return out
+
+
+def _quick(rung: str, work: Path, threads: int) -> dict[str, Any]:
+    res = v.validate([rung], v.Level.QUICK, work, force=True, threads=threads, progress=False)
+    return res[0].data
+
+
+def record(results: Path, work: Path, threads: int, repo: Path) -> int:
+    work.mkdir(parents=True, exist_ok=True)
+    rec: dict[str, Any] = {"cpu": v.cpu_model(), "threads": threads, "git_revision": _git_rev(repo),
+                           "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"), "rungs": {}}
+    for rung, (path, data) in _stored(results).items():
+        stored = data["provenance"].get("input_hash")
+        if rung in NEVER_CARRY:
+            print(f"{rung}: its numbers are timings, never carried (rerun it)")
+            continue
+        if stored != v.input_hash(rung, data["level"]):
+            print(f"{rung}: {path.name} was not made by the installed code (stale already), not recorded")
+            continue
+        q = _quick(rung, work, threads)
+        rec["rungs"][rung] = {"stored_hash": stored, "quick_digest": digest(q)}
+        print(f"{rung}: recorded (quick digest {rec['rungs'][rung]['quick_digest'][:12]}...)")
+    (work / "record.json").write_text(json.dumps(rec, indent=1))
+    print(f"wrote {work / 'record.json'}")
+    return 0
+
+
+def carry(results: Path, work: Path, threads: int, repo: Path, record_file: Path) -> int:
+    rec = json.loads(record_file.read_text())
+    if rec["cpu"] != v.cpu_model() or rec["threads"] != threads:
+        print(f"the record was made on {rec['cpu']} with {rec['threads']} thread(s); this is {v.cpu_model()} "
+              f"with {threads}: digests are bitwise only on one machine and thread count", file=sys.stderr)
+        return 2
+    stored_all = _stored(results)
+    work.mkdir(parents=True, exist_ok=True)
+    carried = 0
+    for rung, r in rec["rungs"].items():
+        if rung not in stored_all:
+            print(f"{rung}: no stored result any more, skipped")
+            continue
+        path, data = stored_all[rung]
+        prov = data["provenance"]
+        if prov.get("input_hash") != r["stored_hash"]:
+            print(f"{rung}: {path.name} changed since the record, left as it is")
+            continue
+        new = v.input_hash(rung, data["level"])
+        if new == r["stored_hash"]:
+            print(f"{rung}: code unchanged, nothing to carry")
+            continue
+        q = _quick(rung, work, threads)
+        d = digest(q)
+        if d != r["quick_digest"]:
+            print(f"{rung}: quick level differs ({d[:12]}... vs {r['quick_digest'][:12]}...), left stale: rerun it")
+            continue
+        prov.setdefault("carried_over", []).append({
+            "from_hash": r["stored_hash"], "to_hash": new, "from_revision": rec["git_revision"],
+            "to_revision": _git_rev(repo), "cpu": rec["cpu"], "threads": threads,
+            "recorded": rec["date"], "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
+            "evidence": "quick level bitwise identical (every number of its runs, tables and series; timings "
+                        "left out)", "quick_digest": d})
+        prov["input_hash"] = new
+        v._write_atomic(path, json.dumps(data, indent=1))
+        carried += 1
+        print(f"{rung}: carried over ({r['stored_hash'][:12]}... -> {new[:12]}...)")
+    print(f"{carried} result(s) carried over")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("phase", choices=("record", "carry"))
+    ap.add_argument("--results", type=Path, required=True, help="the stored results folder")
+    ap.add_argument("--work", type=Path, required=True, help="a scratch folder for the quick runs")
+    ap.add_argument("--threads", type=int, required=True, help="OpenMP threads (the same in both phases)")
+    ap.add_argument("--record", type=Path, help="carry: the record.json that `record` wrote")
+    a = ap.parse_args(argv)
+    repo = Path(__file__).resolve().parents[1]
+    if a.phase == "record":
+        return record(a.results, a.work, a.threads, repo)
+    if a.record is None:
+        ap.error("carry needs --record")
+    return carry(a.results, a.work, a.threads, repo, a.record)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

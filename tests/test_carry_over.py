@@ -1,0 +1,112 @@
+"""scripts/carry_over_equivalent.py: results are carried over a code change only when the
+rung's quick level gives bitwise the same numbers (timings aside), on the same machine and
+thread count, and the stored result did not change in between."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+spec = importlib.util.spec_from_file_location("carry_over_under_test", REPO / "scripts" / "carry_over_equivalent.py")
+C = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(C)  # type: ignore[union-attr]
+
+
+def _quick(front: float = 0.0667, wall_s: float = 1.0) -> dict:
+    return {"schema": 1, "rung": "dam_break", "level": "quick", "command": "wcmps validate ...",
+            "provenance": {"timestamp": f"t{wall_s}", "elapsed_s": 3 * wall_s, "input_hash": "q"},
+            "runs": [{"label": "a/l0=10", "front_error_mm": front, "steps": 5808, "wall_s": wall_s,
+                      "particle_steps_per_s": 7e6 / wall_s}],
+            "tables": [{"title": "map", "columns": ["Courant", "wall p noise / rho g 2a", "wall s"],
+                        "rows": [[0.2, 0.92, wall_s], [0.5, 0.46, 2 * wall_s]]}],
+            "pareto": {"cost_metric": "wall_s"}}
+
+
+def test_timings_and_provenance_are_left_out_and_physics_kept() -> None:
+    n = C.numbers_only(_quick())
+    assert "provenance" not in n and "command" not in n and "pareto" not in n
+    assert n["runs"] == [{"label": "a/l0=10", "front_error_mm": 0.0667, "steps": 5808}]
+    assert n["tables"][0]["columns"] == ["Courant", "wall p noise / rho g 2a"]  # wall pressure stays
+    assert n["tables"][0]["rows"] == [[0.2, 0.92], [0.5, 0.46]]
+
+
+def test_digest_ignores_timings_and_sees_the_last_bit_of_a_number() -> None:
+    assert C.digest(_quick(wall_s=1.0)) == C.digest(_quick(wall_s=7.5))
+    a = 0.0667
+    b = math.nextafter(a, 1.0)  # one ulp away
+    assert a != b and C.digest(_quick(front=a)) != C.digest(_quick(front=b))
+
+
+@pytest.fixture
+def world(tmp_path, monkeypatch):
+    """A results folder with one stored rung, and a fake installation whose code hash and
+    quick level the test sets."""
+    res = tmp_path / "results"
+    res.mkdir()
+    stored = {"schema": 1, "rung": "dam_break", "level": "default", "runs": [],
+              "provenance": {"input_hash": "OLD", "git_revision": "aaa"}}
+    (res / "dam_break.json").write_text(json.dumps(stored))
+    state = {"hash": "OLD", "quick": _quick(), "cpu": "CPU X"}
+    monkeypatch.setattr(C.v, "input_hash", lambda rung, level: state["hash"])
+    monkeypatch.setattr(C.v, "cpu_model", lambda: state["cpu"])
+    monkeypatch.setattr(C, "_quick", lambda rung, work, threads: state["quick"])
+    monkeypatch.setattr(C, "_git_rev", lambda repo: "rev-" + state["hash"])
+    return res, state, tmp_path
+
+
+def _carry(res: Path, tmp: Path) -> int:
+    return C.carry(res, tmp / "new", 2, REPO, tmp / "old" / "record.json")
+
+
+def test_an_identical_quick_level_carries_the_result_over(world) -> None:
+    res, state, tmp = world
+    assert C.record(res, tmp / "old", 2, REPO) == 0
+    state["hash"], state["quick"] = "NEW", _quick(wall_s=9.0)  # changed code, same numbers
+    assert _carry(res, tmp) == 0
+    prov = json.loads((res / "dam_break.json").read_text())["provenance"]
+    assert prov["input_hash"] == "NEW"
+    (c,) = prov["carried_over"]
+    assert (c["from_hash"], c["to_hash"], c["from_revision"], c["to_revision"]) == ("OLD", "NEW", "rev-OLD", "rev-NEW")
+    assert c["cpu"] == "CPU X" and c["threads"] == 2 and c["quick_digest"] == C.digest(state["quick"])
+
+
+@pytest.mark.parametrize("change", ["numbers", "stored", "cpu"])
+def test_anything_else_leaves_the_result_as_it_was(world, change) -> None:
+    res, state, tmp = world
+    C.record(res, tmp / "old", 2, REPO)
+    state["hash"] = "NEW"
+    before = (res / "dam_break.json").read_text()
+    if change == "numbers":
+        state["quick"] = _quick(front=0.0668)
+    elif change == "stored":  # rerun (or edited) after the record
+        d = json.loads(before)
+        d["provenance"]["input_hash"] = "OTHER"
+        before = json.dumps(d)
+        (res / "dam_break.json").write_text(before)
+    else:
+        state["cpu"] = "CPU Y"
+    rc = _carry(res, tmp)
+    assert rc == (2 if change == "cpu" else 0)
+    assert (res / "dam_break.json").read_text() == before
+
+
+def test_a_result_the_installed_code_did_not_make_is_not_recorded(world) -> None:
+    res, state, tmp = world
+    state["hash"] = "SOMETHING ELSE"  # the stored result is stale under the installed code
+    C.record(res, tmp / "old", 2, REPO)
+    assert json.loads((tmp / "old" / "record.json").read_text())["rungs"] == {}
+
+
+def test_timing_rungs_are_never_carried(world) -> None:
+    res, state, tmp = world
+    (res / "dam_break.json").rename(res / "performance.json")
+    d = json.loads((res / "performance.json").read_text())
+    d["rung"] = "performance"
+    (res / "performance.json").write_text(json.dumps(d))
+    C.record(res, tmp / "old", 2, REPO)
+    assert json.loads((tmp / "old" / "record.json").read_text())["rungs"] == {}
