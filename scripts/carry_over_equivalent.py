@@ -134,6 +134,7 @@ def carry(results: Path, work: Path, threads: int, repo: Path, record_file: Path
         return 2
     stored_all = _stored(results)
     work.mkdir(parents=True, exist_ok=True)
+    to_rev = _git_rev(repo)  # before this writes anything (a rewritten result would read as "dirty")
     carried = 0
     for rung, r in rec["rungs"].items():
         if rung not in stored_all:
@@ -155,7 +156,7 @@ def carry(results: Path, work: Path, threads: int, repo: Path, record_file: Path
             continue
         prov.setdefault("carried_over", []).append({
             "from_hash": r["stored_hash"], "to_hash": new, "from_revision": rec["git_revision"],
-            "to_revision": _git_rev(repo), "cpu": rec["cpu"], "threads": threads,
+            "to_revision": to_rev, "cpu": rec["cpu"], "threads": threads,
             "recorded": rec["date"], "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
             "evidence": "quick level bitwise identical (every number of its runs, tables and series; timings "
                         "left out)", "quick_digest": d})
