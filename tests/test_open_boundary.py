@@ -400,3 +400,14 @@ def test_the_density_guard_restores_the_inlets_with_the_particles() -> None:
     assert sim.step == exc.value.good_step and sim.step in seen
     assert (list(sim.core.inlet_travel), int(sim.core.next_id)) == seen[sim.step]
     assert exc.value.step > exc.value.good_step  # the rows had travelled on in the steps rolled back
+
+
+@pytest.mark.parametrize("bed, depth", [(0.6, 0.05), (-0.5, 0.05), (0.0, 0.7)])
+def test_an_inlet_above_or_below_the_domain_box_is_refused(bed: float, depth: float) -> None:
+    scene = wcmps.Scene(spacing=L0, domain=(-0.45, -0.2, 0.85, 0.6))
+    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
+    params = default_params(L0, velocity_scale=2.0, threads=1)
+    with pytest.raises(GeometryError, match="outside the scene's domain box"):
+        open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=bed, depth=depth, velocity=1.0)],
+                        outlets=[Outlet(x=0.55, y_min=-0.1)])

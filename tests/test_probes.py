@@ -156,3 +156,27 @@ def test_probe_validation(tank: tuple[Simulation, pd.DataFrame]) -> None:
     ps.sample(sim)
     with pytest.raises(ParameterError, match="before the first sample"):
         ps.level("b", 0.2)
+
+
+def test_probe_options_are_checked_when_the_probe_is_added() -> None:
+    # not at the first sample inside sim.run: nothing has to run to find the mistake
+    for kw in ({"min_support": 0.0}, {"min_support": 1.5}, {"include_walls": "no"}, {"include_walls": 1}):
+        with pytest.raises(ParameterError, match=next(iter(kw))):
+            ProbeSet().pressure("p", (0.1, 0.1), **kw)  # type: ignore[arg-type]
+    for bad in (-1, 2.5, True, "3"):
+        with pytest.raises(ParameterError, match="min_neighbors"):
+            ProbeSet().front(min_neighbors=bad)  # type: ignore[arg-type]
+
+
+def test_front_is_found_behind_many_lone_splash_particles() -> None:
+    # 300 isolated particles ahead of the front along the bed (more than the 200 leading
+    # candidates the probe once tested, when it returned NaN): the front is the column's edge
+    scene = Scene(spacing=0.01)
+    scene.add_box(0.0, 0.0, 6.5, 0.3)
+    scene.add_fluid(Rectangle(0.0, 0.0, 0.1, 0.1))
+    for k in range(300):  # 2 l0 apart: two fluid neighbours within re = 3.1 l0, fewer than 3
+        x0 = 0.3 + 0.02 * k
+        scene.add_fluid(Rectangle(x0, 0.0, x0 + 0.01, 0.01))
+    sim = Simulation(scene, SolverParams(spacing=0.01, c0=15.0, threads=1))
+    assert front_position(sim, min_neighbors=3) == pytest.approx(0.095)
+    assert front_position(sim, min_neighbors=0) == pytest.approx(0.3 + 0.02 * 299 + 0.005)

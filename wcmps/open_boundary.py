@@ -249,7 +249,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             raise ParameterError(f"outlets must hold Outlet objects, got {type(o).__name__}")
     l0 = params.spacing
     ps = scene.build(params.re_ratio)
-    xmin, ymin, xmax, ymax = ps.bounds
+    xmin, ymin, xmax, ymax = box = ps.bounds
     bx, by, bu, specs = [], [], [], []
     fluid = ps.kind == Kind.FLUID
     for inl in inlets:
@@ -283,6 +283,9 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
                                     " crosses a wall: move the inlet or its bed elevation")
         if not (xmin < x_start and inl.x < xmax):
             raise GeometryError(f"inlet at x = {inl.x:g} (buffer from {x_start:g}) lies outside the scene's domain")
+        if not (box[1] < inl.bed and top < box[3]):
+            raise GeometryError(f"inlet section y in [{inl.bed:g}, {top:g}] lies outside the scene's domain box"
+                                f" y in ({box[1]:g}, {box[3]:g}): check its bed elevation and depth")
         U = np.broadcast_to(ru[:, None], X.shape)
         bx.append(X.ravel())
         by.append(Y.ravel())

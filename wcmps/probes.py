@@ -110,13 +110,15 @@ def pressure_at(sim: "Simulation", points: object, *, min_support: float = 0.2,
 
     Returns an array of shape (M,). Ghost, inflow and outflow (buffer) particles are not
     used. Raises InputArrayError for points that are not finite (M, 2) / (2,) numbers and
-    ParameterError for min_support outside (0, 1].
+    ParameterError for min_support outside (0, 1] or include_walls not True or False.
     """
     sim = _check_sim(sim)
     P = _points(points)
     min_support = _number("min_support", min_support, lo=0.0, hi=1.0)  # type: ignore[assignment]
     if min_support <= 0:
         raise ParameterError("min_support must be in (0, 1] (fraction of n0; 0.2 default)")
+    if not isinstance(include_walls, (bool, np.bool_)):
+        raise ParameterError(f"include_walls must be True or False, got {include_walls!r}")
     kind = sim.view("kind")
     sel = (kind == Kind.FLUID) | ((kind == Kind.WALL) if include_walls else False)
     x, y, p = sim.view("x")[sel], sim.view("y")[sel], sim.view("p")[sel]
@@ -193,8 +195,7 @@ def front_position(sim: "Simulation", *, bed_y: float = 0.0, band: float | None 
                    min_neighbors: int = 3) -> float:
     """Largest x [m] of a FLUID particle with y <= bed_y + band (default band 2 l0) that
     has at least ``min_neighbors`` fluid particles within re (not a lone splash
-    particle); the flow is taken to advance in +x. Only the 200 candidates with the
-    largest x are tested; NaN if none of them qualifies."""
+    particle); the flow is taken to advance in +x. NaN if no particle qualifies."""
     sim = _check_sim(sim)
     bed_y = _number("bed_y", bed_y)  # type: ignore[assignment]
     if not isinstance(min_neighbors, (int, np.integer)) or isinstance(min_neighbors, bool) or min_neighbors < 0:
@@ -209,9 +210,12 @@ def front_position(sim: "Simulation", *, bed_y: float = 0.0, band: float | None 
     tree = cKDTree(pts)
     cand = np.nonzero(sel)[0]
     cand = cand[np.argsort(-f["x"][cand])]
-    for i in cand[:200]:
-        if len(tree.query_ball_point(pts[i], sim.params.re)) - 1 >= min_neighbors:
-            return float(f["x"][i])
+    for lo in range(0, cand.size, 256):  # the leading candidates first: the front is usually among them
+        part = cand[lo:lo + 256]
+        counts = tree.query_ball_point(pts[part], sim.params.re, return_length=True) - 1
+        ok = np.nonzero(counts >= min_neighbors)[0]
+        if ok.size:
+            return float(f["x"][part[ok[0]]])
     return math.nan
 
 
@@ -264,9 +268,8 @@ class ProbeSet:
 
     A ProbeSet is a callback: ``probes.attach(sim, Every(dt=0.01))`` (or
     ``sim.add_callback(Every(dt=0.01), probes)``); ``probes.sample(sim)`` records one row.
-    Its rows are not part of a checkpoint. A ``min_support`` of 0 (:meth:`pressure`) and
-    ``min_neighbors`` (:meth:`front`) are checked only when the probe is first evaluated:
-    the ParameterError then comes from the first sample (inside ``sim.run``).
+    Its rows are not part of a checkpoint. Every option is checked when the probe is
+    added (ParameterError), not at the first sample.
     """
 
     def __init__(self) -> None:
@@ -294,7 +297,10 @@ class ProbeSet:
         P = _points(point)
         if P.shape != (1, 2):
             raise InputArrayError(f"a pressure probe takes one point (x, y), got shape {np.shape(point)}")
-        _number("min_support", min_support, lo=0.0, hi=1.0)
+        if _number("min_support", min_support, lo=0.0, hi=1.0) <= 0:  # type: ignore[operator]
+            raise ParameterError("min_support must be in (0, 1] (fraction of n0; 0.2 default)")
+        if not isinstance(include_walls, (bool, np.bool_)):
+            raise ParameterError(f"include_walls must be True or False, got {include_walls!r}")
         pt = (float(P[0, 0]), float(P[0, 1]))
         col = f"{name}_p_Pa"
         return self._add(name, {"kind": "pressure", "point": pt}, [col],
@@ -327,6 +333,8 @@ class ProbeSet:
         """Front position [m], see :func:`front_position`."""
         _number("bed_y", bed_y)
         _number("band", band, positive=True, allow_none=True)
+        if not isinstance(min_neighbors, (int, np.integer)) or isinstance(min_neighbors, bool) or min_neighbors < 0:
+            raise ParameterError(f"min_neighbors must be an integer >= 0, got {min_neighbors!r}")
         col = f"{name}_x_m"
         return self._add(name, {"kind": "front", "bed_y": float(bed_y)}, [col],
                          lambda s: {col: front_position(s, bed_y=bed_y, band=band, min_neighbors=min_neighbors)})

@@ -256,9 +256,7 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
     wall = time.perf_counter() - w0
     arr = np.array(rec) if rec else np.full((1, 4), np.nan)
     parr = np.array(prec) if prec else np.full((1, 4), np.nan)
-    series = np.column_stack([arr, np.interp(arr[:, 0], parr[:, 0], parr[:, 1]),
-                              np.interp(arr[:, 0], parr[:, 0], parr[:, 2]),
-                              np.interp(arr[:, 0], parr[:, 0], parr[:, 3])]) if prec else np.full((len(arr), 7), np.nan)
+    series = arr  # time, q mid, depth mid, q out: the discharge plot
 
     def late(a: np.ndarray) -> np.ndarray:
         m = a[:, 0] >= 0.5 * t_end
