@@ -86,11 +86,16 @@ def test_a_store_too_small_without_an_outlet_is_refused_before_the_run() -> None
     assert ok.core.entered <= 255
 
 
-def test_open_simulation_refuses_a_capacity() -> None:
-    scene = wcmps.Scene(spacing=L0)
+def _bed_scene(**scene_kw: object) -> tuple[wcmps.Scene, wcmps.SolverParams]:
+    """A 1 m bed with a 5 cm layer of water from x = 0 (no inlet, no outlet yet)."""
+    scene = wcmps.Scene(spacing=L0, **scene_kw)  # type: ignore[arg-type]
     scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
     scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
-    params = default_params(L0, velocity_scale=2.0, threads=1)
+    return scene, default_params(L0, velocity_scale=2.0, threads=1)
+
+
+def test_open_simulation_refuses_a_capacity() -> None:
+    scene, params = _bed_scene()
     with pytest.raises(ParameterError, match="pass store="):
         open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)], capacity=10_000)
 
@@ -160,10 +165,7 @@ def test_readme_open_boundary_example_runs() -> None:
 
 
 def test_inlet_crossing_a_wall_and_outlet_upstream_are_rejected() -> None:
-    scene = wcmps.Scene(spacing=L0)
-    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
-    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
-    params = default_params(L0, velocity_scale=2.0, threads=1)
+    scene, params = _bed_scene()
     with pytest.raises(GeometryError, match="crosses a wall"):
         open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=-0.03, depth=0.05, velocity=1.0)])
     with pytest.raises(GeometryError, match="upstream of the inlet"):
@@ -404,10 +406,7 @@ def test_the_density_guard_restores_the_inlets_with_the_particles() -> None:
 
 @pytest.mark.parametrize("bed, depth", [(0.6, 0.05), (-0.5, 0.05), (0.0, 0.7)])
 def test_an_inlet_above_or_below_the_domain_box_is_refused(bed: float, depth: float) -> None:
-    scene = wcmps.Scene(spacing=L0, domain=(-0.45, -0.2, 0.85, 0.6))
-    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
-    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
-    params = default_params(L0, velocity_scale=2.0, threads=1)
+    scene, params = _bed_scene(domain=(-0.45, -0.2, 0.85, 0.6))
     with pytest.raises(GeometryError, match="outside the scene's domain box"):
         open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=bed, depth=depth, velocity=1.0)],
                         outlets=[Outlet(x=0.55, y_min=-0.1)])
