@@ -246,6 +246,8 @@ def test_bad_particle_sets_raise() -> None:
         (dict(bounds=(0, 0, np.nan, 1)), "bounds"),
         (dict(bounds=(0.0, 0.0, 0.01, 0.01)), "outside its bounds"),
         (dict(x=ps.x[:0], y=ps.y[:0], u=ps.u[:0], v=ps.v[:0], kind=ps.kind[:0], wall_of=ps.wall_of[:0]), "empty"),
+        (dict(spacing="0.02"), "spacing must be a number"), (dict(spacing=None), "spacing must be a number"),
+        (dict(layers=-1), "layers"), (dict(layers=2.5), "layers"), (dict(layers=None), "layers"),
     ]
     for changes, match in cases:
         with pytest.raises(InputArrayError, match=match):
@@ -253,6 +255,7 @@ def test_bad_particle_sets_raise() -> None:
     with pytest.raises(ParameterError, match="spacing"):
         Simulation(_particle_set(spacing=0.03), small_params())
     run_few(Simulation(_particle_set(kind=ps.kind.astype(np.int64), x=list(ps.x)), small_params()))
+    run_few(Simulation(_particle_set(notes=None, layers=np.int64(ps.layers)), small_params()))  # lenient where harmless
 
 
 # ============================================================================ parameters
@@ -723,3 +726,19 @@ def test_scene_fingerprint_sees_every_wall_setting() -> None:
               scene(fluid_side="right").fingerprint()}
     assert len(prints) == 4
     assert scene().fingerprint() == scene(corner_angle=25).fingerprint()
+
+
+def test_a_scene_too_large_in_all_is_refused_before_it_fills_memory(monkeypatch: pytest.MonkeyPatch) -> None:
+    # each region alone under the per-region limit, together over the scene's (lowered here
+    # so that the test builds little)
+    import wcmps.scene as scene_mod
+
+    monkeypatch.setattr(scene_mod, "MAX_SCENE_PARTICLES", 5000)
+    s = Scene(spacing=0.01)
+    for k in range(3):
+        s.add_fluid(Rectangle(0.0, 0.3 * k, 0.25, 0.3 * k + 0.25))  # 625 particles each
+    s.build(3.1)  # 1875: fine
+    for k in range(3, 12):
+        s.add_fluid(Rectangle(0.0, 0.3 * k, 0.25, 0.3 * k + 0.25))
+    with pytest.raises(GeometryError, match="more than 5e\\+03 particles"):
+        s.build(3.1)

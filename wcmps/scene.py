@@ -179,7 +179,8 @@ class Scene:
         particle at this spacing (or none left after trimming); a wall with fewer layers
         than needed; fluid behind a wall (without trim_fluid) or within l0/2 of a wall
         or ghost particle; a particle outside ``Scene(domain=...)``; a fluid region or
-        wall too large (more than 5e7 lattice points or particles).
+        wall too large (more than 5e7 lattice points or particles), or a scene of more
+        than 5e7 particles in all (:data:`MAX_SCENE_PARTICLES`).
         """
         l0 = self.spacing
         try:
@@ -202,6 +203,7 @@ class Scene:
             P, K = w.solid_particles(l0, layers)
             solid_pts.append(P)
             solid_layer.append(K)
+            _check_total(sum(len(q) for q in solid_pts), l0)
         S = np.concatenate(solid_pts) if solid_pts else np.zeros((0, 2))
         SK = np.concatenate(solid_layer) if solid_layer else np.zeros(0, dtype=int)
         # keep solid points on the solid side of every wall and at least l0/2 from the surface
@@ -218,6 +220,7 @@ class Scene:
         for shape in self.fluids:
             pts = shape.fill(l0, self.origin)
             F.append(pts)
+            _check_total(len(S) + sum(len(q) for q in F), l0)
             FV.append(np.tile(np.asarray(shape.velocity, dtype=float), (len(pts), 1)))
         Fp = np.concatenate(F)
         Fv = np.concatenate(FV)
@@ -297,6 +300,17 @@ class Scene:
             h.update(str(w.layers).encode())
             h.update(repr(float(w.corner_angle)).encode())  # it decides where wall layers blend
         return h.hexdigest()
+
+
+MAX_SCENE_PARTICLES = 50_000_000
+"""The most particles a scene may build (walls, ghosts and fluid together): far beyond what
+a 2D run on one machine advances in reasonable time, and each one costs memory."""
+
+
+def _check_total(n: int, l0: float) -> None:
+    if n > MAX_SCENE_PARTICLES:
+        raise GeometryError(f"the scene needs more than {MAX_SCENE_PARTICLES:.0e} particles at spacing {l0:g} m"
+                            " (walls and fluid together): increase the spacing or shrink the regions")
 
 
 def _dedupe(P: np.ndarray, K: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:

@@ -90,11 +90,17 @@ def _check_particle_set(ps: ParticleSet, params: SolverParams) -> ParticleSet:
         raise InputArrayError(f"ParticleSet.bounds must be finite (xmin, ymin, xmax, ymax), got {ps.bounds!r}")
     if np.any((x < b[0]) | (x > b[2]) | (y < b[1]) | (y > b[3])):
         raise InputArrayError("ParticleSet: particles lie outside its bounds: enlarge bounds")
+    if isinstance(ps.spacing, (bool, str, bytes)) or not isinstance(ps.spacing, (int, float, np.integer, np.floating)):
+        raise InputArrayError(f"ParticleSet.spacing must be a number of metres, got {ps.spacing!r}")
     if abs(float(ps.spacing) - params.spacing) > 1e-12 * params.spacing:
         raise ParameterError(f"ParticleSet spacing {ps.spacing!r} differs from params.spacing"
                              f" {params.spacing:g}: use one value")
+    if isinstance(ps.layers, bool) or not isinstance(ps.layers, (int, np.integer)) or ps.layers < 0:
+        raise InputArrayError(f"ParticleSet.layers must be an integer >= 0 (wall + ghost layers), got {ps.layers!r}")
+    notes = ps.notes if isinstance(ps.notes, (list, tuple)) else []
     return ParticleSet(x=x, y=y, u=u, v=v, kind=kind.astype(np.int8), wall_of=wall_of.astype(np.int32),
-                       spacing=float(ps.spacing), bounds=b, layers=int(ps.layers), notes=list(ps.notes))  # type: ignore[arg-type]
+                       spacing=float(ps.spacing), bounds=b, layers=int(ps.layers),  # type: ignore[arg-type]
+                       notes=[str(t) for t in notes])
 
 
 def _check_grid(ps: ParticleSet, params: SolverParams) -> None:
