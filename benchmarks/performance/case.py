@@ -15,7 +15,10 @@ Physics
 Measurements (per configuration: fluid particle target N, re/l0, threads)
     fluid_particle_steps_per_s
                             fluid particles x steps / wall time, best of ``repeats``
-                            timings (the machine may be shared): the targets' measure
+                            timings (the machine may be shared), more for a short window:
+                            at least MIN_TIMED_S of timed steps in all per configuration
+                            (each repeat from rest, so the flow state stays the same; the
+                            repeats made are in the record): the targets' measure
     ns_per_fluid_particle_step
                             the inverse, in nanoseconds
     particle_steps_per_s    active particles (fluid + wall + ghost) x steps / wall time, as
@@ -138,12 +141,22 @@ def _time_steps(sim: Simulation, steps: int) -> tuple[float, dict[str, float]]:
     return wall, dict(sim.core.timers())
 
 
+MIN_TIMED_S = 1.0
+"""The least timed wall time per configuration, over all its repeats: a 5k window of 60 steps
+lasts about 0.06 s, short enough for a busy VM to move its best of 3 by half (293 against
+189-210 ns per fluid particle-step on 2026-12-22); more repeats of the same window, each from
+rest, leave the flow state alone."""
+MAX_REPEATS = 30
+
+
 def measure(n: int, re: float, threads: int, *, steps: int, repeats: int, warmup: int = 20,
             **overrides: Any) -> tuple[dict[str, Any], Simulation]:
-    """Best-of-``repeats`` throughput of ``steps`` steps after ``warmup`` steps."""
+    """Best-of-``repeats`` throughput of ``steps`` steps after ``warmup`` steps, with more
+    repeats (at most MAX_REPEATS) while the timed total is below MIN_TIMED_S."""
     best: dict[str, Any] | None = None
     sim = None
-    for _ in range(repeats):
+    timed, done = 0.0, 0
+    while done < repeats or (timed < MIN_TIMED_S and done < MAX_REPEATS):
         sim = setup(fluid_particles=n, re_ratio=re, threads=threads, **overrides)
         sim.run(1e9, max_steps=warmup)
         wall, timers = _time_steps(sim, steps)
@@ -151,11 +164,13 @@ def measure(n: int, re: float, threads: int, *, steps: int, repeats: int, warmup
         rec = {"particle_steps_per_s": ps / wall, "wall_s": wall, "timers": timers}
         if best is None or rec["particle_steps_per_s"] > best["particle_steps_per_s"]:
             best = rec
+        timed += wall
+        done += 1
     assert best is not None and sim is not None
     ps = sim.n_active * steps
     fluid_pps = best["particle_steps_per_s"] * sim.n_fluid / sim.n_active
     out = {
-        "fluid_particles": sim.n_fluid, "particles": sim.n_active, "steps": steps, "threads": threads,
+        "fluid_particles": sim.n_fluid, "particles": sim.n_active, "steps": steps, "threads": threads, "repeats": done,
         "re_ratio": re, "spacing": sim.params.spacing, "wall_s": best["wall_s"],
         "fluid_particle_steps_per_s": fluid_pps,
         "ns_per_fluid_particle_step": 1e9 / fluid_pps,
