@@ -21,6 +21,8 @@ Measurements (time-averaged over the last 40 % of the run)
     C              the coefficient implied by (q, head): C Cv = q / ((2/3) sqrt(2/3 g) h^1.5)
                    with Cv from Bos' approach-velocity curve (C A*/A = C h/(h + P))
     C_error        |C / C_bos - 1|, C_bos = Bos' C at the measured H1/L
+    H1_over_L      that measured total head over the crest length (H1 = h Cv^(2/3)): the
+                   x of the C plot, where Bos' curve is drawn against H1/L
     alpha_study    default/full levels: C at h = 0.105 m, l0 = 10 mm for artificial viscosity
                    alpha = 0 (the default), 0.0025, 0.01 (the former default), each with the
                    default bulk viscosity (the measurement behind the default alpha)
@@ -170,15 +172,16 @@ def run_one(head: float, spacing: float, t_end: float, *, crest_length: float = 
         "head_std": float(np.std(arr[ok, 1])) if np.any(ok) else math.nan,
         "q_crest": float(np.mean(qc)) if qc.size else math.nan, "t_end": t_end,
     }
-    C, C_bos, C_err = math.nan, math.nan, math.nan
+    C, C_bos, C_err, h1_L = math.nan, math.nan, math.nan, math.nan
     if h_meas > 0:
         try:
             C, info = ref.broad_crested_C_from_measurement(q_in, h_meas, L, P_WEIR, full_output=True)
             C_bos = info["C_bos"] if info["C_bos"] is not None else math.nan
             C_err = abs(C / C_bos - 1.0) if math.isfinite(C_bos) else math.nan
+            h1_L = float(info["H1_over_L"])
         except ValueError:
             pass
-    out.update({"C": C, "C_bos": C_bos, "C_error": C_err, "_series": arr})
+    out.update({"C": C, "C_bos": C_bos, "C_error": C_err, "H1_over_L": h1_L, "_series": arr})
     return out
 
 
@@ -198,7 +201,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
         {"id": "C", "kind": "line", "title": "Discharge coefficient", "xlabel": "H1/L [-]", "ylabel": "C [-]",
          "curves": [{"label": "Bos (1989)", "x": tab.iloc[:, 0].tolist(), "y": tab.iloc[:, 1].tolist(),
                      "style": "line"},
-                    {"label": "wcmps", "x": [r["h_over_L"] for r in runs], "y": [r["C"] for r in runs],
+                    {"label": "wcmps", "x": [r["H1_over_L"] for r in runs], "y": [r["C"] for r in runs],
                      "style": "markers"}]},
     ]
     rows = [[r["label"], f"{r['crest_length']:g}", f"{r['q_in']:.4f}", f"{r['head_bos']:.4f}", f"{r['head']:.4f}", f"{1e3 * r['head_drift']:+.1f}",
