@@ -68,6 +68,23 @@ def _number(name: str, value: object, *, positive: bool = False, allow_none: boo
     return v
 
 
+def _min_support(value: object) -> float:
+    v = _number("min_support", value, lo=0.0, hi=1.0)
+    if v <= 0:  # type: ignore[operator]
+        raise ParameterError("min_support must be in (0, 1] (fraction of n0; 0.2 default)")
+    return v  # type: ignore[return-value]
+
+
+def _include_walls(value: object) -> None:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"include_walls must be True or False, got {value!r}")
+
+
+def _min_neighbors(value: object) -> None:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 0:
+        raise ParameterError(f"min_neighbors must be an integer >= 0, got {value!r}")
+
+
 def _coords(values: object, name: str) -> np.ndarray:
     """A 1-D array of finite coordinates."""
     try:
@@ -114,11 +131,8 @@ def pressure_at(sim: "Simulation", points: object, *, min_support: float = 0.2,
     """
     sim = _check_sim(sim)
     P = _points(points)
-    min_support = _number("min_support", min_support, lo=0.0, hi=1.0)  # type: ignore[assignment]
-    if min_support <= 0:
-        raise ParameterError("min_support must be in (0, 1] (fraction of n0; 0.2 default)")
-    if not isinstance(include_walls, (bool, np.bool_)):
-        raise ParameterError(f"include_walls must be True or False, got {include_walls!r}")
+    min_support = _min_support(min_support)
+    _include_walls(include_walls)
     kind = sim.view("kind")
     sel = (kind == Kind.FLUID) | ((kind == Kind.WALL) if include_walls else False)
     x, y, p = sim.view("x")[sel], sim.view("y")[sel], sim.view("p")[sel]
@@ -198,8 +212,7 @@ def front_position(sim: "Simulation", *, bed_y: float = 0.0, band: float | None 
     particle); the flow is taken to advance in +x. NaN if no particle qualifies."""
     sim = _check_sim(sim)
     bed_y = _number("bed_y", bed_y)  # type: ignore[assignment]
-    if not isinstance(min_neighbors, (int, np.integer)) or isinstance(min_neighbors, bool) or min_neighbors < 0:
-        raise ParameterError(f"min_neighbors must be an integer >= 0, got {min_neighbors!r}")
+    _min_neighbors(min_neighbors)
     f = fluid_arrays(sim)
     l0 = sim.params.spacing
     b = _number("band", band, positive=True, allow_none=True) or 2.0 * l0
@@ -231,9 +244,7 @@ def grid_field(sim: "Simulation", name: str, xs: np.ndarray, ys: np.ndarray, *, 
     gx, gy = _coords(xs, "grid_field xs"), _coords(ys, "grid_field ys")
     if gx.size * gy.size > MAX_GRID_POINTS:
         raise ParameterError(f"grid_field: {gx.size} x {gy.size} points exceed {MAX_GRID_POINTS:.0e}: use a coarser grid")
-    min_support = _number("min_support", min_support, lo=0.0, hi=1.0)  # type: ignore[assignment]
-    if min_support <= 0:
-        raise ParameterError("min_support must be in (0, 1] (fraction of n0; 0.2 default)")
+    min_support = _min_support(min_support)
     f = fluid_arrays(sim)
     X, Y = np.meshgrid(gx, gy)
     out = np.full(X.size, np.nan)
@@ -297,10 +308,8 @@ class ProbeSet:
         P = _points(point)
         if P.shape != (1, 2):
             raise InputArrayError(f"a pressure probe takes one point (x, y), got shape {np.shape(point)}")
-        if _number("min_support", min_support, lo=0.0, hi=1.0) <= 0:  # type: ignore[operator]
-            raise ParameterError("min_support must be in (0, 1] (fraction of n0; 0.2 default)")
-        if not isinstance(include_walls, (bool, np.bool_)):
-            raise ParameterError(f"include_walls must be True or False, got {include_walls!r}")
+        _min_support(min_support)
+        _include_walls(include_walls)
         pt = (float(P[0, 0]), float(P[0, 1]))
         col = f"{name}_p_Pa"
         return self._add(name, {"kind": "pressure", "point": pt}, [col],
@@ -333,8 +342,7 @@ class ProbeSet:
         """Front position [m], see :func:`front_position`."""
         _number("bed_y", bed_y)
         _number("band", band, positive=True, allow_none=True)
-        if not isinstance(min_neighbors, (int, np.integer)) or isinstance(min_neighbors, bool) or min_neighbors < 0:
-            raise ParameterError(f"min_neighbors must be an integer >= 0, got {min_neighbors!r}")
+        _min_neighbors(min_neighbors)
         col = f"{name}_x_m"
         return self._add(name, {"kind": "front", "bed_y": float(bed_y)}, [col],
                          lambda s: {col: front_position(s, bed_y=bed_y, band=band, min_neighbors=min_neighbors)})

@@ -194,6 +194,7 @@ class Scene:
             raise GeometryError("the scene has no fluid: add a fluid region with add_fluid()")
         notes: list[str] = []
         solid_pts, solid_layer = [], []
+        built = 0  # wall and ghost particles generated so far, against MAX_SCENE_PARTICLES
         for w in self.walls:
             layers = need if w.layers is None else w.layers
             if layers < need:
@@ -203,7 +204,8 @@ class Scene:
             P, K = w.solid_particles(l0, layers)
             solid_pts.append(P)
             solid_layer.append(K)
-            _check_total(sum(len(q) for q in solid_pts), l0)
+            built += len(P)
+            _check_total(built, l0)
         S = np.concatenate(solid_pts) if solid_pts else np.zeros((0, 2))
         SK = np.concatenate(solid_layer) if solid_layer else np.zeros(0, dtype=int)
         # keep solid points on the solid side of every wall and at least l0/2 from the surface
@@ -217,10 +219,12 @@ class Scene:
             S, SK = _dedupe(S, SK, 0.5 * l0)
         # fluid
         F, FV = [], []
+        fluid_built = 0
         for shape in self.fluids:
             pts = shape.fill(l0, self.origin)
             F.append(pts)
-            _check_total(len(S) + sum(len(q) for q in F), l0)
+            fluid_built += len(pts)
+            _check_total(len(S) + fluid_built, l0)
             FV.append(np.tile(np.asarray(shape.velocity, dtype=float), (len(pts), 1)))
         Fp = np.concatenate(F)
         Fv = np.concatenate(FV)

@@ -508,7 +508,6 @@ class Simulation:
                 t_before = self.time
                 n_before = self.n_active
                 w0 = _time.perf_counter()
-                t_step = self.time
                 res = self._core.advance(target, int(min(step_target, 1_000_000)))
                 wall = _time.perf_counter() - w0
                 self.stats.steps += res.steps
@@ -524,7 +523,7 @@ class Simulation:
                 if bar is not None:
                     bar.update(self.time - t_before)
                 fired = self._fire()
-                if res.steps == 0 and self.time == t_step and not fired:
+                if res.steps == 0 and self.time == t_before and not fired:
                     # the core took the target as reached and no schedule moved on: a
                     # further pass would do the same (never a silent endless loop)
                     raise ParameterError(
@@ -614,8 +613,7 @@ class Simulation:
         fired = 0
         for s in self._scheduled:
             if s.every.dt is not None:
-                # the core counts a time within a relative 1e-14 as reached: so does the schedule
-                eps = max(1e-9 * max(self.dt, 1e-300), 2e-14 * abs(s.next_time))
+                eps = self._schedule_tolerance(s.next_time)
                 if self.time >= s.next_time - eps:
                     s.func(self)
                     fired += 1
@@ -626,6 +624,11 @@ class Simulation:
                     fired += 1
                     s.next_step = self.step + int(s.every.steps)  # type: ignore[arg-type]
         return fired
+
+    def _schedule_tolerance(self, t: float) -> float:
+        """How close to a schedule time ``t`` counts as on it [s]: a billionth of the step,
+        and no less than the core's own relative 1e-14 (the time it takes as reached)."""
+        return max(1e-9 * max(self.dt, 1e-300), 2e-14 * abs(t))
 
     def _catch_up_schedules(self) -> None:
         """Move the schedules on to the current time after a restore (``load_checkpoint``),
@@ -638,7 +641,7 @@ class Simulation:
         for s in self._scheduled:
             if s.every.dt is not None:
                 every = float(s.every.dt)
-                eps = max(1e-9 * max(self.dt, 1e-300), 2e-14 * abs(t))
+                eps = self._schedule_tolerance(t)
                 nt = s.next_time
                 for _ in range(1_000_000):
                     if nt >= t - eps:
