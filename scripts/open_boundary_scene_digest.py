@@ -49,7 +49,9 @@ def setups(rung: str, lv: Level) -> list[dict[str, Any]]:
                 + [dict(head_ratio=1.0, resolution=st["resolution"], inlet_depth_factor=f) for f in st["factors"]])
     if rung == "broad_crested":
         st = L["alpha_study"]
-        return ([dict(head=hd, spacing=L["spacing"], crest_length=cl) for hd, cl in L["cases"]]
+        spacing = getattr(m, "case_spacing", lambda hd, dx, _: dx)  # the per-head spacing rule, where the rung has it
+        return ([dict(head=hd, spacing=spacing(hd, L["spacing"], L.get("min_head_cells")), crest_length=cl)
+                 for hd, cl in L["cases"]]
                 + [dict(head=st["head"], spacing=st["spacing"], artificial_viscosity=a) for a in st["alphas"]])
     return [dict(velocity=m.CASES[c]["U"], slope=m.CASES[c]["slope"], resolution=L["resolution"],
                  imposed_level=m.CASES[c].get("imposed_level", False)) for c in L["cases"]]

@@ -32,7 +32,8 @@ def _cases():
     lv = broad_crested._levels(FULL)
     for h, L in lv["cases"]:
         yield (f"broad_crested h={h} L={L}",
-               lambda h=h, L=L, dx=lv["spacing"]: broad_crested.setup(head=h, spacing=dx, crest_length=L, threads=1))
+               lambda h=h, L=L, dx=broad_crested.case_spacing(h, lv["spacing"], lv.get("min_head_cells")):
+               broad_crested.setup(head=h, spacing=dx, crest_length=L, threads=1))
     for hr, res in ogee._levels(FULL)["runs"]:
         yield f"ogee He/Hd={hr} Hd/l0={res}", lambda hr=hr, res=res: ogee.setup(head_ratio=hr, resolution=res,
                                                                                threads=1)

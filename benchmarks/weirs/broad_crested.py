@@ -83,6 +83,9 @@ L_CREST = 0.3
 P_WEIR = 0.3
 UPSTREAM = 0.6
 DOWNSTREAM = 0.35
+MIN_HEAD_CELLS = 12
+"""The default and full levels resolve every head by at least this many spacings (see the
+module docstring: at 7.5 mm the two 0.06 m heads had 8 and missed 3 %)."""
 
 
 def bos_q(h: float, crest_length: float = L_CREST) -> float:
@@ -116,14 +119,41 @@ def setup(*, head: float = 0.15, spacing: float = 0.0075, crest_length: float = 
     return open_simulation(scene, params, inlets=[inlet], outlets=[outlet])
 
 
+BATCHES = 6
+"""Contiguous blocks of the averaging window for the standard error of the mean head."""
+
+
+def batch_mean_se(values: np.ndarray, batches: int = BATCHES) -> float:
+    """Standard error of the mean of a time series by batch means: the window cut into
+    ``batches`` contiguous blocks, the standard deviation of the block means over
+    sqrt(batches). It allows for the samples being correlated over times shorter than a block
+    (0.4 s of the 2.4-s window here), not for slower swings. NaN with fewer than two samples
+    a block."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if batches < 2 or v.size < 2 * batches:
+        return math.nan
+    means = np.array([blk.mean() for blk in np.array_split(v, batches)])
+    return float(np.std(means, ddof=1) / math.sqrt(batches))
+
+
 def _levels(level: Level) -> dict[str, Any]:
     if level == Level.QUICK:
         return {"cases": [[0.15, L_CREST]], "spacing": 0.025, "t_end": 1.5, "alpha_study": None}
     study = {"head": 0.105, "spacing": 0.01, "t_end": 2.5, "alphas": [0.0, 0.0025, 0.01]}
     cases = [[0.06, 2 * L_CREST], [0.06, L_CREST], [0.105, L_CREST], [0.15, L_CREST]]  # [head, crest length]
     if level == Level.DEFAULT:
-        return {"cases": cases, "spacing": 0.0075, "t_end": 6.0, "alpha_study": study}
-    return {"cases": cases, "spacing": 0.005, "t_end": 6.0, "alpha_study": study}
+        return {"cases": cases, "spacing": 0.0075, "min_head_cells": MIN_HEAD_CELLS, "t_end": 6.0,
+                "alpha_study": study}
+    return {"cases": cases, "spacing": 0.005, "min_head_cells": MIN_HEAD_CELLS, "t_end": 6.0, "alpha_study": study}
+
+
+def case_spacing(head: float, spacing: float, min_head_cells: float | None) -> float:
+    """The spacing of a case: the level's ``spacing``, made finer where the head would have
+    fewer than ``min_head_cells`` spacings over it (None: the level's spacing for every case)."""
+    if min_head_cells is None:
+        return spacing
+    return min(spacing, head / min_head_cells)
 
 
 def inputs(level: Level) -> dict[str, Any]:
@@ -170,24 +200,32 @@ def run_one(head: float, spacing: float, t_end: float, *, crest_length: float = 
         "threads": sim.threads, "particle_steps_per_s": sim.stats.particle_steps_per_s, "stable": stable,
         "message": message, "q_in": q_in, "head": h_meas, "head_drift": drift,
         "head_std": float(np.std(arr[ok, 1])) if np.any(ok) else math.nan,
+        "head_se": batch_mean_se(arr[ok, 1]),
         "q_crest": float(np.mean(qc)) if qc.size else math.nan, "t_end": t_end,
     }
-    C, C_bos, C_err, h1_L = math.nan, math.nan, math.nan, math.nan
+    C, C_bos, C_err, h1_L, C_err_se = math.nan, math.nan, math.nan, math.nan, math.nan
     if h_meas > 0:
         try:
             C, info = ref.broad_crested_C_from_measurement(q_in, h_meas, L, P_WEIR, full_output=True)
             C_bos = info["C_bos"] if info["C_bos"] is not None else math.nan
             C_err = abs(C / C_bos - 1.0) if math.isfinite(C_bos) else math.nan
             h1_L = float(info["H1_over_L"])
+            se = out["head_se"]
+            if math.isfinite(se) and 0 < se < h_meas and math.isfinite(C_bos):
+                c_lo = ref.broad_crested_C_from_measurement(q_in, h_meas + se, L, P_WEIR)
+                c_hi = ref.broad_crested_C_from_measurement(q_in, h_meas - se, L, P_WEIR)
+                C_err_se = 0.5 * abs(c_hi - c_lo) / C_bos
         except ValueError:
             pass
-    out.update({"C": C, "C_bos": C_bos, "C_error": C_err, "H1_over_L": h1_L, "_series": arr})
+    out.update({"C": C, "C_bos": C_bos, "C_error": C_err, "C_error_se": C_err_se, "H1_over_L": h1_L,
+                "_series": arr})
     return out
 
 
 def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | None = None) -> dict[str, Any]:
     lv = _levels(level)
-    runs = [run_one(h, lv["spacing"], lv["t_end"], crest_length=L, threads=threads, progress=progress)
+    runs = [run_one(h, case_spacing(h, lv["spacing"], lv.get("min_head_cells")), lv["t_end"], crest_length=L,
+                    threads=threads, progress=progress)
             for h, L in lv["cases"]]
     curves = []
     for r in runs:
@@ -204,12 +242,18 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                     {"label": "wcmps", "x": [r["H1_over_L"] for r in runs], "y": [r["C"] for r in runs],
                      "style": "markers"}]},
     ]
-    rows = [[r["label"], f"{r['crest_length']:g}", f"{r['q_in']:.4f}", f"{r['head_bos']:.4f}", f"{r['head']:.4f}", f"{1e3 * r['head_drift']:+.1f}",
-             f"{r['C']:.3f}", f"{r['C_bos']:.3f}", f"{100 * r['C_error']:.1f}"] for r in runs]
-    tables = [{"title": "Broad-crested weir", "columns": ["case", "L [m]", "q [m2/s]", "h Bos [m]", "h measured [m]",
-                                                         "head drift [mm]", "C", "C Bos", "error [%]"], "rows": rows,
+    rows = [[r["label"], f"{r['crest_length']:g}", f"{1e3 * r['spacing']:g}", f"{r['resolution']:g}",
+             f"{r['q_in']:.4f}", f"{r['head_bos']:.4f}", f"{r['head']:.4f}", f"{1e3 * r['head_drift']:+.1f}",
+             f"{r['C']:.3f}", f"{r['C_bos']:.3f}", f"{100 * r['C_error']:.1f}", f"{100 * r['C_error_se']:.1f}"]
+            for r in runs]
+    tables = [{"title": "Broad-crested weir", "columns": ["case", "L [m]", "l0 [mm]", "h/l0", "q [m2/s]", "h Bos [m]",
+                                                         "h measured [m]", "head drift [mm]", "C", "C Bos", "error [%]",
+                                                         "+/- [%]"], "rows": rows,
                "note": f"Time averages over the last 40 % of {lv['t_end']:g} s; drift: the second half of that "
-                       "window less the first half."}]
+                       "window less the first half; +/-: the standard error of C from that of the mean head "
+                       f"(batch means, {BATCHES} blocks of the window), in points of the error."
+                       + (f" Each head has at least {lv['min_head_cells']:g} spacings over it (h/l0), the level's "
+                          f"{1e3 * lv['spacing']:g} mm made finer where needed." if lv.get("min_head_cells") else "")}]
     study: list[dict[str, Any]] = []
     st = lv["alpha_study"]
     if st:
