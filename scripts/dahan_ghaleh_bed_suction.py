@@ -35,7 +35,7 @@ from wcmps import WallPressure
 from wcmps.benchmarks.dahan_ghaleh import case as dg
 from wcmps.benchmarks.dahan_ghaleh import geometry as geo
 from wcmps.benchmarks.dahan_ghaleh import hydraulics1d as h1d
-from wcmps.validation import cpu_model
+from wcmps.validation import cpu_model, json_safe
 
 DISCHARGE = 600.0
 T_END = 60.0
@@ -70,19 +70,6 @@ def _reach_minima(ch: np.ndarray, pb: np.ndarray, wet: np.ndarray) -> dict[str, 
     return out
 
 
-def _clean(o: Any) -> Any:
-    """NaN and inf to null (strict JSON), numpy scalars to Python numbers."""
-    if isinstance(o, dict):
-        return {k: _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    if isinstance(o, (float, np.floating)):
-        return float(o) if math.isfinite(o) else None
-    if isinstance(o, np.integer):
-        return int(o)
-    return o
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spacing", type=float, nargs="+", required=True, help="prototype particle spacings [m]")
@@ -106,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
         data["records"] = [x for x in data["records"] if x["spacing"] != s] + [rec]
         data["records"].sort(key=lambda x: -x["spacing"])
         a.out.parent.mkdir(parents=True, exist_ok=True)
-        a.out.write_text(json.dumps(_clean(data), indent=1, allow_nan=False) + "\n")
+        a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
         print(json.dumps({k: rec[k] for k in ("label", "min_bed_pressure", "min_bed_chainage", "min_cavitation_index",
                                               "min_cavitation_chainage", "wall_s")}), flush=True)
         for name, v in rec["reaches"].items():

@@ -27,18 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from wcmps.benchmarks.dam_break import case as db
-from wcmps.validation import Level, cpu_model
-
-
-def _clean(o: Any) -> Any:
-    """NaN and inf to null (strict JSON, as the rung writes its map)."""
-    if isinstance(o, dict):
-        return {k: _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    if isinstance(o, float):
-        return o if math.isfinite(o) else None
-    return o
+from wcmps.validation import Level, cpu_model, json_safe
 
 
 def _f(x: Any, spec: str) -> str:
@@ -74,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
             "command": "python scripts/dam_break_stabiliser_map.py " + " ".join(sys.argv[1:] if argv is None else argv),
             "runs": rows}
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(_clean(data), indent=1, allow_nan=False) + "\n")
+    out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
     if a.reference.exists():
         rd = json.loads(a.reference.read_text())
         if (rd.get("resolution"), rd.get("T_end")) != (res, t_end):

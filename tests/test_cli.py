@@ -91,6 +91,9 @@ def test_usage_errors_exit_2_without_traceback(capsys: pytest.CaptureFixture[str
     assert "--t-end" in capsys.readouterr().err
     assert main(["report", "--results", "/nonexistent/results"]) == 2
     capsys.readouterr()
+    assert main(["report", "--notes-file", "/nonexistent/notes.md"]) == 2
+    assert "notes file /nonexistent/notes.md cannot be read" in capsys.readouterr().err
+    capsys.readouterr()
     for bad in ("-5", "nan", "inf", "soon"):
         assert main(["validate", "hydrostatic", "--quick", "--time-budget", bad]) == 2
         err = capsys.readouterr().err

@@ -448,3 +448,22 @@ def test_results_carried_over_a_code_change_say_so_with_the_evidence(tmp_path):
     md = build_report(res, tmp_path / "out2", pdf=False,
                       current_hashes={"dam_break": GOOD_HASH}).markdown.read_text(encoding="utf-8")
     assert "carried over" not in md.lower()
+
+
+def test_notes_file_becomes_a_section_after_the_summary(tmp_path):
+    res = _write_results(tmp_path)
+    notes = ("## Machines\n\nFirst paragraph, with `code` and **bold**.\nIts second line.\n\n"
+             "- bullet one\n  continued here\n- bullet two\n\n## Changes\n\nLast paragraph.\n")
+    paths = build_report(res, tmp_path / "out", pdf=True, notes=notes)
+    md = paths.markdown.read_text(encoding="utf-8")
+    assert paths.pdf is not None and paths.pdf.read_bytes().rstrip().endswith(b"%%EOF")
+    i_sum, i_notes = md.index("## Summary"), md.index("## Notes on these results")
+    assert i_sum < i_notes < md.index("## 1. Dam break")
+    sec = _section(md, "## Notes on these results")
+    assert "### Machines" in sec and "### Changes" in sec
+    assert "First paragraph, with `code` and **bold**. Its second line." in sec
+    assert "- bullet one continued here" in sec and "- bullet two" in sec
+    assert "see *Notes on these results*" in md.split("## Summary")[0]  # the title page points there
+    # no notes: no section, no pointer
+    md2 = build_report(res, tmp_path / "out2", pdf=False).markdown.read_text(encoding="utf-8")
+    assert "Notes on these results" not in md2

@@ -183,11 +183,13 @@ def current_hashes(results_dir: Path) -> dict[str, str]:
     return out
 
 
-def _build_report(results: Path, out: Path, *, pdf: bool, note: str | None = None) -> Any:
+def _build_report(results: Path, out: Path, *, pdf: bool, note: str | None = None,
+                  notes: str | None = None) -> Any:
     from .report import ReportError, build_report
 
     try:
-        return build_report(results, out, pdf=pdf, current_hashes=current_hashes(results), machine_note=note)
+        return build_report(results, out, pdf=pdf, current_hashes=current_hashes(results), machine_note=note,
+                            notes=notes)
     except ReportError as exc:
         raise CliError(f"the report could not be built: {exc}", EXIT_OUTPUT) from None
     except OSError as exc:
@@ -284,6 +286,12 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 # ============================================================================ report
 def cmd_report(args: argparse.Namespace) -> int:
+    notes = None
+    if args.notes_file:
+        try:
+            notes = Path(args.notes_file).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise CliError(f"the notes file {args.notes_file} cannot be read: {exc}", EXIT_USAGE) from None
     results = Path(args.results)
     if not results.is_dir():
         raise CliError(f"results directory {results} does not exist (run `wcmps validate` first,"
@@ -292,7 +300,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         print(f"wcmps: warning: {results} holds no results (*.json): the report will say there is nothing to"
               " report", file=sys.stderr)
     t0 = time.perf_counter()
-    paths = _build_report(results, Path(args.out), pdf=not args.no_pdf, note=args.note)
+    paths = _build_report(results, Path(args.out), pdf=not args.no_pdf, note=args.note, notes=notes)
     _info(f"report: {paths.markdown}" + (f" and {paths.pdf}" if paths.pdf else "")
           + f" ({len(paths.figures)} figures, {time.perf_counter() - t0:.1f} s)")
     return EXIT_OK
@@ -593,6 +601,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="reports", metavar="DIR", help="report folder (default reports)")
     p.add_argument("--no-pdf", action="store_true", help="write the Markdown report only")
     p.add_argument("--note", help="a machine note for the title page")
+    p.add_argument("--notes-file", metavar="FILE",
+                   help="Markdown notes (paragraphs, '- ' bullets, '## ' headings) for a section after the summary"
+                        " (the committed report: reports/notes.md)")
     p.set_defaults(func=cmd_report)
 
     p = add("run", "run a rung's setup() or a case file to a time, writing VTU/PVD output and checkpoints",

@@ -379,7 +379,7 @@ class RunCache:
                      "code_hash": self._code, "spec": entry["spec"],
                      "made": {"wcmps_version": __version__, "cpu": cpu_model(),
                               "timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")},
-                     "record": _sanitize(record)}
+                     "record": json_safe(record)}
             _write_atomic(p, json.dumps(entry, indent=1, sort_keys=True, default=_json_default, allow_nan=False))
             return
         tmp = p.with_suffix(".tmp")
@@ -489,14 +489,16 @@ def _write_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _sanitize(o: Any) -> Any:
-    """Replace non-finite floats by None so the JSON stays standard."""
+def json_safe(o: Any) -> Any:
+    """``o`` with non-finite floats replaced by None and numpy scalars and arrays by Python
+    numbers and lists, so that ``json.dumps(..., allow_nan=False)`` writes standard JSON (the
+    results files; the study scripts in ``scripts/`` use it too)."""
     if isinstance(o, dict):
-        return {k: _sanitize(v) for k, v in o.items()}
+        return {k: json_safe(v) for k, v in o.items()}
     if isinstance(o, (list, tuple)):
-        return [_sanitize(v) for v in o]
+        return [json_safe(v) for v in o]
     if isinstance(o, np.ndarray):
-        return _sanitize(o.tolist())
+        return json_safe(o.tolist())
     if isinstance(o, (float, np.floating)):
         f = float(o)
         return f if math.isfinite(f) else None
@@ -577,7 +579,7 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
             "targets": [t for t in mod.TARGETS if lv.value in t.get("levels", [x.value for x in Level])],
             **body,
         }
-        data = _sanitize(data)
+        data = json_safe(data)
         _write_atomic(path, json.dumps(data, indent=1, default=_json_default))
         results.append(RungResult(name, path, data, rerun=True))
     return results

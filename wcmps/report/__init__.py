@@ -117,13 +117,16 @@ def _render_all(jobs: list[dict[str, Any]]) -> list[tuple[str | None, str]]:
 
 def build_report(results_dir: str | Path = "results", out_dir: str | Path = "reports", *,
                  pdf: bool = True, current_hashes: Mapping[str, str] | None = None,
-                 machine_note: str | None = None) -> ReportPaths:
+                 machine_note: str | None = None, notes: str | None = None) -> ReportPaths:
     """Build ``out_dir/validation.md``, ``out_dir/validation.pdf`` and
     ``out_dir/figures/*.png`` from the schema-1 JSON files in ``results_dir``.
 
     ``current_hashes`` maps rung -> the input hash the current code would give;
     results whose ``provenance.input_hash`` differs are marked STALE.  The studies in
-    ``out_dir/studies/*.json`` (see :class:`Study`) are listed in their own section.  Raises
+    ``out_dir/studies/*.json`` (see :class:`Study`) are listed in their own section.
+    ``machine_note`` is one line for the title page; ``notes`` (paragraphs separated by blank
+    lines, ``- `` bullets, ``## `` sub-headings) becomes a *Notes on these results* section
+    after the summary (``wcmps report --notes-file reports/notes.md``).  Raises
     :class:`ReportError` for a missing results directory or a malformed file.
     """
     from ._doc import FigureOutcome, build_blocks
@@ -152,7 +155,7 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
     studies, studies_skipped = load_studies(out / "studies")
     blocks = build_blocks(loaded, figures, pareto, hashes_given=current_hashes is not None,
                           machine_note=machine_note, generated=generated, studies=studies,
-                          studies_skipped=studies_skipped)
+                          studies_skipped=studies_skipped, notes=notes)
     md_path = out / "validation.md"
     tmp = md_path.with_name(md_path.name + ".part")
     tmp.write_text(render_markdown(blocks), encoding="utf-8")
@@ -180,13 +183,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--no-pdf", action="store_true", help="write the Markdown report only")
     ap.add_argument("--hashes", help="JSON file mapping rung -> current input hash")
     ap.add_argument("--note", help="machine note for the title page")
+    ap.add_argument("--notes-file", help="Markdown notes for a section after the summary")
     a = ap.parse_args(argv)
     hashes = None
     if a.hashes:
         hashes = json.loads(Path(a.hashes).read_text(encoding="utf-8"))
     try:
+        notes = Path(a.notes_file).read_text(encoding="utf-8") if a.notes_file else None
+    except (OSError, UnicodeDecodeError) as e:
+        print(f"wcmps report: error: the notes file cannot be read: {e}", file=sys.stderr)
+        return 2
+    try:
         p = build_report(a.results, a.out, pdf=not a.no_pdf, current_hashes=hashes,
-                         machine_note=a.note)
+                         machine_note=a.note, notes=notes)
     except ReportError as e:
         print(f"wcmps report: error: {e}", file=sys.stderr)
         return 2

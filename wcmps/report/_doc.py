@@ -165,11 +165,39 @@ def _is_numeric_col(values: list[Any]) -> bool:
 # ---------------------------------------------------------------------- builder
 
 
+def notes_blocks(notes: str) -> list[Block]:
+    """The report's *Notes on these results* section from Markdown-like text: paragraphs
+    separated by blank lines; a paragraph whose lines start with ``- `` is a bullet list
+    (a line that does not start with ``- `` continues the bullet before it); a line
+    ``## Title`` is a sub-heading."""
+    out: list[Block] = [Heading(1, "Notes on these results", "notes")]
+    for chunk in re.split(r"\n\s*\n", notes.strip()):
+        lines = [ln.strip() for ln in chunk.strip().splitlines() if ln.strip()]
+        if not lines:
+            continue
+        while lines and lines[0].startswith("## "):
+            out.append(Heading(2, lines.pop(0)[3:].strip(), f"notes-{len(out)}"))
+        if not lines:
+            continue
+        if lines[0].startswith("- "):
+            items: list[str] = []
+            for ln in lines:
+                if ln.startswith("- ") or not items:
+                    items.append(ln[2:].strip() if ln.startswith("- ") else ln)
+                else:
+                    items[-1] += " " + ln
+            out.append(Bullets(items))
+        else:
+            out.append(Para(" ".join(lines)))
+    return out
+
+
 def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome]],
                  pareto: Mapping[str, FigureOutcome | None], *,
                  hashes_given: bool, machine_note: str | None,
                  generated: _dt.datetime, studies: Sequence[Study] = (),
-                 studies_skipped: Sequence[tuple[str, str]] = ()) -> list[Block]:
+                 studies_skipped: Sequence[tuple[str, str]] = (),
+                 notes: str | None = None) -> list[Block]:
     rungs = loaded.rungs
     blocks: list[Block] = []
     provs = [r.provenance for r in rungs]
@@ -205,6 +233,9 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
     meta.append(("Results directory", str(loaded.results_dir)))
     if machine_note:
         meta.append(("Note", machine_note))
+    if notes and notes.strip():
+        meta.append(("Notes", "how and where these results were made, and what changed between "
+                              "runs: see *Notes on these results* after the summary"))
     blocks.append(TitlePage("wcmps validation report",
                             "Weakly-compressible MPS solver for free-surface hydraulics",
                             meta, verdict))
@@ -225,6 +256,8 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
                " No current input hashes were given, so staleness was not checked; "
                "the input hash of each result is shown.")))
         blocks.append(summary_table(rungs, hashes_given))
+    if notes and notes.strip():
+        blocks.extend(notes_blocks(notes))
 
     # ------------------------------------------------------------ rungs
     for i, r in enumerate(rungs, 1):
