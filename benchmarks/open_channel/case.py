@@ -215,10 +215,12 @@ def inputs(level: Level) -> dict[str, Any]:
 
 
 def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
-            progress: bool | None = None) -> dict[str, Any]:
+            progress: bool | None = None, **overrides: Any) -> dict[str, Any]:
+    """One case of ``CASES`` at h/l0 = ``resolution`` to ``t_scale`` times its end time;
+    ``overrides`` change SolverParams fields (the rung passes none; studies do)."""
     c = CASES[case]
     sim = setup(velocity=c["U"], slope=c["slope"], resolution=resolution, imposed_level=c.get("imposed_level", False),
-                threads=threads)
+                threads=threads, **overrides)
     l0 = sim.params.spacing
     q_in = sim.inlets[0].discharge(l0)  # type: ignore[attr-defined]
     t_end = c["t_end"] * t_scale

@@ -5,9 +5,9 @@ Physics
     approach floor, fed by an inlet upstream with the discharge per metre q that Bos
     (1989) gives for a head h (``broad_crested_discharge``, energy-head form), for
     h/L = 0.2, 0.35 and 0.5 (h/(h + P) <= 0.33, inside Bos' limit 0.35), and h/L = 0.1 on a
-    crest twice as long (L = 0.6 m, h = 0.06 m: the head of the h/L = 0.2 case, so h/l0 stays
-    8 at the default spacing; on the 0.3 m crest h/L = 0.1 would need h/l0 = 4 or a spacing
-    half as large, eight times the cost). Downstream the
+    crest twice as long (L = 0.6 m, h = 0.06 m: the head of the h/L = 0.2 case, so it has the
+    same resolution h/l0; on the 0.3 m crest h/L = 0.1 would need half the head, so half the
+    spacing, eight times the cost). Downstream the
     nappe falls onto a floor and leaves through an outlet. The upstream reach starts with
     still water at the Bos level P + h.
 
@@ -31,11 +31,20 @@ Reference
     Bos, M.G. (1989) Discharge measurement structures, ILRI Publ. 20, 3rd ed., ch. 4:
     C ~ 0.85 for 0.1 <= H1/L <= 0.5 (``benchmarks/weirs/data``). Target (issue 4): 3 %.
 
+Resolution
+    Every head has at least MIN_HEAD_CELLS = 12 spacings over it at the default and full
+    levels (``case_spacing``): at the default level the two 0.06 m heads run at 5 mm
+    (h/l0 = 12) and the two higher heads at the level's 7.5 mm (h/l0 = 14 and 20). Until
+    2026-12-23 all four ran at 7.5 mm, the two low heads at h/l0 = 8, and those two missed
+    the 3 % (3.2 and 3.5 %, AMD EPYC, 2026-12-22); the crest-length study
+    (benchmarks/weirs/README.md) had them at 2.1 and 1.8 % at h/l0 = 12. The rule is the
+    resolution that study found enough, applied to every head, not a parameter set per case.
+
 Runtime (2 cores)
-    quick: h/L = 0.5 at h/l0 = 6, about a minute. default: the four cases at l0 = 7.5 mm
-    (h/l0 = 8 to 20) to 6 s: 5030 s with its viscosity study on the 2 cores of the 2.0 GHz
-    Xeon VM (2026-12-20; 980-1390 s a case), likely about 40 min on the AMD EPYC VMs (the
-    three 0.3 m cases took 1480 s there on one thread). full: l0 = 5 mm.
+    quick: h/L = 0.5 at h/l0 = 6, about a minute. default: the four cases to 6 s (the two
+    5-mm runs about 3.4 times the cost of a 7.5-mm one) and the viscosity study: about
+    40 min on the AMD EPYC VM (the 7.5-mm default of 2026-12-22 took 1272 s there).
+    full: every case at 5 mm.
 """
 
 from __future__ import annotations
