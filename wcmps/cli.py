@@ -288,10 +288,12 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     notes = None
     if args.notes_file:
+        from .report import ReportError, read_notes_file
+
         try:
-            notes = Path(args.notes_file).read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise CliError(f"the notes file {args.notes_file} cannot be read: {exc}", EXIT_USAGE) from None
+            notes = read_notes_file(args.notes_file)
+        except ReportError as exc:
+            raise CliError(str(exc), EXIT_USAGE) from None
     results = Path(args.results)
     if not results.is_dir():
         raise CliError(f"results directory {results} does not exist (run `wcmps validate` first,"

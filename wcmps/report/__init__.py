@@ -20,7 +20,7 @@ from typing import Any, Mapping, Sequence
 from ._load import (LoadedResults, ReportError, Rung, Study, TargetResult, as_float, fmt_num,
                     load_results, load_studies)
 
-__all__ = ["build_report", "ReportPaths", "ReportError", "Rung", "Study", "TargetResult",
+__all__ = ["build_report", "read_notes_file", "ReportPaths", "ReportError", "Rung", "Study", "TargetResult",
            "load_results", "load_studies", "fmt_num", "main"]
 
 
@@ -115,6 +115,15 @@ def _render_all(jobs: list[dict[str, Any]]) -> list[tuple[str | None, str]]:
     return [render_job(j) for j in jobs]
 
 
+def read_notes_file(path: str | Path) -> str:
+    """The text of a notes file for :func:`build_report` (``notes``); raises
+    :class:`ReportError` naming the file when it cannot be read as UTF-8 text."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ReportError(f"the notes file {path} cannot be read: {exc}") from None
+
+
 def build_report(results_dir: str | Path = "results", out_dir: str | Path = "reports", *,
                  pdf: bool = True, current_hashes: Mapping[str, str] | None = None,
                  machine_note: str | None = None, notes: str | None = None) -> ReportPaths:
@@ -189,11 +198,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if a.hashes:
         hashes = json.loads(Path(a.hashes).read_text(encoding="utf-8"))
     try:
-        notes = Path(a.notes_file).read_text(encoding="utf-8") if a.notes_file else None
-    except (OSError, UnicodeDecodeError) as e:
-        print(f"wcmps report: error: the notes file cannot be read: {e}", file=sys.stderr)
-        return 2
-    try:
+        notes = read_notes_file(a.notes_file) if a.notes_file else None
         p = build_report(a.results, a.out, pdf=not a.no_pdf, current_hashes=hashes,
                          machine_note=a.note, notes=notes)
     except ReportError as e:

@@ -200,6 +200,7 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
                  notes: str | None = None) -> list[Block]:
     rungs = loaded.rungs
     blocks: list[Block] = []
+    has_notes = bool(notes and notes.strip())
     provs = [r.provenance for r in rungs]
     versions = _uniq(p.get("wcmps_version") for p in provs)
     revisions = _uniq(p.get("git_revision") for p in provs)
@@ -233,7 +234,7 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
     meta.append(("Results directory", str(loaded.results_dir)))
     if machine_note:
         meta.append(("Note", machine_note))
-    if notes and notes.strip():
+    if has_notes:
         meta.append(("Notes", "how and where these results were made, and what changed between "
                               "runs: see *Notes on these results* after the summary"))
     blocks.append(TitlePage("wcmps validation report",
@@ -256,8 +257,8 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
                " No current input hashes were given, so staleness was not checked; "
                "the input hash of each result is shown.")))
         blocks.append(summary_table(rungs, hashes_given))
-    if notes and notes.strip():
-        blocks.extend(notes_blocks(notes))
+    if has_notes:
+        blocks.extend(notes_blocks(notes or ""))
 
     # ------------------------------------------------------------ rungs
     for i, r in enumerate(rungs, 1):
