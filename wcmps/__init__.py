@@ -23,7 +23,7 @@ except ImportError as exc:  # pragma: no cover - source tree without the compile
 from .errors import (CheckpointError, GeometryError, InputArrayError, ParameterError, SimulationDiverged,
                      WcmpsError)
 from .geometry import Polygon, Polyline, Rectangle
-from .params import PressureGradient, SolverParams, WallPressure, WcmpsWarning
+from .params import PressureGradient, SolverParams, WallPressure, WcmpsWarning, roughness_from_manning
 from .scene import Kind, ParticleSet, Scene
 from .simulation import Every, RunStats, Simulation, State
 
@@ -33,4 +33,5 @@ __all__ = [
     "CheckpointError", "Every", "GeometryError", "InputArrayError", "Kind", "ParameterError", "ParticleSet",
     "Polygon", "Polyline", "PressureGradient", "Rectangle", "RunStats", "Scene", "SimulationDiverged",
     "Simulation", "SolverParams", "State", "WallPressure", "WcmpsError", "WcmpsWarning", "__version__",
+    "roughness_from_manning",
 ]

@@ -60,6 +60,7 @@ class Config:
     bulk_viscosity: float
     shifting: float
     wall_contact: float
+    wall_roughness: float
     gx: float
     gy: float
     gravity_ramp: float

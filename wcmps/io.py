@@ -725,6 +725,15 @@ def _keep_previous(path: Path) -> None:
         raise
 
 
+#: SolverParams fields added after checkpoints were first written, with the value that
+#: reproduces the earlier behaviour: a checkpoint that lacks one ran with that value.
+_ADDED_PARAMS: dict[str, Any] = {"wall_roughness": 0.0}
+
+
+def _with_added_defaults(saved: Mapping[str, Any]) -> dict[str, Any]:
+    return {**_ADDED_PARAMS, **saved}
+
+
 def _differences(saved: Mapping[str, Any], current: Mapping[str, Any], ignore: frozenset[str]) -> list[str]:
     out = []
     missing = object()
@@ -795,7 +804,7 @@ def load_checkpoint(sim: Simulation, path: PathLike, *, strict_threads: bool = F
         problems += _layout_differences(ob["layout"], json.loads(json.dumps(layout)))
     current_params = json.loads(_params_json(sim.params.to_dict()))
     ignore = frozenset() if strict_threads else _RESULT_NEUTRAL_PARAMS
-    diffs = _differences(snap["params"], current_params, ignore)
+    diffs = _differences(_with_added_defaults(snap["params"]), current_params, ignore)
     if diffs:
         problems.append("parameters differ: " + "; ".join(diffs))
     fp = sim.scene.fingerprint() if sim.scene is not None else None

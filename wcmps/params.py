@@ -112,6 +112,17 @@ class SolverParams:
             it below the fluid's own spacing from walls (about l0) and above l0 / 2, so a
             particle is caught before it crosses a row of wall particles (for C <= 0.4).
             The number of contacts is ``Simulation.wall_contacts``.
+        wall_roughness: equivalent sand roughness k_s of the walls [m] for a rough-wall
+            friction (0 = off, the default: walls are smooth and no-slip only through the
+            laminar viscosity). The fluid particles in the first layer at a wall (within
+            1.5 l0 of the wall particles) feel the stress rho u*^2 of the fully rough law of
+            the wall, U / u* = ln(30 y / k_s) / 0.41 (y to the wall surface, l0 / 2 for the
+            first layer), against their velocity along the wall. At hydraulic scales the
+            laminar shear of the no-slip walls is negligible and a chute is nearly
+            frictionless without it; the stress is not calibrated against Manning's n (the
+            Dahan Ghaleh what-if lost 1.4 times the 1D head with the same n). :func:`roughness_from_manning` converts a
+            Manning n. 0 <= k_s <= spacing (the first layer must lie above the roughness);
+            only with no-slip walls (``free_slip`` False).
         gravity: gravity vector [m/s2].
         gravity_ramp: time over which gravity is ramped smoothly from 0 [s] (0 = none).
         pressure_gradient: gradient form, see :class:`PressureGradient`.
@@ -134,8 +145,8 @@ class SolverParams:
     density, sound_speed_factor, c0, velocity_scale, velocity_bound > 0 and finite;
     re_ratio in [1, 8]; courant in (0, 1]; beta in (0, 1); viscosity >= 0;
     smagorinsky_cs, artificial_viscosity, bulk_viscosity, shifting in [0, 1];
-    wall_contact 0 or in [0.5, 1); gravity a pair of finite numbers; gravity_ramp,
-    fixed_dt >= 0; wall_pressure_floor <= 0 (< 0 only with EXTRAPOLATED or DYNAMIC wall
+    wall_contact 0 or in [0.5, 1); wall_roughness in [0, spacing] (> 0 only without
+    free_slip); gravity a pair of finite numbers; gravity_ramp, fixed_dt >= 0; wall_pressure_floor <= 0 (< 0 only with EXTRAPOLATED or DYNAMIC wall
     pressure); threads an integer >= 0 (a numpy integer is taken as the int); c0 or
     velocity_scale given; the flags clip_negative_pressure and free_slip True or False
     (a numpy bool is taken as the bool; 0, 1 or a string is refused).
@@ -156,6 +167,7 @@ class SolverParams:
     bulk_viscosity: float = 0.0
     shifting: float = 0.0
     wall_contact: float = 0.6
+    wall_roughness: float = 0.0
     gravity: tuple[float, float] = (0.0, -9.81)
     gravity_ramp: float = 0.0
     pressure_gradient: PressureGradient = PressureGradient.MIN
@@ -212,6 +224,11 @@ class SolverParams:
         if not (wc == 0.0 or 0.5 <= wc < 1.0):
             raise ParameterError(f"wall_contact must be 0 (off) or in [0.5, 1) (d_c / l0; 0.6 default), got {wc}")
         set_(self, "wall_contact", wc)
+        ks = _finite("wall_roughness", self.wall_roughness)
+        if not (0.0 <= ks <= self.spacing):
+            raise ParameterError(f"wall_roughness must be in [0, spacing] (k_s [m], 0 = smooth walls; "
+                                 f"spacing {self.spacing}), got {ks}")
+        set_(self, "wall_roughness", ks)
         try:
             g = tuple(_finite("gravity", c) for c in self.gravity)
         except TypeError:
@@ -253,6 +270,9 @@ class SolverParams:
             if not isinstance(val, (bool, np.bool_)):
                 raise ParameterError(f"{flag} must be True or False, got {val!r}")
             set_(self, flag, bool(val))
+        if self.free_slip and self.wall_roughness > 0.0:
+            raise ParameterError("wall_roughness needs no-slip walls: a free-slip wall has no friction "
+                                 "(free_slip=False, or wall_roughness=0)")
         if self.c0 is None and self.velocity_scale is None:
             raise ParameterError("give c0 (artificial sound speed) or velocity_scale (from which c0 follows)")
         if self.velocity_scale is not None:
@@ -299,3 +319,18 @@ class SolverParams:
         d["gravity"] = list(self.gravity)
         d.pop("extra", None)
         return d
+
+
+#: Coefficient of the Manning-Strickler form of the rough-wall law, V / u* = 8.25 (R / k_s)^(1/6).
+MANNING_STRICKLER = 8.25
+
+
+def roughness_from_manning(n: float, *, gravity: float = 9.81) -> float:
+    """The equivalent sand roughness k_s [m] of a Manning coefficient n [s/m^(1/3)], for
+    :attr:`SolverParams.wall_roughness`: k_s = (8.25 sqrt(g) n)^6, from the Manning-Strickler
+    power law V / u* = 8.25 (R / k_s)^(1/6) of rough turbulent flow (n = 0.014, finished
+    concrete: k_s = 2.2 mm). Raises :class:`ParameterError` for an n or g that is not a
+    positive finite number."""
+    nv = _finite_positive("Manning n", n)
+    gv = _finite_positive("gravity", gravity)
+    return (MANNING_STRICKLER * math.sqrt(gv) * nv) ** 6

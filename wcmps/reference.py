@@ -17,6 +17,10 @@ ones, and every sum is written directly from the formula:
   ``-(d/(n0 rho)) sum_j -rho zeta (div_j + div_i) (r_j - r_i) / r_ij^2 W(r_ij)``, which is
   minus the adjoint of the divergence (it only dissipates)
 - Tait EOS          ``p = (rho c0^2 / gamma) [(n/n0)^gamma - 1]``, negatives clipped
+- wall friction     ``-(u*^2 / l0) U_t / |U_t|``, ``u* = kappa |U_t| / max(2, ln(30 y / k_s))``
+  for a particle in the first layer at a wall (within 1.5 l0 of the wall points; normal from
+  the kernel-weighted unit vectors of the wall points, ``y`` to the wall surface half a
+  spacing in front of the nearest one)
 
 Coincident points (``r_ij = 0``) give non-finite gradients, exactly as in the compiled
 core; the number density and Laplacian count them with ``W(0) = 1``.
@@ -44,6 +48,7 @@ __all__ = [
     "divergence",
     "bulk_viscous_acceleration",
     "tait_pressure",
+    "wall_friction_acceleration",
 ]
 
 DIM: int = 2
@@ -319,3 +324,61 @@ def tait_pressure(n: ArrayLike, n0: float, rho: float, c0: float, gamma: float,
     if clip:
         p = np.where(p < 0.0, 0.0, p)
     return np.asarray(p, dtype=np.float64)
+
+
+def wall_friction_acceleration(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: ArrayLike, wall: ArrayLike,
+                               re: float, l0: float, ks: float
+                               ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Rough-wall friction of the viscous pass (``SolverParams.wall_roughness``), for every
+    point that is not a wall point (zero for those out of the first layer).
+
+    For point i, the wall normal ``e`` is the normalised sum over the wall points within
+    ``re`` of ``W(r_ij) (r_i - r_j) / r_ij``; ``d = (r_i - r_w).e`` for the nearest wall
+    point ``w``, and ``y = d - l0/2`` the distance to the wall surface (half a spacing in front
+    of the wall points); when ``0 < d < 1.5 l0`` and the tangential velocity
+    ``U_t = u - (u.e) e`` is not zero, ``a_i = -kappa^2 |U_t| U_t / (l0 L^2)`` with
+    ``L = max(2, ln(30 y / ks))`` (2 for ``y <= 0``),
+    ``kappa = 0.41`` (the fully rough law of the wall as a stress ``rho u*^2`` over the wall
+    length ``l0``).
+
+    Args:
+        wall: mask of the wall points (static, velocity 0).
+        ks: sand roughness k_s [m], > 0.
+
+    Returns:
+        ``(ax, ay)``, one value per point.
+    """
+    xa, ya = _check_points(x, y)
+    ua, va = _check_field("u", u, xa.size), _check_field("v", v, xa.size)
+    wm = _mask("wall", wall, xa.size)
+    rad = _check_radius(re)
+    if not (math.isfinite(ks) and ks > 0 and math.isfinite(l0) and l0 > 0):
+        raise ValueError(f"ks and l0 must be positive and finite, got {ks!r}, {l0!r}")
+    ax, ay = np.zeros(xa.size), np.zeros(xa.size)
+    wi = np.flatnonzero(wm)
+    for i in np.flatnonzero(~wm):
+        dx, dy = xa[i] - xa[wi], ya[i] - ya[wi]
+        r = np.hypot(dx, dy)
+        w = kernel(r, rad)
+        near = (w > 0) & (r > 0)
+        if not np.any(near):
+            continue
+        ex, ey = np.sum(w[near] * dx[near] / r[near]), np.sum(w[near] * dy[near] / r[near])
+        en = math.hypot(ex, ey)
+        if not en > 0:
+            continue
+        ex, ey = ex / en, ey / en
+        k = int(np.argmin(np.where(near, r, np.inf)))
+        dist = dx[k] * ex + dy[k] * ey
+        if not (0 < dist < 1.5 * l0):
+            continue
+        yw = dist - 0.5 * l0
+        un = ua[i] * ex + va[i] * ey
+        tx, ty = ua[i] - un * ex, va[i] - un * ey
+        ut = math.hypot(tx, ty)
+        if not ut > 0:
+            continue
+        lg = max(2.0, math.log(30.0 * yw / ks)) if yw > 0 else 2.0
+        f = 0.41**2 * ut / (lg * lg * l0)
+        ax[i], ay[i] = -f * tx, -f * ty
+    return ax, ay

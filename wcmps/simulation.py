@@ -300,6 +300,7 @@ class Simulation:
         cfg.bulk_viscosity = params.bulk_viscosity
         cfg.shifting = params.shifting
         cfg.wall_contact = params.wall_contact
+        cfg.wall_roughness = params.wall_roughness
         cfg.gx, cfg.gy = params.gravity
         cfg.gravity_ramp = params.gravity_ramp
         cfg.fixed_dt = params.fixed_dt

@@ -18,6 +18,7 @@ struct Config {
     double artificial_viscosity = 0.0; // alpha: adds nu_art = alpha c0 l0 to the viscous pass
     double bulk_viscosity = 0.0; // alpha_b: a bulk viscosity zeta = alpha_b c0 l0 on div u (corrector)
     double wall_contact = 0.0;   // d_c / l0 of the wall contact of free-surface particles (0 = off)
+    double wall_roughness = 0.0; // k_s: sand roughness of the walls for the log-law wall friction [m] (0 = off)
     double gx = 0.0, gy = -9.81; // gravity [m/s2]
     double gravity_ramp = 0.0;   // ramp time of gravity (smooth start) [s]; 0 = none
     double dt_max = 1e30;        // upper bound on dt [s]

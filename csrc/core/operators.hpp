@@ -388,4 +388,75 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
     }
 }
 
+// Rough-wall friction: a log-law wall function for walls of sand roughness k_s. Laminar
+// shear at no-slip wall particles, nu (u_j - u_i) / l0^2, is what a resolved viscous layer
+// would give; at hydraulic scales (l0 of centimetres to decimetres, turbulent flow over
+// concrete) it is negligible against the real wall stress, and a chute comes out almost
+// frictionless. Here a fluid particle i in the wall's first layer (at a distance y from the
+// wall surface) feels the fully rough law of the wall, U_t / u* = ln(30 y / k_s) / kappa
+// (Nikuradse; kappa = 0.41; the logarithm floored at kLogFloor where the roughness reaches the
+// particle), as the stress rho u*^2 over the wall length l0 it covers:
+//   a_i = -(u*^2 / l0) U_t / |U_t|,  u* = kappa |U_t| / ln(30 y / k_s),
+// U_t the velocity tangent to the wall (walls do not move). The wall normal e is the
+// kernel-weighted sum of the unit vectors from the wall particles within re to i, normalised
+// (exact for a straight wall wherever i sits along it); d = (r_i - r_w).e for the nearest
+// wall particle w, and y = d - l0/2 is the distance to the wall surface, which lies half a
+// spacing in front of the wall particles (where Scene puts them): the first layer is
+// d < kWallLayer l0 (its particles sit at d = l0, y = l0/2; the next row at d = 2 l0).
+// Added to (ax, ay) for rows [first, n) with want(i). The relaxation time of the term,
+// l0 ln^2 / (kappa^2 |U_t|) >= 24 l0 / |U_t|, is over a hundred CFL steps (C l0 / (c0 + u)),
+// so the explicit update cannot reverse the flow.
+inline constexpr double kKarman = 0.41;
+inline constexpr double kWallLayer = 1.5;
+inline constexpr double kLogFloor = 2.0;
+
+template <class Want>
+void wall_friction(int nt, const NeighborList& nl, const double* x, const double* y, const double* u,
+                   const double* v, const std::int8_t* kind, std::size_t wall_end, std::size_t first,
+                   std::size_t n, double re, double l0, double ks, double* ax, double* ay, Want want,
+                   double reach = std::numeric_limits<double>::infinity()) {
+    const long long nn = static_cast<long long>(n);
+    const double inv_re = 1.0 / re;
+    const double dmax = kWallLayer * l0;
+    const double k2 = kKarman * kKarman;
+    const std::int32_t wend = static_cast<std::int32_t>(wall_end);
+    WCMPS_OMP_FOR(nt)
+    for (long long ii = static_cast<long long>(first); ii < nn; ++ii) {
+        const std::size_t i = static_cast<std::size_t>(ii);
+        if (!want(i)) continue;
+        const std::int32_t* row = nl.row(i);
+        const int cnt = nl.prefix(i, reach);
+        const double xi = x[i], yi = y[i];
+        double ex = 0.0, ey = 0.0, best = std::numeric_limits<double>::infinity();
+        std::int32_t jb = -1;
+        for (int k = 0; k < cnt; ++k) {
+            const std::int32_t j = row[k];
+            if (j >= wend || kind[j] != kind_code(Kind::Wall)) continue;
+            const double dx = xi - x[j], dy = yi - y[j];
+            const double r2 = dx * dx + dy * dy;
+            const double r = std::sqrt(r2);
+            const double w = kernel_weight_fast(r, inv_re);
+            if (w == 0.0 || r == 0.0) continue;
+            ex += w * dx / r;
+            ey += w * dy / r;
+            if (r2 < best) { best = r2; jb = j; }
+        }
+        const double en = std::sqrt(ex * ex + ey * ey);
+        if (jb < 0 || !(en > 0.0)) continue;
+        ex /= en;
+        ey /= en;
+        const double dist = (xi - x[jb]) * ex + (yi - y[jb]) * ey;
+        if (!(dist > 0.0 && dist < dmax)) continue;
+        const double yw = dist - 0.5 * l0;  // to the wall surface
+        const double un = u[i] * ex + v[i] * ey;
+        const double utx = u[i] - un * ex, uty = v[i] - un * ey;
+        const double ut = std::sqrt(utx * utx + uty * uty);
+        if (!(ut > 0.0)) continue;
+        const double lg = yw > 0.0 ? std::max(kLogFloor, std::log(30.0 * yw / ks)) : kLogFloor;
+        const double f = k2 * ut / (lg * lg * l0);  // u*^2 / (l0 |U_t|)
+        ax[i] -= f * utx;
+        ay[i] -= f * uty;
+    }
+}
+
 }  // namespace wcmps

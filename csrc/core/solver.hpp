@@ -3,8 +3,9 @@
 // One step (dt from the CFL limit of the previous step):
 //   1. neighbour list: rebuilt (fluid reordered by cell) only when a particle moved more
 //      than half the skin since the last build                    -> ensure_neighbors()
-//   2. [viscous pass, skipped when nu == 0 and Cs == 0]            -> viscous_pass()
+//   2. [viscous pass, skipped when nu == 0, Cs == 0 and k_s == 0]  -> viscous_pass()
 //      [Smagorinsky eddy viscosity, skipped when Cs == 0]
+//      [rough-wall friction on the first layer, skipped when k_s == 0]
 //   3. predictor: u* = u + dt (g + visc), x* = x + dt u*            -> predictor()
 //   4. number density n* at x*, Tait EOS, free surface n* < beta n0 -> pressure_pass()
 //      ghost particles copy their wall particle's pressure (+ hydrostatic offset)
@@ -63,7 +64,8 @@ class Solver {
         nu_art_ = cfg_.artificial_viscosity * cfg_.c0 * cfg_.l0;  // fluid-fluid pairs only
         zeta_ = cfg_.bulk_viscosity * cfg_.c0 * cfg_.l0;            // bulk viscosity, corrector
         nu_lam_ = cfg_.viscosity + nu_art_ + zeta_;                  // for the time-step limit
-        viscous_on_ = cfg_.viscosity + nu_art_ > 0.0 || cfg_.smagorinsky_cs > 0.0;  // the bulk term lives in the corrector
+        viscous_on_ = cfg_.viscosity + nu_art_ > 0.0 || cfg_.smagorinsky_cs > 0.0 ||
+                      cfg_.wall_roughness > 0.0;  // the bulk term lives in the corrector
         turbulence_on_ = cfg_.smagorinsky_cs > 0.0;
 
         P_.allocate(capacity, turbulence_on_, cfg_.shifting > 0.0, zeta_ > 0.0, dynamic_wall());
@@ -321,6 +323,9 @@ class Solver {
         viscous_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), nut, water_.data(), ns, na, re_, n0_,
                              lambda_, cfg_.viscosity, nu_art_, !cfg_.free_slip, P_.ax.data(), P_.ay.data(), fluid,
                              pair_reach());
+        if (cfg_.wall_roughness > 0.0)  // rough-wall friction on the first layer (operators.hpp)
+            wall_friction(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), kind, wall_end_, ns, na, re_,
+                          cfg_.l0, cfg_.wall_roughness, P_.ax.data(), P_.ay.data(), fluid, pair_reach());
         timers_[TViscous] += wtime() - t0;
     }
 
