@@ -27,8 +27,9 @@ Run from the repository root, against the installed package::
 
     python scripts/dahan_ghaleh_jet_energy.py --spacing 0.3 --threads 2
 
-Results merge into ``reports/studies/dahan_ghaleh_jet_energy.json`` (one record per
-spacing); deterministic for a fixed thread count. ``--refresh`` recomputes the fields
+With ``--manning N`` the walls are rough (``SolverParams.wall_roughness`` from that Manning
+n, a what-if: the rung's walls are smooth). Results merge into
+``reports/studies/dahan_ghaleh_jet_energy.json`` (one record per spacing and n); deterministic for a fixed thread count. ``--refresh`` recomputes the fields
 derived from the sections (the 1D comparison) of the stored records without a run.
 ``H_mean_state`` is meaningful only where the bed is horizontal (toe, transition start,
 bucket invert): on a slope a vertical section's depth is not the flow depth.
@@ -46,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from wcmps import Every, Simulation
+from wcmps import Every, Simulation, roughness_from_manning
 from wcmps.benchmarks.dahan_ghaleh import case as dg
 from wcmps.benchmarks.dahan_ghaleh import geometry as geo
 from wcmps.benchmarks.dahan_ghaleh import hydraulics1d as h1d
@@ -104,9 +105,11 @@ def section_sample(x: np.ndarray, y: np.ndarray, u: np.ndarray, v: np.ndarray, p
     return out
 
 
-def run(spacing: float, threads: int) -> dict[str, Any]:
-    """The rung's scene at ``spacing`` (prototype scale) to T_END with the sections read."""
-    sim = dg.setup(discharge=DISCHARGE, spacing=spacing, threads=threads)
+def run(spacing: float, threads: int, manning: float = 0.0) -> dict[str, Any]:
+    """The rung's scene at ``spacing`` (prototype scale) to T_END with the sections read;
+    with ``manning`` > 0 its walls are rough (``wall_roughness`` from that Manning n)."""
+    over = {"wall_roughness": roughness_from_manning(manning)} if manning > 0 else {}
+    sim = dg.setup(discharge=DISCHARGE, spacing=spacing, threads=threads, **over)
     geom = geo.DEFAULT
     l0 = sim.params.spacing
     qp = dg.q_per_metre(DISCHARGE)
@@ -146,7 +149,8 @@ def run(spacing: float, threads: int) -> dict[str, Any]:
     def lossless(hh: float) -> float:
         return math.sqrt(2 * h1d.G * (hh - lip_z)) if hh > lip_z else math.nan
 
-    return {"spacing": spacing, "discharge": DISCHARGE, "t_end": T_END, "threads": sim.threads,
+    return {"spacing": spacing, "manning": manning, "wall_roughness": sim.params.wall_roughness,
+            "discharge": DISCHARGE, "t_end": T_END, "threads": sim.threads,
             "particles": sim.n_active, "steps": sim.step, "wall_s": wall_s, "cpu": cpu_model(),
             "sections": sections, "one_d_energy_elevation": one_d_energy,
             "lip_speed_lossless_from_bucket_H_flux": lossless(bk.get("H_flux", math.nan)),
@@ -178,6 +182,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--spacing", type=float, nargs="+", help="prototype particle spacings [m]")
     ap.add_argument("--threads", type=int, default=1, help="OpenMP threads (default 1)")
     ap.add_argument("--out", type=Path, default=Path("reports/studies/dahan_ghaleh_jet_energy.json"))
+    ap.add_argument("--manning", type=float, default=0.0,
+                    help="rough walls of this Manning n (0 = the rung's smooth walls)")
     ap.add_argument("--refresh", action="store_true",
                     help="recompute the derived fields of the records in --out (no runs)")
     a = ap.parse_args(argv)
@@ -192,12 +198,14 @@ def main(argv: list[str] | None = None) -> int:
         a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
         return 0
     for s in a.spacing:
-        rec = run(s, a.threads)
+        rec = run(s, a.threads, a.manning)
         _derived(rec)
         data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
         data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")
-        data["command"] = "python scripts/dahan_ghaleh_jet_energy.py --spacing S --threads 2"
-        data["records"] = sorted([x for x in data["records"] if x["spacing"] != s] + [rec], key=lambda x: -x["spacing"])
+        data["command"] = "python scripts/dahan_ghaleh_jet_energy.py --spacing S [--manning N] --threads 2"
+        data["records"] = sorted([x for x in data["records"]
+                                  if (x["spacing"], x.get("manning", 0.0)) != (s, a.manning)] + [rec],
+                                 key=lambda x: (-x["spacing"], x.get("manning", 0.0)))
         data["cpu"] = " / ".join(sorted({str(x.get("cpu")) for x in data["records"]}))
         a.out.parent.mkdir(parents=True, exist_ok=True)
         a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")

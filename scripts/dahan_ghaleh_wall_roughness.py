@@ -1,0 +1,71 @@
+"""Wall-roughness what-if of the Dahan Ghaleh rung (not a rung: evidence for the rung's
+jet-length row and for what a wall-friction model changes).
+
+The rung's walls are smooth: no-slip wall particles with the water's laminar viscosity,
+whose shear is negligible at prototype scale, so the 2D chute loses less than half the head
+the 1D check with Manning n = 0.014 loses (``scripts/dahan_ghaleh_jet_energy.py``). This
+script reruns the rung's own ``run_one`` with rough walls, ``SolverParams.wall_roughness`` =
+the sand roughness of that Manning n (``wcmps.roughness_from_manning``: k_s = 2.2 mm for
+0.014), nothing else changed, and records the six rows, their errors against the design
+report and the jet take-off state.
+
+Run from the repository root, against the installed package::
+
+    python scripts/dahan_ghaleh_wall_roughness.py --spacing 0.3 --manning 0.014 --threads 1
+
+Results merge into ``reports/studies/dahan_ghaleh_wall_roughness.json`` (one record per
+spacing and n); deterministic for a fixed thread count; the JSON records the CPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from wcmps import roughness_from_manning
+from wcmps.benchmarks.dahan_ghaleh import case as dg
+from wcmps.validation import cpu_model, json_safe
+
+DISCHARGE = 600.0
+T_END = 60.0
+KEYS = ("label", "spacing", "particles", "steps", "wall_s", "threads", "stable", "message", "wall_contacts",
+        *dg._ROWS, *(f"{k}_error" for k in dg._ROWS), "rows_worst_error", "jet_height", "jet_length_centreline",
+        "jet_takeoff_angle", "jet_takeoff_velocity", "lip_velocity_1d", "reservoir_level", "q_bucket",
+        "min_cavitation_index", "min_cavitation_chainage")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--spacing", type=float, nargs="+", required=True, help="prototype particle spacings [m]")
+    ap.add_argument("--manning", type=float, default=0.014, help="Manning n of the walls (default 0.014)")
+    ap.add_argument("--threads", type=int, default=1, help="OpenMP threads (default 1)")
+    ap.add_argument("--out", type=Path, default=Path("reports/studies/dahan_ghaleh_wall_roughness.json"))
+    a = ap.parse_args(argv)
+    if any(not (math.isfinite(s) and s > 0) for s in a.spacing):
+        ap.error("spacings must be positive")
+    ks = roughness_from_manning(a.manning)
+    for s in a.spacing:
+        r = dg.run_one(DISCHARGE, s, T_END, threads=a.threads, progress=False, wall_roughness=ks)
+        errs = [r[f"{k}_error"] for k in dg._ROWS if math.isfinite(r.get(f"{k}_error", math.nan))]
+        r["rows_worst_error"] = max(errs) if errs else math.nan
+        rec: dict[str, Any] = {k: r.get(k) for k in KEYS}
+        rec.update(manning=a.manning, wall_roughness=ks, discharge=DISCHARGE, t_end=T_END, cpu=cpu_model())
+        data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
+        data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")
+        data["command"] = "python scripts/dahan_ghaleh_wall_roughness.py --spacing S --manning N --threads 1"
+        data["records"] = sorted([x for x in data["records"] if (x["spacing"], x["manning"]) != (s, a.manning)] + [rec],
+                                 key=lambda x: (-x["spacing"], x["manning"]))
+        data["cpu"] = " / ".join(sorted({str(x.get("cpu")) for x in data["records"]}))
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
+        print(json.dumps({k: rec[k] for k in ("label", "manning", *dg._ROWS, "jet_takeoff_velocity", "wall_s")}),
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
