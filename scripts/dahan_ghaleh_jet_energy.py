@@ -28,8 +28,9 @@ Run from the repository root, against the installed package::
     python scripts/dahan_ghaleh_jet_energy.py --spacing 0.3 --threads 2
 
 With ``--manning N`` the walls are rough (``SolverParams.wall_roughness`` from that Manning
-n, a what-if: the rung's walls are smooth). Results merge into
-``reports/studies/dahan_ghaleh_jet_energy.json`` (one record per spacing and n); deterministic for a fixed thread count. ``--refresh`` recomputes the fields
+n, a what-if: the rung's walls are smooth); with ``--smagorinsky CS`` the run has the source
+paper's Smagorinsky turbulence (Cs = 0.15 there; off in the rung). Results merge into
+``reports/studies/dahan_ghaleh_jet_energy.json`` (one record per spacing, n and Cs); deterministic for a fixed thread count. ``--refresh`` recomputes the fields
 derived from the sections (the 1D comparison) of the stored records without a run.
 ``H_mean_state`` is meaningful only where the bed is horizontal (toe, transition start,
 bucket invert): on a slope a vertical section's depth is not the flow depth.
@@ -105,10 +106,13 @@ def section_sample(x: np.ndarray, y: np.ndarray, u: np.ndarray, v: np.ndarray, p
     return out
 
 
-def run(spacing: float, threads: int, manning: float = 0.0) -> dict[str, Any]:
+def run(spacing: float, threads: int, manning: float = 0.0, smagorinsky: float = 0.0) -> dict[str, Any]:
     """The rung's scene at ``spacing`` (prototype scale) to T_END with the sections read;
-    with ``manning`` > 0 its walls are rough (``wall_roughness`` from that Manning n)."""
-    over = {"wall_roughness": roughness_from_manning(manning)} if manning > 0 else {}
+    with ``manning`` > 0 its walls are rough (``wall_roughness`` from that Manning n), with
+    ``smagorinsky`` > 0 the Smagorinsky turbulence is on (``smagorinsky_cs``)."""
+    over: dict[str, float] = {"wall_roughness": roughness_from_manning(manning)} if manning > 0 else {}
+    if smagorinsky > 0:
+        over["smagorinsky_cs"] = smagorinsky
     sim = dg.setup(discharge=DISCHARGE, spacing=spacing, threads=threads, **over)
     geom = geo.DEFAULT
     l0 = sim.params.spacing
@@ -150,6 +154,7 @@ def run(spacing: float, threads: int, manning: float = 0.0) -> dict[str, Any]:
         return math.sqrt(2 * h1d.G * (hh - lip_z)) if hh > lip_z else math.nan
 
     return {"spacing": spacing, "manning": manning, "wall_roughness": sim.params.wall_roughness,
+            "smagorinsky_cs": sim.params.smagorinsky_cs,
             "discharge": DISCHARGE, "t_end": T_END, "threads": sim.threads,
             "particles": sim.n_active, "steps": sim.step, "wall_s": wall_s, "cpu": cpu_model(),
             "sections": sections, "one_d_energy_elevation": one_d_energy,
@@ -184,11 +189,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("reports/studies/dahan_ghaleh_jet_energy.json"))
     ap.add_argument("--manning", type=float, default=0.0,
                     help="rough walls of this Manning n (0 = the rung's smooth walls)")
+    ap.add_argument("--smagorinsky", type=float, default=0.0,
+                    help="Smagorinsky constant Cs (0 = the rung's: no turbulence model; the paper used 0.15)")
     ap.add_argument("--refresh", action="store_true",
                     help="recompute the derived fields of the records in --out (no runs)")
     a = ap.parse_args(argv)
     if any(not (math.isfinite(s) and s > 0) for s in a.spacing or []):
         ap.error("spacings must be positive")
+    if not (math.isfinite(a.manning) and a.manning >= 0):
+        ap.error("--manning must be >= 0 (0 = smooth walls)")
+    if not (math.isfinite(a.smagorinsky) and 0 <= a.smagorinsky <= 1):
+        ap.error("--smagorinsky must be in [0, 1]")
     if bool(a.spacing) == a.refresh:
         ap.error("give either --spacing or --refresh")
     if a.refresh:
@@ -198,14 +209,17 @@ def main(argv: list[str] | None = None) -> int:
         a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
         return 0
     for s in a.spacing:
-        rec = run(s, a.threads, a.manning)
+        rec = run(s, a.threads, a.manning, a.smagorinsky)
         _derived(rec)
         data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
         data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")
-        data["command"] = "python scripts/dahan_ghaleh_jet_energy.py --spacing S [--manning N] --threads 2"
+        data["command"] = ("python scripts/dahan_ghaleh_jet_energy.py --spacing S [--manning N]"
+                           " [--smagorinsky CS] --threads 2")
+        key = (s, a.manning, a.smagorinsky)
         data["records"] = sorted([x for x in data["records"]
-                                  if (x["spacing"], x.get("manning", 0.0)) != (s, a.manning)] + [rec],
-                                 key=lambda x: (-x["spacing"], x.get("manning", 0.0)))
+                                  if (x["spacing"], x.get("manning", 0.0), x.get("smagorinsky_cs", 0.0)) != key]
+                                 + [rec],
+                                 key=lambda x: (-x["spacing"], x.get("manning", 0.0), x.get("smagorinsky_cs", 0.0)))
         data["cpu"] = " / ".join(sorted({str(x.get("cpu")) for x in data["records"]}))
         a.out.parent.mkdir(parents=True, exist_ok=True)
         a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")

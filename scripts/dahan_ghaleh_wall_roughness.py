@@ -9,12 +9,20 @@ the sand roughness of that Manning n (``wcmps.roughness_from_manning``: k_s = 2.
 0.014), nothing else changed, and records the six rows, their errors against the design
 report and the jet take-off state.
 
+With ``--smagorinsky CS`` the run also has the source paper's sub-particle-scale turbulence
+(Smagorinsky, ``SolverParams.smagorinsky_cs``; the paper used Cs = 0.15), off in the rung;
+``--manning 0`` keeps the walls smooth, so ``--manning 0 --smagorinsky 0.15`` is the paper's
+turbulence model alone.
+
 Run from the repository root, against the installed package::
 
     python scripts/dahan_ghaleh_wall_roughness.py --spacing 0.3 --manning 0.014 --threads 1
+    python scripts/dahan_ghaleh_wall_roughness.py --spacing 0.3 --manning 0 --smagorinsky 0.15 \
+        --out reports/studies/dahan_ghaleh_turbulence.json
 
-Results merge into ``reports/studies/dahan_ghaleh_wall_roughness.json`` (one record per
-spacing and n); deterministic for a fixed thread count; the JSON records the CPU.
+Results merge into ``--out`` (default ``reports/studies/dahan_ghaleh_wall_roughness.json``;
+one record per spacing, n and Cs); deterministic for a fixed thread count; the JSON records
+the CPU.
 """
 
 from __future__ import annotations
@@ -41,28 +49,41 @@ KEYS = ("label", "spacing", "particles", "steps", "wall_s", "threads", "stable",
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spacing", type=float, nargs="+", required=True, help="prototype particle spacings [m]")
-    ap.add_argument("--manning", type=float, default=0.014, help="Manning n of the walls (default 0.014)")
+    ap.add_argument("--manning", type=float, default=0.014,
+                    help="Manning n of the walls (default 0.014; 0 = smooth walls, the rung's)")
+    ap.add_argument("--smagorinsky", type=float, default=0.0,
+                    help="Smagorinsky constant Cs (default 0, the rung's; the paper used 0.15)")
     ap.add_argument("--threads", type=int, default=1, help="OpenMP threads (default 1)")
     ap.add_argument("--out", type=Path, default=Path("reports/studies/dahan_ghaleh_wall_roughness.json"))
     a = ap.parse_args(argv)
     if any(not (math.isfinite(s) and s > 0) for s in a.spacing):
         ap.error("spacings must be positive")
-    ks = roughness_from_manning(a.manning)
+    if not (math.isfinite(a.manning) and a.manning >= 0):
+        ap.error("--manning must be >= 0 (0 = smooth walls)")
+    if not (math.isfinite(a.smagorinsky) and 0 <= a.smagorinsky <= 1):
+        ap.error("--smagorinsky must be in [0, 1]")
+    ks = roughness_from_manning(a.manning) if a.manning > 0 else 0.0
+    key = (a.manning, a.smagorinsky)
     for s in a.spacing:
-        r = dg.run_one(DISCHARGE, s, T_END, threads=a.threads, progress=False, wall_roughness=ks)
+        r = dg.run_one(DISCHARGE, s, T_END, threads=a.threads, progress=False, wall_roughness=ks,
+                       smagorinsky_cs=a.smagorinsky)
         errs = [r[f"{k}_error"] for k in dg._ROWS if math.isfinite(r.get(f"{k}_error", math.nan))]
         r["rows_worst_error"] = max(errs) if errs else math.nan
         rec: dict[str, Any] = {k: r.get(k) for k in KEYS}
-        rec.update(manning=a.manning, wall_roughness=ks, discharge=DISCHARGE, t_end=T_END, cpu=cpu_model())
+        rec.update(manning=a.manning, wall_roughness=ks, smagorinsky_cs=a.smagorinsky, discharge=DISCHARGE,
+                   t_end=T_END, cpu=cpu_model())
         data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
         data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")
-        data["command"] = "python scripts/dahan_ghaleh_wall_roughness.py --spacing S --manning N --threads 1"
-        data["records"] = sorted([x for x in data["records"] if (x["spacing"], x["manning"]) != (s, a.manning)] + [rec],
-                                 key=lambda x: (-x["spacing"], x["manning"]))
+        data["command"] = ("python scripts/dahan_ghaleh_wall_roughness.py --spacing S --manning N"
+                           " [--smagorinsky CS] --threads 1")
+        same = [x for x in data["records"] if (x["spacing"], x["manning"], x.get("smagorinsky_cs", 0.0)) == (s, *key)]
+        data["records"] = sorted([x for x in data["records"] if x not in same] + [rec],
+                                 key=lambda x: (-x["spacing"], x["manning"], x.get("smagorinsky_cs", 0.0)))
         data["cpu"] = " / ".join(sorted({str(x.get("cpu")) for x in data["records"]}))
         a.out.parent.mkdir(parents=True, exist_ok=True)
         a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
-        print(json.dumps({k: rec[k] for k in ("label", "manning", *dg._ROWS, "jet_takeoff_velocity", "wall_s")}),
+        print(json.dumps({k: rec[k] for k in ("label", "manning", "smagorinsky_cs", *dg._ROWS, "jet_takeoff_velocity",
+                                              "wall_s")}),
               flush=True)
     return 0
 
