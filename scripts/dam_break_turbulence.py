@@ -1,0 +1,64 @@
+"""Turbulence-model what-if of the dam-break rung (not a rung: evidence for the rung's front
+miss and for what the source paper's sub-particle-scale model changes).
+
+No rung has a turbulence model. The source paper's WC-MPS has a Smagorinsky eddy viscosity
+with Cs = 0.15 (``SolverParams.smagorinsky_cs``). This script reruns the rung's own
+``run_one`` to T = 6 with that Cs, nothing else changed, and records the front and height
+errors against Martin & Moyce (no time shift, and the labelled shifted extra), the wall
+pressure noise and the energy.
+
+Run from the repository root, against the installed package::
+
+    python scripts/dam_break_turbulence.py --resolution 20 40 80 --smagorinsky 0.15 --threads 2
+
+Results merge into ``reports/studies/dam_break_turbulence.json`` (one record per resolution
+and Cs); deterministic for a fixed thread count; the JSON records the CPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from wcmps.benchmarks.dam_break import case as db
+from wcmps.validation import cpu_model, json_safe
+
+T_END = 6.0
+KEYS = ("stable", "front_error_mm", "front_error_mm_shifted", "front_shift_T", "front_error_ko", "height_error_mm",
+        "wall_p_hf_rms_rel", "wall_p_peak_rel", "energy_end_ratio", "wall_s", "steps")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--resolution", type=int, nargs="+", required=True, help="a / l0 of each run")
+    ap.add_argument("--smagorinsky", type=float, default=0.15, help="Smagorinsky constant Cs (default 0.15, the paper's)")
+    ap.add_argument("--threads", type=int, default=2, help="OpenMP threads (default 2)")
+    ap.add_argument("--out", type=Path, default=Path("reports/studies/dam_break_turbulence.json"))
+    a = ap.parse_args(argv)
+    if any(r < 4 for r in a.resolution):
+        ap.error("resolutions must be >= 4 (a / l0)")
+    if not (math.isfinite(a.smagorinsky) and 0 <= a.smagorinsky <= 1):
+        ap.error("--smagorinsky must be in [0, 1]")
+    if a.threads < 1:
+        ap.error("--threads must be >= 1")
+    for res in a.resolution:
+        r = db.run_one(res, T_END, threads=a.threads, progress=False, smagorinsky_cs=a.smagorinsky)
+        rec: dict[str, Any] = {"cs": a.smagorinsky, "resolution": res, **{k: r.get(k) for k in KEYS},
+                               "threads": a.threads, "cpu": cpu_model()}
+        data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
+        data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")
+        data["command"] = "python scripts/dam_break_turbulence.py --resolution A [A ...] --smagorinsky CS --threads 2"
+        data["records"] = sorted([x for x in data["records"] if (x["resolution"], x["cs"]) != (res, a.smagorinsky)]
+                                 + [rec], key=lambda x: (x["cs"], x["resolution"]))
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
+        print(json.dumps(json_safe(rec)), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,50 @@
+"""scripts/dam_break_turbulence.py: what it hands the rung's run_one, how it merges records,
+and its bad arguments (the rung's run replaced by a stub: no runs here)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+spec = importlib.util.spec_from_file_location("dam_break_turbulence_under_test",
+                                              REPO / "scripts" / "dam_break_turbulence.py")
+D = importlib.util.module_from_spec(spec)
+assert spec.loader is not None
+spec.loader.exec_module(D)
+
+
+@pytest.fixture
+def calls(monkeypatch: pytest.MonkeyPatch) -> list[dict[str, Any]]:
+    seen: list[dict[str, Any]] = []
+
+    def fake(resolution: int, t_end_T: float, **kw: Any) -> dict[str, Any]:
+        seen.append({"resolution": resolution, "t_end_T": t_end_T, **kw})
+        return {k: float(resolution) for k in D.KEYS}
+
+    monkeypatch.setattr(D.db, "run_one", fake)
+    return seen
+
+
+def test_runs_the_rung_to_T6_with_the_given_cs(calls: list[dict[str, Any]], tmp_path: Path) -> None:
+    out = tmp_path / "t.json"
+    assert D.main(["--resolution", "20", "40", "--smagorinsky", "0.15", "--threads", "1", "--out", str(out)]) == 0
+    assert [(c["resolution"], c["t_end_T"], c["smagorinsky_cs"], c["threads"]) for c in calls] == \
+        [(20, 6.0, 0.15, 1), (40, 6.0, 0.15, 1)]
+    D.main(["--resolution", "20", "--smagorinsky", "0.1", "--out", str(out)])
+    D.main(["--resolution", "20", "--smagorinsky", "0.15", "--out", str(out)])  # replaces its own record
+    recs = json.loads(out.read_text())["records"]
+    assert [(r["cs"], r["resolution"]) for r in recs] == [(0.1, 20), (0.15, 20), (0.15, 40)]
+    assert recs[1]["front_error_mm"] == 20.0 and recs[1]["threads"] == 2
+
+
+@pytest.mark.parametrize("args", [["--resolution", "2"], ["--resolution", "20", "--smagorinsky", "-1"],
+                                  ["--resolution", "20", "--smagorinsky", "nan"], ["--resolution", "20", "--threads", "0"]])
+def test_bad_arguments_stop_before_any_run(calls: list[dict[str, Any]], tmp_path: Path, args: list[str]) -> None:
+    with pytest.raises(SystemExit):
+        D.main(args + ["--out", str(tmp_path / "t.json")])
+    assert calls == []
