@@ -50,6 +50,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "re2.1": {"resolution": 10, "overrides": {"re_ratio": 2.1}},
     "re4.0": {"resolution": 10, "overrides": {"re_ratio": 4.0}},
     "h/l0=20": {"resolution": 20, "overrides": {}},
+    "Cs0.15": {"resolution": 10, "overrides": {"smagorinsky_cs": 0.15}},
 }
 """One change at a time from the rung's default-level case (``rung``)."""
 
