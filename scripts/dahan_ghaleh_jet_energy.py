@@ -76,10 +76,13 @@ def stations(geom: geo.SpillwayGeometry, q: float) -> dict[str, tuple[float, flo
 
 
 def section_sample(x: np.ndarray, y: np.ndarray, u: np.ndarray, v: np.ndarray, p: np.ndarray,
-                   xs: float, bed: float | None, l0: float) -> dict[str, float] | None:
+                   xs: float, bed: float | None, l0: float,
+                   nut: np.ndarray | None = None) -> dict[str, float] | None:
     """One sample of a vertical section at xs (fluid particles within HALF_WIDTH l0): its
     discharge, the discharge-weighted Bernoulli head, the mean-state head (only with a bed),
-    and the lowest and highest particle's speed; None without particles or forward flow."""
+    and the lowest and highest particle's speed; None without particles or forward flow.
+    With the eddy viscosity ``nut`` (turbulence on), also its value at the lowest particle
+    (the layer at the bed), at the highest and its mean over the section."""
     half = HALF_WIDTH * l0
     sel = np.abs(x - xs) <= half
     if not np.any(sel):
@@ -98,6 +101,9 @@ def section_sample(x: np.ndarray, y: np.ndarray, u: np.ndarray, v: np.ndarray, p
            "speed_low": float(math.sqrt(speed2[lo])), "speed_high": float(math.sqrt(speed2[hi])),
            "speed_mean": float(np.mean(np.sqrt(speed2))), "top": top,
            "H_max": float(h.max()), "H_min": float(h.min())}
+    if nut is not None:
+        ns = nut[sel]
+        out.update(nut_low=float(ns[lo]), nut_high=float(ns[hi]), nut_mean=float(np.mean(ns)))
     if bed is not None:
         d = top - bed
         vm = q / d if d > 0 else math.nan
@@ -119,6 +125,7 @@ def run(spacing: float, threads: int, manning: float = 0.0, smagorinsky: float =
     qp = dg.q_per_metre(DISCHARGE)
     sts = stations(geom, sim.inlets[0].discharge(l0))  # type: ignore[attr-defined]
     t_avg = (2.0 / 3.0) * T_END
+    turbulent = sim.params.smagorinsky_cs > 0
     samples: dict[str, list[dict[str, float]]] = {k: [] for k in sts}
 
     def observe(s: Simulation) -> None:
@@ -126,8 +133,9 @@ def run(spacing: float, threads: int, manning: float = 0.0, smagorinsky: float =
             return
         f = s.view("kind") == Kind.FLUID
         x, y, u, v, p = (np.array(s.view(k)[f]) for k in ("x", "y", "u", "v", "p"))
+        nut = np.array(s.view("nut")[f]) if turbulent else None
         for name, (xs, bed) in sts.items():
-            r = section_sample(x, y, u, v, p, xs, bed, l0)
+            r = section_sample(x, y, u, v, p, xs, bed, l0, nut)
             if r is not None:
                 samples[name].append(r)
 

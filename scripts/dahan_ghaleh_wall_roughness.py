@@ -73,7 +73,8 @@ def main(argv: list[str] | None = None) -> int:
         rec.update(manning=a.manning, wall_roughness=ks, smagorinsky_cs=a.smagorinsky, discharge=DISCHARGE,
                    t_end=T_END, cpu=cpu_model())
         data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
-        data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")
+        parts = __doc__.split("\n\n")  # the turbulence paragraph too where it applies
+        data["description"] = " ".join(parts[:3:2] if a.smagorinsky > 0 else parts[:1]).replace("\n", " ")
         data["command"] = ("python scripts/dahan_ghaleh_wall_roughness.py --spacing S --manning N"
                            " [--smagorinsky CS] --threads 1")
         same = [x for x in data["records"] if (x["spacing"], x["manning"], x.get("smagorinsky_cs", 0.0)) == (s, *key)]

@@ -85,3 +85,14 @@ def test_refresh_recomputes_the_derived_fields_without_a_run(tmp_path: Path) -> 
     assert r["loss_toe_to_before_lip"]["1d"] > 0
     with pytest.raises(SystemExit):
         J.main(["--out", str(out)])
+
+
+def test_eddy_viscosity_is_read_at_the_bed_layer_the_top_and_on_average() -> None:
+    x, y, u, v, p = _column(6, 5.0, lambda y: 3.0)
+    nut = 0.01 * (y - 5.0)  # grows with the height above the bed
+    r = J.section_sample(x, y, u, v, p, 0.0, 5.0, L0, nut)
+    assert r is not None
+    assert r["nut_low"] == pytest.approx(0.01 * 0.5 * L0)
+    assert r["nut_high"] == pytest.approx(0.01 * 5.5 * L0)
+    assert r["nut_mean"] == pytest.approx(0.01 * 3.0 * L0)
+    assert "nut_low" not in J.section_sample(x, y, u, v, p, 0.0, 5.0, L0)

@@ -46,7 +46,9 @@ def test_smooth_walls_with_the_papers_turbulence(calls: list[dict[str, Any]], tm
     c = calls[0]
     assert (c["discharge"], c["spacing"], c["t_end"]) == (600.0, 0.3, 60.0)
     assert c["wall_roughness"] == 0.0 and c["smagorinsky_cs"] == 0.15
-    rec = json.loads(out.read_text())["records"][0]
+    data = json.loads(out.read_text())
+    assert "--smagorinsky" in data["description"]
+    rec = data["records"][0]
     assert rec["manning"] == 0.0 and rec["smagorinsky_cs"] == 0.15 and rec["wall_roughness"] == 0.0
     assert rec["rows_worst_error"] == pytest.approx(0.01 * len(W.dg._ROWS) * 0.3)
 
@@ -56,7 +58,9 @@ def test_records_are_kept_per_spacing_roughness_and_cs(calls: list[dict[str, Any
     W.main(["--spacing", "0.3", "0.2", "--out", str(out)])                       # rough, no turbulence
     W.main(["--spacing", "0.3", "--manning", "0", "--smagorinsky", "0.15", "--out", str(out)])
     W.main(["--spacing", "0.3", "--out", str(out)])                              # replaces its own record
-    recs = json.loads(out.read_text())["records"]
+    data = json.loads(out.read_text())
+    assert "--smagorinsky" not in data["description"]  # the last run had no turbulence
+    recs = data["records"]
     keys = [(r["spacing"], r["manning"], r["smagorinsky_cs"]) for r in recs]
     assert keys == [(0.3, 0.0, 0.15), (0.3, 0.014, 0.0), (0.2, 0.014, 0.0)]
     assert calls[0]["wall_roughness"] == pytest.approx(roughness_from_manning(0.014))
