@@ -35,7 +35,7 @@ from wcmps import WallPressure
 from wcmps.benchmarks.dahan_ghaleh import case as dg
 from wcmps.benchmarks.dahan_ghaleh import geometry as geo
 from wcmps.benchmarks.dahan_ghaleh import hydraulics1d as h1d
-from wcmps.validation import cpu_model, json_safe
+from wcmps.validation import cpu_model, merge_study_record
 
 DISCHARGE = 600.0
 T_END = 60.0
@@ -87,13 +87,9 @@ def main(argv: list[str] | None = None) -> int:
                    min_bed_chainage=float(ch[int(np.nanargmin(pb))]) if np.any(np.isfinite(pb)) else math.nan,
                    reaches=_reach_minima(ch, pb, np.isfinite(sigma)), cpu=cpu_model(), t_end=T_END,
                    discharge=DISCHARGE)
-        data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
-        data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")
-        data["command"] = "python scripts/dahan_ghaleh_bed_suction.py --spacing S --threads 1"
-        data["records"] = [x for x in data["records"] if x["spacing"] != s] + [rec]
-        data["records"].sort(key=lambda x: -x["spacing"])
-        a.out.parent.mkdir(parents=True, exist_ok=True)
-        a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
+        merge_study_record(a.out, rec, lambda x: x["spacing"], description=__doc__.split("\n\n")[0].replace("\n", " "),
+                           command="python scripts/dahan_ghaleh_bed_suction.py --spacing S --threads 1",
+                           order=lambda x: -x["spacing"])
         print(json.dumps({k: rec[k] for k in ("label", "min_bed_pressure", "min_bed_chainage", "min_cavitation_index",
                                               "min_cavitation_chainage", "wall_s")}), flush=True)
         for name, v in rec["reaches"].items():

@@ -53,7 +53,7 @@ from wcmps.benchmarks.dahan_ghaleh import case as dg
 from wcmps.benchmarks.dahan_ghaleh import geometry as geo
 from wcmps.benchmarks.dahan_ghaleh import hydraulics1d as h1d
 from wcmps.scene import Kind
-from wcmps.validation import cpu_model, json_safe
+from wcmps.validation import cpu_model, merge_study_record, write_study
 
 DISCHARGE = 600.0
 T_END = 60.0
@@ -214,23 +214,16 @@ def main(argv: list[str] | None = None) -> int:
         data = json.loads(a.out.read_text())
         for rec in data["records"]:
             _derived(rec)
-        a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
+        write_study(a.out, data)
         return 0
     for s in a.spacing:
         rec = run(s, a.threads, a.manning, a.smagorinsky)
         _derived(rec)
-        data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
-        data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")
-        data["command"] = ("python scripts/dahan_ghaleh_jet_energy.py --spacing S [--manning N]"
-                           " [--smagorinsky CS] --threads 2")
-        key = (s, a.manning, a.smagorinsky)
-        data["records"] = sorted([x for x in data["records"]
-                                  if (x["spacing"], x.get("manning", 0.0), x.get("smagorinsky_cs", 0.0)) != key]
-                                 + [rec],
-                                 key=lambda x: (-x["spacing"], x.get("manning", 0.0), x.get("smagorinsky_cs", 0.0)))
-        data["cpu"] = " / ".join(sorted({str(x.get("cpu")) for x in data["records"]}))
-        a.out.parent.mkdir(parents=True, exist_ok=True)
-        a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
+        merge_study_record(
+            a.out, rec, lambda x: (x["spacing"], x.get("manning", 0.0), x.get("smagorinsky_cs", 0.0)),
+            description=__doc__.split("\n\n")[0].replace("\n", " "),
+            command="python scripts/dahan_ghaleh_jet_energy.py --spacing S [--manning N] [--smagorinsky CS] --threads 2",
+            order=lambda x: (-x["spacing"], x.get("manning", 0.0), x.get("smagorinsky_cs", 0.0)), cpu_summary=True)
         print(f"spacing {s}: {rec['wall_s']:.0f} s", flush=True)
         for name, sec in rec["sections"].items():
             print(f"  {name:16s} H_flux {sec.get('H_flux', math.nan):9.3f}  H_mean_state {sec.get('H_mean_state', math.nan):9.3f}"

@@ -36,7 +36,7 @@ from typing import Any
 
 from wcmps import roughness_from_manning
 from wcmps.benchmarks.dahan_ghaleh import case as dg
-from wcmps.validation import cpu_model, json_safe
+from wcmps.validation import cpu_model, merge_study_record
 
 DISCHARGE = 600.0
 T_END = 60.0
@@ -63,7 +63,6 @@ def main(argv: list[str] | None = None) -> int:
     if not (math.isfinite(a.smagorinsky) and 0 <= a.smagorinsky <= 1):
         ap.error("--smagorinsky must be in [0, 1]")
     ks = roughness_from_manning(a.manning) if a.manning > 0 else 0.0
-    key = (a.manning, a.smagorinsky)
     for s in a.spacing:
         r = dg.run_one(DISCHARGE, s, T_END, threads=a.threads, progress=False, wall_roughness=ks,
                        smagorinsky_cs=a.smagorinsky)
@@ -72,17 +71,12 @@ def main(argv: list[str] | None = None) -> int:
         rec: dict[str, Any] = {k: r.get(k) for k in KEYS}
         rec.update(manning=a.manning, wall_roughness=ks, smagorinsky_cs=a.smagorinsky, discharge=DISCHARGE,
                    t_end=T_END, cpu=cpu_model())
-        data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
         parts = __doc__.split("\n\n")  # the turbulence paragraph too where it applies
-        data["description"] = " ".join(parts[:3:2] if a.smagorinsky > 0 else parts[:1]).replace("\n", " ")
-        data["command"] = ("python scripts/dahan_ghaleh_wall_roughness.py --spacing S --manning N"
-                           " [--smagorinsky CS] --threads 1")
-        same = [x for x in data["records"] if (x["spacing"], x["manning"], x.get("smagorinsky_cs", 0.0)) == (s, *key)]
-        data["records"] = sorted([x for x in data["records"] if x not in same] + [rec],
-                                 key=lambda x: (-x["spacing"], x["manning"], x.get("smagorinsky_cs", 0.0)))
-        data["cpu"] = " / ".join(sorted({str(x.get("cpu")) for x in data["records"]}))
-        a.out.parent.mkdir(parents=True, exist_ok=True)
-        a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
+        merge_study_record(
+            a.out, rec, lambda x: (x["spacing"], x["manning"], x.get("smagorinsky_cs", 0.0)),
+            description=" ".join(parts[:3:2] if a.smagorinsky > 0 else parts[:1]).replace("\n", " "),
+            command="python scripts/dahan_ghaleh_wall_roughness.py --spacing S --manning N [--smagorinsky CS] --threads 1",
+            order=lambda x: (-x["spacing"], x["manning"], x.get("smagorinsky_cs", 0.0)), cpu_summary=True)
         print(json.dumps({k: rec[k] for k in ("label", "manning", "smagorinsky_cs", *dg._ROWS, "jet_takeoff_velocity",
                                               "wall_s")}),
               flush=True)

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from wcmps.benchmarks.dam_break import case as db
-from wcmps.validation import cpu_model, json_safe
+from wcmps.validation import cpu_model, json_safe, merge_study_record
 
 T_END = 6.0
 KEYS = ("stable", "front_error_mm", "front_error_mm_shifted", "front_shift_T", "front_error_ko", "height_error_mm",
@@ -49,13 +49,11 @@ def main(argv: list[str] | None = None) -> int:
         r = db.run_one(res, T_END, threads=a.threads, progress=False, smagorinsky_cs=a.smagorinsky)
         rec: dict[str, Any] = {"cs": a.smagorinsky, "resolution": res, **{k: r.get(k) for k in KEYS},
                                "threads": a.threads, "cpu": cpu_model()}
-        data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
-        data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")
-        data["command"] = "python scripts/dam_break_turbulence.py --resolution A [A ...] --smagorinsky CS --threads 2"
-        data["records"] = sorted([x for x in data["records"] if (x["resolution"], x["cs"]) != (res, a.smagorinsky)]
-                                 + [rec], key=lambda x: (x["cs"], x["resolution"]))
-        a.out.parent.mkdir(parents=True, exist_ok=True)
-        a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
+        merge_study_record(a.out, rec, lambda x: (x["resolution"], x["cs"]),
+                           description=__doc__.split("\n\n")[0].replace("\n", " "),
+                           command="python scripts/dam_break_turbulence.py --resolution A [A ...] --smagorinsky CS"
+                                   " --threads 2",
+                           order=lambda x: (x["cs"], x["resolution"]))
         print(json.dumps(json_safe(rec)), flush=True)
     return 0
 

@@ -37,7 +37,7 @@ import numpy as np
 
 from wcmps import reference as R
 from wcmps.benchmarks.open_channel import case as oc
-from wcmps.validation import cpu_model, json_safe
+from wcmps.validation import cpu_model, merge_study_record
 
 CASE = "supercritical flat"
 WALL_LAYERS = 4
@@ -102,14 +102,11 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--threads must be >= 1")
     for name in a.only or list(VARIANTS):
         rec = run_variant(name, a.threads)
-        data = json.loads(a.out.read_text()) if a.out.exists() else {"records": []}
-        data["description"] = __doc__.split("\n\n")[0].replace("\n", " ")
-        data["command"] = "python scripts/open_channel_noise_study.py [--only VARIANT ...] --threads 2"
-        data["records"] = [x for x in data["records"] if x["variant"] != name] + [rec]
         order = list(VARIANTS)
-        data["records"].sort(key=lambda x: order.index(x["variant"]) if x["variant"] in order else len(order))
-        a.out.parent.mkdir(parents=True, exist_ok=True)
-        a.out.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
+        merge_study_record(a.out, rec, lambda x: x["variant"],
+                           description=__doc__.split("\n\n")[0].replace("\n", " "),
+                           command="python scripts/open_channel_noise_study.py [--only VARIANT ...] --threads 2",
+                           order=lambda x: order.index(x["variant"]) if x["variant"] in order else len(order))
         print(json.dumps({k: rec[k] for k in ("variant", "c0", "re_ratio", "resolution", "p_noise_mid",
                                               "p_noise_inlet", "p_noise_outlet", "forcing_rows", "wall_s")}),
               flush=True)

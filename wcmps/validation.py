@@ -507,6 +507,36 @@ def json_safe(o: Any) -> Any:
     return o
 
 
+def write_study(path: str | Path, data: dict[str, Any]) -> None:
+    """Write a study file of ``scripts/`` (``reports/studies/*.json``): standard JSON through
+    :func:`json_safe`, one-space indent, atomically, its folder made if missing."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    _write_atomic(p, json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
+
+
+def merge_study_record(path: str | Path, record: dict[str, Any], key: Callable[[dict[str, Any]], Any], *,
+                       description: str, command: str, order: Callable[[dict[str, Any]], Any] | None = None,
+                       cpu_summary: bool = False) -> dict[str, Any]:
+    """Merge one record into a study file (a JSON object with a ``records`` list; a new file
+    if there is none): the stored record with the same ``key`` is replaced, the records are
+    sorted by ``order`` (left in their order if None), ``description`` and ``command`` are
+    set, and with ``cpu_summary`` ``cpu`` lists the records' CPUs. Writes the file
+    (:func:`write_study`) and returns what it wrote."""
+    p = Path(path)
+    data = json.loads(p.read_text()) if p.exists() else {"records": []}
+    data["description"] = description
+    data["command"] = command
+    k = key(record)
+    data["records"] = [x for x in data["records"] if key(x) != k] + [record]
+    if order is not None:
+        data["records"].sort(key=order)
+    if cpu_summary:
+        data["cpu"] = " / ".join(sorted({str(x.get("cpu")) for x in data["records"]}))
+    write_study(p, data)
+    return data
+
+
 def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFAULT,
              results_dir: str | Path = "results", *, force: bool = False, threads: int = 0,
              progress: bool | None = None, log: Callable[[str], None] | None = None,
