@@ -1,18 +1,22 @@
-"""Turbulence-model what-if of the dam-break rung (not a rung: evidence for the rung's front
-miss and for what the source paper's sub-particle-scale model changes).
+"""Turbulence and bed-friction what-ifs of the dam-break rung (not a rung: evidence for the
+rung's front miss and for what a sub-particle-scale model or a rough bed changes).
 
-No rung has a turbulence model. The source paper's WC-MPS has a Smagorinsky eddy viscosity
-with Cs = 0.15 (``SolverParams.smagorinsky_cs``). This script reruns the rung's own
-``run_one`` to T = 6 with that Cs, nothing else changed, and records the front and height
-errors against Martin & Moyce (no time shift, and the labelled shifted extra), the wall
-pressure noise and the energy.
+No rung has a turbulence model or wall friction. The source paper's WC-MPS has a Smagorinsky
+eddy viscosity with Cs = 0.15 (``SolverParams.smagorinsky_cs``); the solver also has a
+log-law wall friction for a sand roughness k_s (``SolverParams.wall_roughness``). This
+script reruns the rung's own ``run_one`` to T = 6 with the given Cs and k_s, nothing else
+changed, and records the front and height errors against Martin & Moyce (no time shift, and
+the labelled shifted extra), the wall pressure noise and the energy.
 
 Run from the repository root, against the installed package::
 
     python scripts/dam_break_turbulence.py --resolution 20 40 80 --smagorinsky 0.15 --threads 2
+    python scripts/dam_break_turbulence.py --resolution 20 40 80 --smagorinsky 0 \
+        --wall-roughness 3e-5 --out reports/studies/dam_break_wall_friction.json
 
-Results merge into ``reports/studies/dam_break_turbulence.json`` (one record per resolution
-and Cs); deterministic for a fixed thread count; the JSON records the CPU.
+Results merge into the ``--out`` file (default ``reports/studies/dam_break_turbulence.json``;
+one record per resolution, Cs and k_s; a record without ``ks`` is a k_s = 0 run);
+deterministic for a fixed thread count; the JSON records the CPU.
 """
 
 from __future__ import annotations
@@ -36,6 +40,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", type=int, nargs="+", required=True, help="a / l0 of each run")
     ap.add_argument("--smagorinsky", type=float, default=0.15, help="Smagorinsky constant Cs (default 0.15, the paper's)")
+    ap.add_argument("--wall-roughness", type=float, default=0.0,
+                    help="sand roughness k_s of the walls [m] (default 0: smooth, no wall friction)")
     ap.add_argument("--threads", type=int, default=2, help="OpenMP threads (default 2)")
     ap.add_argument("--out", type=Path, default=Path("reports/studies/dam_break_turbulence.json"))
     a = ap.parse_args(argv)
@@ -43,17 +49,21 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("resolutions must be >= 4 (a / l0)")
     if not (math.isfinite(a.smagorinsky) and 0 <= a.smagorinsky <= 1):
         ap.error("--smagorinsky must be in [0, 1]")
+    if not (math.isfinite(a.wall_roughness) and 0 <= a.wall_roughness <= 0.01):
+        ap.error("--wall-roughness must be in [0, 0.01] m (and at most the spacing of each run)")
     if a.threads < 1:
         ap.error("--threads must be >= 1")
     for res in a.resolution:
-        r = db.run_one(res, T_END, threads=a.threads, progress=False, smagorinsky_cs=a.smagorinsky)
-        rec: dict[str, Any] = {"cs": a.smagorinsky, "resolution": res, **{k: r.get(k) for k in KEYS},
+        extra = {"wall_roughness": a.wall_roughness} if a.wall_roughness > 0 else {}
+        r = db.run_one(res, T_END, threads=a.threads, progress=False, smagorinsky_cs=a.smagorinsky, **extra)
+        rec: dict[str, Any] = {"cs": a.smagorinsky, "ks": a.wall_roughness, "resolution": res,
+                               **{k: r.get(k) for k in KEYS},
                                "threads": a.threads, "cpu": cpu_model()}
-        merge_study_record(a.out, rec, lambda x: (x["resolution"], x["cs"]),
+        merge_study_record(a.out, rec, lambda x: (x["resolution"], x["cs"], x.get("ks", 0.0)),
                            description=__doc__.split("\n\n")[0].replace("\n", " "),
                            command="python scripts/dam_break_turbulence.py --resolution A [A ...] --smagorinsky CS"
-                                   " --threads 2",
-                           order=lambda x: (x["cs"], x["resolution"]))
+                                   " [--wall-roughness KS --out FILE] --threads 2",
+                           order=lambda x: (x["cs"], x.get("ks", 0.0), x["resolution"]))
         print(json.dumps(json_safe(rec)), flush=True)
     return 0
 

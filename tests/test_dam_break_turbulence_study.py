@@ -42,7 +42,20 @@ def test_runs_the_rung_to_T6_with_the_given_cs(calls: list[dict[str, Any]], tmp_
     assert recs[1]["front_error_mm"] == 20.0 and recs[1]["threads"] == 2
 
 
-@pytest.mark.parametrize("args", [["--resolution", "2"], ["--resolution", "20", "--smagorinsky", "-1"],
+def test_wall_roughness_is_handed_on_and_keys_the_record(calls: list[dict[str, Any]], tmp_path: Path) -> None:
+    out = tmp_path / "t.json"
+    # a record from before the k_s field counts as a k_s = 0 run
+    out.write_text(json.dumps({"records": [{"cs": 0.0, "resolution": 20, "front_error_mm": 1.0}]}))
+    D.main(["--resolution", "20", "--smagorinsky", "0", "--wall-roughness", "3e-5", "--out", str(out)])
+    assert calls[-1]["wall_roughness"] == 3e-5 and calls[-1]["smagorinsky_cs"] == 0.0
+    D.main(["--resolution", "20", "--smagorinsky", "0", "--out", str(out)])  # replaces the old record
+    assert "wall_roughness" not in calls[-1]  # smooth walls: the rung's own default, not passed
+    recs = json.loads(out.read_text())["records"]
+    assert [(r["cs"], r.get("ks"), r["resolution"]) for r in recs] == [(0.0, 0.0, 20), (0.0, 3e-5, 20)]
+
+
+@pytest.mark.parametrize("args", [["--resolution", "2"], ["--resolution", "20", "--wall-roughness", "-1e-4"],
+                                  ["--resolution", "20", "--wall-roughness", "inf"], ["--resolution", "20", "--smagorinsky", "-1"],
                                   ["--resolution", "20", "--smagorinsky", "nan"], ["--resolution", "20", "--threads", "0"]])
 def test_bad_arguments_stop_before_any_run(calls: list[dict[str, Any]], tmp_path: Path, args: list[str]) -> None:
     with pytest.raises(SystemExit):
