@@ -361,3 +361,42 @@ def test_vectors_and_flags_from_the_command_line(tmp_path: Path, monkeypatch: py
     assert main(["run", SILL, *TINY, "--param", "gravity=[0,-1.62]", "--param", "free_slip=on", "--out", "g"]) == 0
     params = json.loads((tmp_path / "g" / "run.json").read_text())["params"]
     assert params["gravity"] == [0.0, -1.62] and params["free_slip"] is True
+
+
+def test_run_stopped_by_max_steps_says_so_and_keeps_its_last_state(tmp_path: Path) -> None:
+    example = REPO / "examples" / "sill_dam_break.py"
+    out = tmp_path / "o"
+    assert main(["run", str(example), "--threads", "1", "--param", "resolution=6", "--t-end", "1",
+                 "--max-steps", "3", "--out", str(out), "--checkpoint-every", "0.5", "--no-progress"]) == 0
+    summary = json.loads((out / "run.json").read_text())
+    assert summary["status"] == "max_steps" and summary["step"] == 3 and "before t_end" in summary["error"]
+    frames = sorted(out.glob("particles_*.vtu"))
+    assert len(frames) == 2  # t = 0 and the state it stopped in
+    assert (out / "checkpoint.h5").exists()
+    # a run that reaches its end time is "ok"
+    assert main(["run", str(example), "--threads", "1", "--param", "resolution=6", "--t-end", "0.002",
+                 "--out", str(tmp_path / "p"), "--no-progress"]) == 0
+    assert json.loads((tmp_path / "p" / "run.json").read_text())["status"] == "ok"
+
+
+def test_bench_without_warmup(tmp_path: Path) -> None:
+    assert main(["bench", "--sizes", "6", "--steps", "2", "--warmup", "0", "--threads", "1",
+                 "--json", str(tmp_path / "b.json")]) == 0
+    assert json.loads((tmp_path / "b.json").read_text())["runs"][0]["steps"] == 2
+    assert main(["bench", "--sizes", "6", "--warmup", "-1"]) == 2
+
+
+def test_spacing_of_a_case_without_setup_is_explained(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    case = tmp_path / "closed.py"
+    case.write_text(textwrap.dedent("""
+        import numpy as np
+        from wcmps import Rectangle, Scene
+        from wcmps.defaults import default_params
+        scene = Scene(spacing=0.05)
+        scene.add_box(0.0, 0.0, 1.0, 0.6)
+        scene.add_fluid(Rectangle(0.0, 0.0, 0.3, 0.3))
+        params = default_params(0.05, velocity_scale=2.0)
+        T_END = 0.01
+    """))
+    assert main(["run", str(case), "--param", "spacing=0.03", "--no-output"]) == 2
+    assert "only a setup() argument can change it" in capsys.readouterr().err

@@ -410,3 +410,67 @@ def test_an_inlet_above_or_below_the_domain_box_is_refused(bed: float, depth: fl
     with pytest.raises(GeometryError, match="outside the scene's domain box"):
         open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=bed, depth=depth, velocity=1.0)],
                         outlets=[Outlet(x=0.55, y_min=-0.1)])
+
+
+def test_an_inlet_shallower_than_half_a_spacing_is_refused_not_rounded_up() -> None:
+    # it used to become one row, delivering l0 u instead of depth u (12.5 times the discharge)
+    with pytest.raises(ParameterError, match="no lattice row"):
+        Inlet(x=0.0, bed=0.0, depth=0.001, velocity=2.0).discharge(0.0125)
+    with pytest.raises(ParameterError, match="no lattice row"):
+        Inlet.from_discharge(x=0.0, bed=0.0, depth=0.004, discharge=0.01).rows(L0)
+    assert Inlet(x=0.0, bed=0.0, depth=0.006, velocity=2.0).discharge(L0) == pytest.approx(2.0 * L0)
+    scene, params = _bed_scene()
+    with pytest.raises(ParameterError, match="no lattice row"):
+        open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.004, velocity=1.0)])
+
+
+def test_inlets_and_outlets_must_be_lists() -> None:
+    scene, params = _bed_scene()
+    inlet = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)
+    with pytest.raises(ParameterError, match=r"wrap a single one in \[\.\.\.\]"):
+        open_simulation(scene, params, inlets=inlet)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="outlets must be a list"):
+        open_simulation(scene, params, inlets=[inlet], outlets=Outlet(x=0.6))  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="inlets must be a list"):
+        open_simulation(scene, params, inlets="inlet")  # type: ignore[arg-type]
+
+
+def test_overlapping_inlet_buffers_are_refused() -> None:
+    scene, params = _bed_scene(domain=(-0.45, -0.2, 0.85, 0.6))
+    a = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)
+    with pytest.raises(GeometryError, match="overlap"):
+        open_simulation(scene, params, inlets=[a, a])
+    with pytest.raises(GeometryError, match="overlap"):  # a shifted copy still shares buffer cells
+        open_simulation(scene, params, inlets=[a, Inlet(x=-0.02, bed=0.02, depth=0.05, velocity=1.0)])
+    # two inlets stacked one above the other (a profile in two pieces) are fine
+    sim = open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.03, velocity=1.0),
+                                                 Inlet(x=0.0, bed=0.03, depth=0.02, velocity=1.0)])
+    assert int(np.count_nonzero(sim.state().kind == Kind.INFLOW)) > 0
+
+
+def test_an_imposed_level_needs_a_bed_below_it_under_the_whole_buffer() -> None:
+    # a bed that ends in a drop: its face reaches below any level, but only at one x
+    scene = wcmps.Scene(spacing=L0)
+    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0], [0.7, -0.3]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
+    params = default_params(L0, velocity_scale=1.0, threads=1)
+    inlet = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.3)
+    with pytest.raises(GeometryError, match="no wall lies under the outlet buffer"):  # level below the bed
+        open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=0.55, level=-0.2)])
+    sim = open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=0.55, level=0.05)])
+    assert sim.outlets[0].level == 0.05
+
+
+def test_open_simulation_can_trim_fluid_behind_a_wall() -> None:
+    scene = wcmps.Scene(spacing=L0)
+    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, -0.02, 0.5, 0.05))  # its lowest rows inside the bed
+    params = default_params(L0, velocity_scale=2.0, threads=1)
+    inlet = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)
+    with pytest.raises(GeometryError, match="inside a wall"):
+        open_simulation(scene, params, inlets=[inlet])
+    sim = open_simulation(scene, params, inlets=[inlet], trim_fluid=True)
+    st = sim.state()
+    assert np.all(st.y[st.kind == Kind.FLUID] > 0.0)
+    with pytest.raises(ParameterError, match="trim_fluid"):
+        open_simulation(scene, params, inlets=[inlet], trim_fluid="yes")  # type: ignore[arg-type]

@@ -89,6 +89,8 @@ def test_dry_probes_are_nan(tank: tuple[Simulation, pd.DataFrame]) -> None:
     g = grid_field(sim, "p", np.array([0.3]), np.array([0.3, H + 0.2]))
     assert g.shape == (2, 1) and g[0, 0] > 0 and np.isnan(g[1, 0])
     assert math.isnan(front_position(sim, bed_y=-5.0))
+    # no water on a bed above the tank's floor: NaN, not the front on the floor below it
+    assert math.isnan(front_position(sim, bed_y=H + 0.3))
 
 
 def test_probe_dataframe_units_and_metadata(tank: tuple[Simulation, pd.DataFrame]) -> None:

@@ -174,6 +174,8 @@ def test_bad_rectangles_scenes_walls_raise() -> None:
         Scene(spacing=1e-6).add_fluid(Rectangle(0, 0, 1e-4, 1e-4)).add_wall([[0, 0], [100.0, 0]]).build(3.1)
     with pytest.raises(GeometryError, match="inside a wall"):
         Scene(spacing=0.01).add_box(0, 0, 1, 1).add_fluid(Rectangle(-0.5, 0, 0.5, 0.5)).build(3.1)
+    with pytest.raises(GeometryError, match="fluid_side='right'"):  # a bed drawn right to left faces down
+        Scene(spacing=0.01).add_wall([[1.0, 0.0], [0.0, 0.0]]).add_fluid(Rectangle(0, 0, 0.5, 0.2)).build(3.1)
     with pytest.raises(GeometryError, match="asks for 1 particle layers"):
         Scene(spacing=0.01).add_fluid(Rectangle(0, 0, 0.1, 0.1)).add_wall([[1, 0], [0, 0.0]], layers=1).build(3.1)
     with pytest.raises(GeometryError, match="outside the domain"):
@@ -434,6 +436,9 @@ def test_water_thrown_out_of_the_box_names_the_box_not_the_time_step() -> None:
                                good_time=0.05, status="velocity_bound")
     assert str(other).endswith("Lower the Courant number (or fixed_dt), raise c0 or refine the spacing.")
     assert "splash" not in str(other)
+    empty = SimulationDiverged("the open-boundary store is empty", step=3, time=0.1, particle_ids=[], good_step=2,
+                               good_time=0.05, status="store_empty")
+    assert "larger store" in str(empty) and "Courant" not in str(empty)  # not a blow-up
 
 
 def test_fixed_dt_far_above_cfl_diverges_with_saved_state(tmp_path: Path) -> None:
@@ -742,3 +747,11 @@ def test_a_scene_too_large_in_all_is_refused_before_it_fills_memory(monkeypatch:
         s.add_fluid(Rectangle(0.0, 0.3 * k, 0.25, 0.3 * k + 0.25))
     with pytest.raises(GeometryError, match="more than 5e\\+03 particles"):
         s.build(3.1)
+
+
+def test_an_unknown_particle_field_names_the_fields() -> None:
+    sim = Simulation(tank(), small_params())
+    with pytest.raises(KeyError, match="the fields are x, y, u, v, p"):
+        sim.view("pressure")
+    with pytest.raises(KeyError, match="not allocated"):
+        sim.view("nut")  # no turbulence model in this run

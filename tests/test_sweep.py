@@ -37,8 +37,9 @@ def test_parse_and_combinations() -> None:
 def test_make_simulation_routes_parameters(tmp_path: Path) -> None:
     sim = make_simulation("hydrostatic", {"resolution": 8, "courant": 0.3}, threads=1)
     assert isinstance(sim, Simulation) and sim.params.courant == 0.3 and sim.threads == 1
-    with pytest.raises(ParameterError, match="bogus"):
+    with pytest.raises(ParameterError, match="bogus") as info:
         make_simulation("hydrostatic", {"resolution": 8, "bogus": 1})
+    assert "check the spelling" in str(info.value)  # a setup(**overrides) that hands it on to SolverParams
     with pytest.raises(ParameterError, match="unknown case"):
         load_case("no_such_rung")
     with pytest.raises(ParameterError, match="does not exist"):

@@ -99,6 +99,10 @@ def _positive_int(text: str) -> int:
     return _int_at_least(text, 1, "expected an integer >= 1, got {}")
 
 
+def _nonnegative_int(text: str) -> int:
+    return _int_at_least(text, 0, "expected an integer >= 0, got {}")
+
+
 def _threads(text: str) -> int:
     from .sweep import MAX_THREADS
 
@@ -398,6 +402,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     code = EXIT_OK
     try:
         sim.run(t_end, max_steps=args.max_steps, progress=_progress(args))
+        if sim.time < t_end * (1 - 1e-12):  # the step budget ran out first
+            status = "max_steps"
+            message = f"stopped after {args.max_steps} steps at t = {sim.time:.6g} s, before t_end = {t_end:g} s"
+            if vtu is not None and (not vtu.pvd.entries or vtu.pvd.entries[-1][0] < sim.time):
+                vtu(sim)  # the state it stopped in, as the last frame
     except SimulationDiverged as exc:
         status, message, code = "diverged", str(exc), EXIT_FAILED
     except KeyboardInterrupt:
@@ -408,9 +417,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         if vtu is not None:
             vtu.close()
     try:
-        if ck is not None and status == "ok":
+        if ck is not None and status in ("ok", "max_steps"):
             io.save_checkpoint(sim, ck.path, keep_previous=True)
-        if status not in ("ok", "output-error") and not args.no_output:
+        if status not in ("ok", "max_steps", "output-error") and not args.no_output:
             io.write_vtu(sim, out / "last_good.vtu", fluid_only=args.fluid_only)
         st = sim.stats
         summary = {"case": spec.name, "status": status, "error": message, "time": sim.time, "step": sim.step,
@@ -425,8 +434,10 @@ def cmd_run(args: argparse.Namespace) -> int:
           f" {_fmt(sim.stats.particle_steps_per_s)} particle-steps/s")
     if vtu is not None:
         _info(f"output: {vtu.pvd.path} ({len(vtu.files)} VTU files)")
-    if ck is not None and status == "ok":
+    if ck is not None and status in ("ok", "max_steps"):
         _info(f"checkpoint: {ck.path}")
+    if status == "max_steps":
+        _info(message + (" (continue with --restart)" if ck is not None else ""))
     if code == EXIT_OUTPUT:
         _err(message or "output error")
     elif code == EXIT_FAILED:
@@ -495,7 +506,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     results = []
     for size in args.sizes:
         sim = bench_case(size, threads=args.threads)
-        sim.run(1e9, max_steps=args.warmup, progress=False)  # max_steps ends these runs
+        if args.warmup:
+            sim.run(1e9, max_steps=args.warmup, progress=False)  # max_steps ends these runs
         s0, w0, p0 = sim.stats.steps, sim.stats.wall_s, sim.stats.particle_steps
         sim.run(1e9, max_steps=args.steps, progress=False)
         steps = sim.stats.steps - s0
@@ -637,7 +649,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sizes", type=_int_list, default=[20, 40, 80], metavar="A1,A2,...",
                    help="column widths a/l0 (default 20,40,80)")
     p.add_argument("--steps", type=_positive_int, default=100, metavar="N", help="timed steps per size (default 100)")
-    p.add_argument("--warmup", type=_positive_int, default=10, metavar="N", help="untimed steps first (default 10)")
+    p.add_argument("--warmup", type=_nonnegative_int, default=10, metavar="N", help="untimed steps first (default 10)")
     p.add_argument("--json", metavar="FILE", help="also write the numbers to FILE")
     p.set_defaults(func=cmd_bench)
 

@@ -78,6 +78,13 @@ class SimulationDiverged(WcmpsError, RuntimeError):
             return ("If the particle is a splash or a jet that really leaves the scene, enlarge the domain box"
                     " (taller walls, or Scene(domain=...)) or take the water out with an Outlet (y_min);"
                     f" if the run was blowing up, {blow_up}.")
+        if self.status == "store_empty":
+            # not a blow-up: the inflow needs more particles than the scene set aside
+            return ("Build the simulation again with a larger store (open_simulation(..., store=...), or a"
+                    " longer run's estimate) and resume from a checkpoint (CheckpointEvery.resume).")
+        if self.status == "neighbor_overflow":
+            return ("Particles have crowded together more than the neighbour list allows: usually a run"
+                    f" blowing up, so {blow_up}.")
         return blow_up[0].upper() + blow_up[1:] + "."
 
     def add_saved(self, paths: list[str]) -> None:

@@ -237,10 +237,10 @@ class PvdWriter:
     def add(self, time: float, vtu_path: PathLike) -> None:
         """Add a file at a time [s] and rewrite the collection."""
         if self.closed:
-            raise ValueError(f"PvdWriter for {self.path} is closed")
+            raise ParameterError(f"PvdWriter for {self.path} is closed")
         t = float(time)
         if not math.isfinite(t):
-            raise ValueError(f"time must be finite, got {time!r}")
+            raise ParameterError(f"time must be finite, got {time!r}")
         rel = Path(os.path.relpath(Path(vtu_path).resolve(), self.path.parent.resolve())).as_posix()
         self.entries.append((t, rel))
         self._write()
@@ -312,7 +312,7 @@ class VtuOutput:
     def __init__(self, directory: PathLike, every: Every | None = None, *, name: str = "particles",
                  fluid_only: bool = False, append: bool = False) -> None:
         if not name or any(c in name for c in "/\\"):
-            raise ValueError(f"name must be a plain file name stem, got {name!r}")
+            raise ParameterError(f"name must be a plain file name stem, got {name!r}")
         self.directory = Path(directory)
         self.directory.mkdir(parents=True, exist_ok=True)
         self.every = every
@@ -327,13 +327,13 @@ class VtuOutput:
         """Register on ``sim`` with ``every`` (or the schedule given at construction)."""
         ev = every if every is not None else self.every
         if ev is None:
-            raise ValueError("VtuOutput.attach needs a schedule: VtuOutput(dir, Every(...)) or attach(sim, every)")
+            raise ParameterError("VtuOutput.attach needs a schedule: VtuOutput(dir, Every(...)) or attach(sim, every)")
         sim.add_callback(ev, self)
         return self
 
     def __call__(self, sim: Simulation) -> None:
         if self.pvd.closed:  # before writing: no VTU file that the collection does not list
-            raise ValueError(f"VtuOutput for {self.pvd.path} is closed: attach a new VtuOutput(..., append=True)")
+            raise ParameterError(f"VtuOutput for {self.pvd.path} is closed: attach a new VtuOutput(..., append=True)")
         if self._append:
             self.pvd.drop_from(sim.time * (1 - 1e-12))
             self.index = len(self.pvd.entries)
@@ -920,7 +920,7 @@ class CheckpointEvery:
     def attach(self, sim: Simulation, every: Every | None = None) -> "CheckpointEvery":
         ev = every if every is not None else self.every
         if ev is None:
-            raise ValueError("CheckpointEvery.attach needs a schedule: CheckpointEvery(path, Every(...))")
+            raise ParameterError("CheckpointEvery.attach needs a schedule: CheckpointEvery(path, Every(...))")
         sim.add_callback(ev, self)
         return self
 

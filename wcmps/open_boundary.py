@@ -32,6 +32,7 @@ Example::
 from __future__ import annotations
 
 import math
+from collections import abc
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
@@ -65,7 +66,8 @@ class Inlet:
     Attributes:
         x: the inlet section [m]; the INFLOW buffer lies upstream of it (smaller x).
         bed: bed elevation at the section [m] (the bottom of the lowest row).
-        depth: flow depth [m] (rounded to whole lattice rows, at least one row).
+        depth: flow depth [m] (rounded to whole lattice rows; a depth of half a spacing or
+            less, which rounds to no row, is refused when the inlet is laid out).
         velocity: u [m/s] (> 0, flow in +x): a number, or a function of the height above
             the bed (array in, array out) for a profile.
         buffer_length: buffer length [m], rounded up to whole spacings and at least
@@ -114,8 +116,12 @@ class Inlet:
         return cls(x=x, bed=bed, depth=h, velocity=q / h, buffer_length=buffer_length, q=q)
 
     def rows(self, l0: float) -> tuple[np.ndarray, np.ndarray]:
-        """Lattice rows (y_k) and their velocities u_k at spacing l0."""
-        nrow = max(1, int(round(self.depth / l0)))
+        """Lattice rows (y_k) and their velocities u_k at spacing l0. Raises ParameterError
+        for a depth of half a spacing or less (no row) or a bad velocity profile."""
+        nrow = int(round(self.depth / l0))
+        if nrow < 1:
+            raise ParameterError(f"Inlet depth {self.depth:g} m is at most half the spacing l0 = {l0:g} m: it rounds"
+                                 " to no lattice row; give a depth of at least one spacing or refine the spacing")
         eta = (np.arange(nrow) + 0.5) * l0
         if self.q is not None:
             u = np.full(nrow, self.q / (nrow * l0))
@@ -210,7 +216,8 @@ def _store_check(sim: Simulation, row_speeds: list[np.ndarray], l0: float) -> Ca
 
 
 def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inlet] = (),
-                    outlets: Sequence[Outlet] = (), store: int | None = None, **kwargs: object) -> Simulation:
+                    outlets: Sequence[Outlet] = (), store: int | None = None, trim_fluid: bool = False,
+                    **kwargs: object) -> Simulation:
     """A :class:`Simulation` of ``scene`` with inlets and outlets.
 
     ``store`` is the number of spare particles allocated for the inlets (default: twice
@@ -219,17 +226,19 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
     that the store can feed the inlets up to its ``t_end`` (ParameterError naming the
     store needed otherwise); with an outlet the returns are not known in advance, and a
     store that runs out stops the run with SimulationDiverged naming the cause.
-    Other keyword arguments go to :class:`Simulation`, except ``capacity`` (it is the
+    ``trim_fluid`` drops fluid that lies behind a wall surface instead of refusing it, as
+    :meth:`Scene.build` does with it. Other keyword arguments go to :class:`Simulation`, except ``capacity`` (it is the
     scene's particles plus the buffers plus ``store``). The domain box is enlarged to
     hold 2 re upstream of, below and above every inlet buffer. The returned Simulation
     has ``sim.inlets`` / ``sim.outlets`` (tuples) and ``sim.core.entered`` /
     ``removed`` counters.
 
     Raises:
-        ParameterError: scene / params / inlets / outlets of the wrong type, store not a
+        ParameterError: scene / params of the wrong type, inlets / outlets not lists (or
+            tuples) of Inlet / Outlet objects, an inlet shallower than l0/2, store not a
             non-negative integer, a ``capacity`` keyword, scene spacing != params.spacing, a bad inlet velocity
             profile.
-        GeometryError: fluid inside an inlet buffer, an inlet buffer crossing a wall or
+        GeometryError: fluid inside an inlet buffer, two inlet buffers that overlap, an inlet buffer crossing a wall or
             outside the domain box, an outlet upstream of an inlet or outside the box, an
             outlet level / y_min / buffer end outside the box, no bed under an
             imposed-level buffer; and whatever :meth:`Scene.build` raises.
@@ -241,6 +250,10 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         raise ParameterError(f"scene must be a Scene, got {type(scene).__name__}")
     if not isinstance(params, SolverParams):
         raise ParameterError(f"params must be a SolverParams, got {type(params).__name__}")
+    for name, given, cls in (("inlets", inlets, Inlet), ("outlets", outlets, Outlet)):
+        if isinstance(given, (Inlet, Outlet, str)) or not isinstance(given, abc.Sequence):
+            raise ParameterError(f"{name} must be a list (or tuple) of {cls.__name__} objects, got"
+                                 f" {type(given).__name__}: wrap a single one in [...]")
     for i in inlets:
         if not isinstance(i, Inlet):
             raise ParameterError(f"inlets must hold Inlet objects, got {type(i).__name__}")
@@ -248,16 +261,26 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         if not isinstance(o, Outlet):
             raise ParameterError(f"outlets must hold Outlet objects, got {type(o).__name__}")
     l0 = params.spacing
-    ps = scene.build(params.re_ratio)
+    if not isinstance(trim_fluid, (bool, np.bool_)):
+        raise ParameterError(f"trim_fluid must be True or False, got {trim_fluid!r}")
+    ps = scene.build(params.re_ratio, trim_fluid=bool(trim_fluid))
     xmin, ymin, xmax, ymax = box = ps.bounds
     bx, by, bu, specs = [], [], [], []
     fluid = ps.kind == Kind.FLUID
+    laid: list[tuple[float, float, float, float]] = []  # the buffers so far: x_start, x, bed, top
     for inl in inlets:
         length = inl.buffer_length if inl.buffer_length is not None else params.re + l0
         ncol = max(2, int(math.ceil(length / l0)))
         x_start = inl.x - ncol * l0
         ry, ru = inl.rows(l0)
         top = ry[-1] + 0.5 * l0
+        tol = 1e-6 * l0
+        for xa, xb, ya, yb in laid:
+            if x_start < xb - tol and xa < inl.x - tol and inl.bed < yb - tol and ya < top - tol:
+                raise GeometryError(f"the inlet buffers x in [{xa:g}, {xb:g}], y in [{ya:g}, {yb:g}] and x in"
+                                    f" [{x_start:g}, {inl.x:g}], y in [{inl.bed:g}, {top:g}] overlap: give each"
+                                    " inlet its own section (or one inlet with a velocity profile)")
+        laid.append((x_start, float(inl.x), float(inl.bed), top))
         clash = fluid & (ps.x < inl.x) & (ps.x > x_start - 0.5 * l0) & (ps.y > inl.bed) & (ps.y < top)
         if np.any(clash):
             raise GeometryError(f"fluid particles lie in the inlet buffer x in [{x_start:g}, {inl.x:g}]: start the"
@@ -310,10 +333,16 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             if not (ymin < o.level < ymax):
                 raise GeometryError(f"outlet level = {o.level:g} must lie inside the domain box y in"
                                     f" ({ymin:g}, {ymax:g})")
-            under = (ps.kind == Kind.WALL) & (ps.x >= o.x) & (ps.y < o.level)
-            if not np.any(under) or float(np.max(ps.x[under])) < end - l0:
+            # every column of the buffer needs a wall below the level (a bed, not the face of
+            # a drop that happens to reach below it)
+            wall = ps.kind == Kind.WALL
+            wx, wy = ps.x[wall], ps.y[wall]
+            cols = np.arange(o.x + 0.5 * l0, end, l0)
+            bare = [c for c in cols if not np.any((np.abs(wx - c) <= 0.75 * l0) & (wy < o.level))]
+            if cols.size == 0 or bare:
+                at = f" (none at x = {bare[0]:g})" if bare else ""
                 raise GeometryError(f"no wall lies under the outlet buffer x in [{o.x:g}, {end:g}] below its level"
-                                    f" {o.level:g}: the bed must continue under the whole buffer")
+                                    f" {o.level:g}{at}: the bed must continue under the whole buffer, below the level")
     if bx:
         ax = np.concatenate(bx)
         ps = ParticleSet(

@@ -207,16 +207,18 @@ def section(sim: "Simulation", x: float, *, bed: float | None = None, width: flo
 
 def front_position(sim: "Simulation", *, bed_y: float = 0.0, band: float | None = None,
                    min_neighbors: int = 3) -> float:
-    """Largest x [m] of a FLUID particle with y <= bed_y + band (default band 2 l0) that
-    has at least ``min_neighbors`` fluid particles within re (not a lone splash
-    particle); the flow is taken to advance in +x. NaN if no particle qualifies."""
+    """Largest x [m] of a FLUID particle within ``band`` of the bed elevation (bed_y - band
+    <= y <= bed_y + band; default band 2 l0) that has at least ``min_neighbors`` fluid
+    particles within re (not a lone splash particle); the flow is taken to advance in +x.
+    NaN if no particle qualifies (no water on that bed: water on a lower floor does not
+    count)."""
     sim = _check_sim(sim)
     bed_y = _number("bed_y", bed_y)  # type: ignore[assignment]
     _min_neighbors(min_neighbors)
     f = fluid_arrays(sim)
     l0 = sim.params.spacing
     b = _number("band", band, positive=True, allow_none=True) or 2.0 * l0
-    sel = f["y"] <= bed_y + b
+    sel = (f["y"] <= bed_y + b) & (f["y"] >= bed_y - b)
     if not np.any(sel):
         return math.nan
     pts = np.column_stack([f["x"], f["y"]])

@@ -393,7 +393,11 @@ class Simulation:
         load_checkpoint, a divergence). Raises KeyError for an unknown field or for
         ``nut`` when it is not allocated.
         """
-        v = self._core.view(name)
+        try:
+            v = self._core.view(name)
+        except KeyError:
+            raise KeyError(f"unknown particle field {name!r}: the fields are x, y, u, v, p, n, kind, surface, id,"
+                           " xb, yb and nut (with smagorinsky_cs > 0)") from None
         if v is None:
             raise KeyError(f"field {name!r} is not allocated in this simulation")
         v.flags.writeable = False

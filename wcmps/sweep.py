@@ -278,8 +278,10 @@ def check_overrides(case: CaseSpec, overrides: Mapping[str, Any]) -> None:
     unknown = sorted(rest - _param_fields())
     if unknown:
         acc = ", ".join(sorted(_accepts(setup)[0] - {"threads"})) if setup is not None else "(no setup)"
+        hint = ("; spacing sets the scene's lattice, so only a setup() argument can change it (give the case"
+                " a setup(spacing=...) or resolution argument)") if "spacing" in unknown else ""
         raise ParameterError(f"unknown parameter(s) {', '.join(unknown)} for case {case.name!r}: use"
-                             f" setup() arguments ({acc}) or SolverParams fields")
+                             f" setup() arguments ({acc}) or SolverParams fields{hint}")
     _check_value_types(case.name, overrides, setup)
 
 
@@ -342,7 +344,9 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
         except WcmpsError:
             raise
         except Exception as exc:
-            raise ParameterError(f"case {spec.name!r}: setup({given}) raised {type(exc).__name__}: {exc}") from exc
+            hint = (": check the spelling of the parameter names (setup() arguments or SolverParams fields)"
+                    if isinstance(exc, TypeError) and "unexpected keyword argument" in str(exc) else "")
+            raise ParameterError(f"case {spec.name!r}: setup({given}) raised {type(exc).__name__}: {exc}{hint}") from exc
         if isinstance(obj, Simulation):
             sim = obj
         elif isinstance(obj, tuple) and len(obj) == 2 and isinstance(obj[1], SolverParams):
@@ -732,7 +736,7 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
                 continue
         pending.append(t)
     if log and len(pending) < len(tasks):
-        log(f"{len(tasks) - len(pending)} of {len(tasks)} tasks already done in {out}, not rerun (force=True reruns)")
+        log(f"{len(tasks) - len(pending)} of {len(tasks)} tasks already done in {out}, not rerun (force=True, or --force on the command line, reruns them)")
 
     if pending:
         _run_on_cluster(pending, rows, keys, scheduler=scheduler, client=client, n_workers=n_workers,
