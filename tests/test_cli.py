@@ -48,6 +48,17 @@ def run(level, *, results_dir, threads=0, progress=None):
 '''
 
 
+TANK_CASE = textwrap.dedent("""
+    from wcmps import Rectangle, Scene, SolverParams
+    scene = Scene(spacing=0.05)
+    scene.add_box(0.0, 0.0, 0.5, 0.4)
+    scene.add_fluid(Rectangle(0.0, 0.0, 0.5, 0.25))
+    params = SolverParams(spacing=0.05, velocity_scale=1.6, artificial_viscosity=0.05)
+    T_END = 0.01
+""")
+"""A case file with a module-level scene and params (no setup())."""
+
+
 @pytest.fixture
 def fake_rungs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
     """Three fake rungs (pass, miss, diverge) registered in the ladder."""
@@ -203,14 +214,7 @@ def test_run_diverged_exit_3_keeps_last_good_state(tmp_path: Path, capsys: pytes
 
 def test_run_case_file_and_no_output(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     case = tmp_path / "tank.py"
-    case.write_text(textwrap.dedent("""
-        from wcmps import Rectangle, Scene, SolverParams
-        scene = Scene(spacing=0.05)
-        scene.add_box(0.0, 0.0, 0.5, 0.4)
-        scene.add_fluid(Rectangle(0.0, 0.0, 0.5, 0.25))
-        params = SolverParams(spacing=0.05, velocity_scale=1.6, artificial_viscosity=0.05)
-        T_END = 0.01
-    """))
+    case.write_text(TANK_CASE)
     out = tmp_path / "o"
     assert main(["run", str(case), "--threads", "1", "--out", str(out), "--no-output", "--max-steps", "5"]) == 0
     assert "5 steps in" in capsys.readouterr().out
@@ -388,15 +392,6 @@ def test_bench_without_warmup(tmp_path: Path) -> None:
 
 def test_spacing_of_a_case_without_setup_is_explained(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     case = tmp_path / "closed.py"
-    case.write_text(textwrap.dedent("""
-        import numpy as np
-        from wcmps import Rectangle, Scene
-        from wcmps.defaults import default_params
-        scene = Scene(spacing=0.05)
-        scene.add_box(0.0, 0.0, 1.0, 0.6)
-        scene.add_fluid(Rectangle(0.0, 0.0, 0.3, 0.3))
-        params = default_params(0.05, velocity_scale=2.0)
-        T_END = 0.01
-    """))
+    case.write_text(TANK_CASE)  # module-level scene and params, no setup()
     assert main(["run", str(case), "--param", "spacing=0.03", "--no-output"]) == 2
     assert "only a setup() argument can change it" in capsys.readouterr().err
