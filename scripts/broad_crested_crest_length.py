@@ -1,6 +1,6 @@
 """Crest-length and resolution study of the broad-crested weir rung (not a rung: its output
-is evidence for the README's explanation of the h/L = 0.1 miss and for what the rung's
-full level would give).
+is evidence for the rung's rule that every head is resolved by at least 12 spacings, which
+it met only then at h/L = 0.1, and for what the rung's full level would give).
 
 The rung's two low cases share the head h = 0.06 m and differ only in crest length
 (0.6 m for h/L = 0.1, 0.3 m for h/L = 0.2). By default this script runs that pair, with

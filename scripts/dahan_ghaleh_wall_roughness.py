@@ -1,5 +1,5 @@
-"""Wall-roughness what-if of the Dahan Ghaleh rung (not a rung: evidence for the rung's
-jet-length row and for what a wall-friction model changes).
+"""Wall-roughness and turbulence what-ifs of the Dahan Ghaleh rung (not a rung: evidence for
+the rung's jet-length row and for what a wall-friction or a turbulence model changes).
 
 The rung's walls are smooth: no-slip wall particles with the water's laminar viscosity,
 whose shear is negligible at prototype scale, so the 2D chute loses less than half the head

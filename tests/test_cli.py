@@ -395,3 +395,32 @@ def test_spacing_of_a_case_without_setup_is_explained(tmp_path: Path, capsys: py
     case.write_text(TANK_CASE)  # module-level scene and params, no setup()
     assert main(["run", str(case), "--param", "spacing=0.03", "--no-output"]) == 2
     assert "only a setup() argument can change it" in capsys.readouterr().err
+
+
+def test_report_input_errors_exit_2_and_validate_checks_its_folders_first(tmp_path: Path,
+                                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    res = tmp_path / "res"
+    res.mkdir()
+    (res / "hydrostatic.json").write_text('{"schema": 1, "rung": "hydro')  # truncated
+    assert main(["report", "--results", str(res), "--out", str(tmp_path / "rep"), "--no-pdf"]) == 2
+    assert "malformed JSON" in capsys.readouterr().err
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    assert main(["report", "--results", str(afile), "--out", str(tmp_path / "rep")]) == 2
+    assert "is a file, not a directory" in capsys.readouterr().err
+    # an --out that cannot be written fails before any rung runs
+    assert main(["validate", "hydrostatic", "--quick", "--results", str(tmp_path / "r"), "--out", str(afile)]) == 4
+    assert not (tmp_path / "r" / "hydrostatic.json").exists()
+
+
+
+def test_validate_table_and_report_evaluate_targets_alike() -> None:
+    runs = [{"label": "a", "resolution": None, "x": 1.0}, {"label": "b", "resolution": None, "x": float("-inf")}]
+    data = {"runs": runs, "targets": [
+        {"metric": "x", "op": "!=", "value": 2.0, "where": "finest"},  # no resolution: the first run
+        {"metric": "x", "op": "<=", "value": 0.5, "where": "all"},     # -inf in one run: n/a, not PASS
+        {"metric": "x", "op": "<=", "value": 0.5, "where": "a"},
+        {"metric": "x", "op": "<=", "value": 0.5, "where": "nowhere"}]}
+    ev = validation.evaluate_targets(data)
+    assert [t["passed"] for t in ev] == [True, None, False, None]
+    assert ev[0]["measured"] == 1.0 and ev[2]["measured"] == 1.0

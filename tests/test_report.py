@@ -464,6 +464,7 @@ def test_notes_file_becomes_a_section_after_the_summary(tmp_path):
     assert "First paragraph, with `code` and **bold**. Its second line." in sec
     assert "- bullet one continued here" in sec and "- bullet two" in sec
     assert "see *Notes on these results*" in md.split("## Summary")[0]  # the title page points there
+    assert "Regenerate: `wcmps report --results results --out reports --notes-file reports/notes.md`" in md
     # no notes: no section, no pointer
     md2 = build_report(res, tmp_path / "out2", pdf=False).markdown.read_text(encoding="utf-8")
     assert "Notes on these results" not in md2
@@ -478,3 +479,36 @@ def test_long_plot_titles_are_wrapped_short_ones_kept() -> None:
     lines = _plots.wrapped_title(long).split("\n")
     assert len(lines) == 2 and all(len(line) <= _plots.TITLE_WIDTH for line in lines)
     assert " ".join(lines) == long
+
+
+def test_the_headline_names_what_it_did_not_count_or_check(tmp_path):
+    res = _write_results(tmp_path)
+    d = json.loads((res / "ogee.json").read_text())
+    del d["targets"]  # a results file that lost its targets must not just drop out of the totals
+    (res / "ogee.json").write_text(json.dumps(d))
+    other = json.loads((res / "dam_break.json").read_text())
+    other["rung"] = "foo_rung"  # a rung this wcmps does not have: no current hash to compare
+    (res / "foo_rung.json").write_text(json.dumps(other))
+    paths = build_report(res, tmp_path / "out", pdf=False, current_hashes={"dam_break": GOOD_HASH, "ogee": GOOD_HASH})
+    head = paths.markdown.read_text(encoding="utf-8").split("## Summary")[0]
+    assert "1 rung(s) without targets" in head
+    assert "1 rung(s) not checked for staleness" in head
+    assert "1 results file(s) skipped" in head  # future.json, another schema
+
+
+@pytest.mark.parametrize("bad", [float("-inf"), float("inf")])
+def test_a_non_finite_metric_is_na_never_pass(tmp_path, bad):
+    res = _write_results(tmp_path)
+    d = json.loads((res / "dam_break.json").read_text())
+    d["runs"][1]["front_error_mm"] = bad  # the finest run; -inf <= 0.05 would read PASS
+    d["runs"][0]["mass_drift"] = bad
+    (res / "dam_break.json").write_text(json.dumps(d))
+    loaded = rep.load_results(res)
+    st = {t.metric: t.status for t in next(r for r in loaded.rungs if r.rung == "dam_break").targets}
+    assert st["front_error_mm"] == "n/a" and st["mass_drift"] == "n/a"
+
+
+def test_error_axes_are_labelled_relative_not_by_their_suffix():
+    assert rep._axis_label("front_error_mm") == "front_error_mm (relative)"  # mm: Martin & Moyce
+    assert rep._axis_label("wall_s") == "wall time [s]"
+    assert rep._axis_label("depth_m") == "depth_m [m]"

@@ -194,8 +194,8 @@ def _build_report(results: Path, out: Path, *, pdf: bool, note: str | None = Non
     try:
         return build_report(results, out, pdf=pdf, current_hashes=current_hashes(results), machine_note=note,
                             notes=notes)
-    except ReportError as exc:
-        raise CliError(f"the report could not be built: {exc}", EXIT_OUTPUT) from None
+    except ReportError as exc:  # a results or notes file it cannot read: an input error
+        raise CliError(f"the report could not be built: {exc}", EXIT_USAGE) from None
     except OSError as exc:
         raise CliError(f"the report could not be written to {out}: {exc}", EXIT_OUTPUT) from None
 
@@ -236,6 +236,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
         raise CliError("no rung is available in this installation", EXIT_USAGE)
     if args.time_budget is not None and not (math.isfinite(args.time_budget) and args.time_budget >= 0):
         raise CliError(f"--time-budget must be a number of seconds >= 0, got {args.time_budget}", EXIT_USAGE)
+    _writable_dir(results, "results")  # before the runs: a folder that cannot be written fails now
+    if not args.no_report:
+        _writable_dir(out, "the report")
     _info(f"wcmps validate: {', '.join(names)} at level {level} -> {results}/")
     failures: list[tuple[str, str]] = []
     done: list[tuple[str, dict[str, Any], bool, float]] = []
@@ -299,6 +302,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         except ReportError as exc:
             raise CliError(str(exc), EXIT_USAGE) from None
     results = Path(args.results)
+    if results.exists() and not results.is_dir():
+        raise CliError(f"--results {results} is a file, not a directory of results (*.json)", EXIT_USAGE)
     if not results.is_dir():
         raise CliError(f"results directory {results} does not exist (run `wcmps validate` first,"
                        " or give --results DIR)", EXIT_USAGE)
@@ -479,7 +484,8 @@ def cmd_list(args: argparse.Namespace) -> int:
         rows.append([name, str(getattr(mod, "TITLE", "")), _runtime_text(rt.get("quick")),
                      _runtime_text(rt.get("default")), _runtime_text(rt.get("full"))])
     _info(_table(["rung", "title", "quick", "default", "full"], rows))
-    _info("\nruntime estimates per level (2 cores) from each rung's RUNTIME; ? = not stated")
+    _info("\nruntime estimates per level (on 2 cores unless the estimate says otherwise) from each rung's"
+          " RUNTIME; ? = not stated")
     return EXIT_OK
 
 

@@ -616,38 +616,16 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
 
 
 def evaluate_targets(data: dict[str, Any]) -> list[dict[str, Any]]:
-    """Evaluate a results dict's targets: list of {label, metric, op, value, measured, passed}."""
-    runs = data.get("runs", [])
+    """Evaluate a results dict's targets: list of {**target, measured, passed}, ``passed``
+    True (PASS), False (MISS) or None (n/a: the metric missing or not finite, no run to
+    read it on). The rule is the report's (:func:`wcmps.report._load.evaluate_target`), so
+    ``validate``'s table and the report always agree; ``measured`` is the value compared
+    (the worst run's for ``where="all"``)."""
+    from .report._load import evaluate_target
+
+    runs = [r for r in data.get("runs", []) if isinstance(r, dict)]
     out = []
     for t in data.get("targets", []):
-        where = t.get("where", "finest")
-        if where == "finest":
-            sel = [max(runs, key=lambda r: r.get("resolution", 0))] if runs else []
-        elif where == "all":
-            sel = runs
-        else:
-            sel = [r for r in runs if r.get("label") == where]
-        vals = [r.get(t["metric"]) for r in sel]
-        ok = []
-        worst = None
-        op = t["op"]
-        for v in vals:
-            if v is None or (isinstance(v, float) and not math.isfinite(v)):
-                ok.append(None)
-                continue
-            passed = {"<=": v <= t["value"], ">=": v >= t["value"], "==": v == t["value"],
-                      "<": v < t["value"], ">": v > t["value"]}[op]
-            ok.append(passed)
-            # the value reported is the worst one: the largest for an upper bound, the
-            # smallest for a lower bound, a failing one for equality
-            if worst is None:
-                worst = v
-            elif op in ("<=", "<"):
-                worst = max(worst, v)
-            elif op in (">=", ">"):
-                worst = min(worst, v)
-            elif not passed:
-                worst = v
-        passed = None if (not ok or any(o is None for o in ok)) else all(ok)
-        out.append({**t, "measured": worst, "passed": passed})
+        res = evaluate_target(t, runs)
+        out.append({**t, "measured": res.measured, "passed": {"PASS": True, "MISS": False}.get(res.status)})
     return out

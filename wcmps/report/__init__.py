@@ -82,6 +82,8 @@ _UNITS = {"wall_s": "wall time [s]", "cpu_s": "CPU time [s]",
 def _axis_label(metric: str) -> str:
     if metric in _UNITS:
         return _UNITS[metric]
+    if "error" in metric:  # the rungs' errors are relative (front_error_mm: against Martin & Moyce)
+        return f"{metric} (relative)"
     m = re.match(r"(.+)_(mm|m|s|pct|percent|pa|kpa|m3s|ms)$", metric, re.IGNORECASE)
     if m:
         unit = {"pct": "%", "percent": "%", "pa": "Pa", "kpa": "kPa", "m3s": "m³/s",

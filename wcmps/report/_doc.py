@@ -219,6 +219,14 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
                f"{n_miss} MISS, {n_na} n/a")
     if hashes_given:
         verdict += f"; {n_stale} stale rung(s)"
+        n_unchecked = sum(r.stale is None for r in rungs)
+        if n_unchecked:  # a rung this wcmps does not have, or one whose inputs it could not hash
+            verdict += f"; {n_unchecked} rung(s) not checked for staleness"
+    n_bare = sum(not r.targets for r in rungs)
+    if n_bare:
+        verdict += f"; {n_bare} rung(s) without targets"
+    if loaded.skipped:
+        verdict += f"; {len(loaded.skipped)} results file(s) skipped (see *Skipped files*)"
 
     meta = [
         ("Generated", generated.strftime("%Y-%m-%d %H:%M %Z").strip()),
@@ -306,7 +314,9 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
     else:
         blocks.append(Para("None: every `*.json` file in the results directory was read.",
                            "note"))
-    blocks.append(Para(f"Regenerate: `{REGENERATE}`"))
+    # with the notes this report was built with (their file, by convention reports/notes.md)
+    regen = REGENERATE + (" --notes-file reports/notes.md" if has_notes else "")
+    blocks.append(Para(f"Regenerate: `{regen}`"))
     return blocks
 
 

@@ -415,16 +415,16 @@ def evaluate_target(t: Mapping[str, Any], runs: list[dict[str, Any]]) -> TargetR
     def na(note: str, measured: float | None = None, run_label: str | None = None):
         return TargetResult(label, metric, op, value, where, "n/a", measured, run_label, note)
 
-    if v is None or math.isnan(v):
-        return na("target value is NaN")
+    if v is None or not math.isfinite(v):
+        return na("target value is not a finite number")
     if where == "all":
         if not runs:
             return na("no runs")
         vals: list[tuple[float, dict[str, Any]]] = []
         for r in runs:
             x = as_float(r.get(metric))
-            if x is None or math.isnan(x):
-                return na(f"{metric} missing or NaN in run {r.get('label', '?')}")
+            if x is None or not math.isfinite(x):
+                return na(f"{metric} missing or not finite in run {r.get('label', '?')}")
             vals.append((x, r))
         failing = [(x, r) for x, r in vals if not _compare(x, op, v)]
         pool = failing or vals
@@ -445,8 +445,8 @@ def evaluate_target(t: Mapping[str, Any], runs: list[dict[str, Any]]) -> TargetR
         run, note = matches[-1], ""
     x = as_float(run.get(metric))
     rl = str(run.get("label", ""))
-    if x is None or math.isnan(x):
-        return na(f"{metric} missing or NaN in run {rl}", None, rl)
+    if x is None or not math.isfinite(x):
+        return na(f"{metric} missing or not finite in run {rl}", None, rl)
     return TargetResult(label, metric, op, value, where,
                         "PASS" if _compare(x, op, v) else "MISS", x, rl, note)
 
