@@ -68,7 +68,7 @@ TARGETS = [
      "label": "pressure RMS error / rho g H, coarse CI bound (H/l0 = 20)"},
     {"metric": "wall_crossings", "op": "==", "value": 0, "where": "all", "label": "wall crossings"},
     {"metric": "kinetic_energy_ratio", "op": "<=", "value": 1e-4, "where": "long",
-     "label": "kinetic / potential energy after 50 sqrt(H/g)"},
+     "label": "kinetic / potential energy after 50 sqrt(H/g)", "levels": ["default", "full"]},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
 ]
 
