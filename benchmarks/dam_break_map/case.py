@@ -67,7 +67,7 @@ COURANT = (0.1, 0.2, 0.3, 0.4, 0.5)
 SOUND = (10.0, 15.0, 20.0, 30.0)
 KERNEL = (2.1, 3.1, 4.0)
 DEFAULT_POINT = (DEFAULTS["courant"], DEFAULTS["sound_speed_factor"], DEFAULTS["re_ratio"])
-RUNTIME = {"quick": "~15 s", "default": "~4 h of 1 core (resumable)", "full": "as default"}
+RUNTIME = {"quick": "~15 s", "default": "~1 h of 1 EPYC core, ~4 h of 1 Xeon core (resumable)", "full": "as default"}
 DESCRIPTION = (
     "The dam break of the dam_break rung (column a x 2a, a = 0.146 m, tank 4a wide) run to T = 6 (through the "
     "impact on the right wall) for every point of the issue's grid: Courant 0.1 to 0.5, c0/U = 10, 15, 20, 30 "
