@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import wcmps
@@ -474,3 +474,21 @@ def test_open_simulation_can_trim_fluid_behind_a_wall() -> None:
     assert np.all(st.y[st.kind == Kind.FLUID] > 0.0)
     with pytest.raises(ParameterError, match="trim_fluid"):
         open_simulation(scene, params, inlets=[inlet], trim_fluid="yes")  # type: ignore[arg-type]
+
+
+@settings(max_examples=25, deadline=None, database=None)
+@given(xb=st.floats(-0.12, 0.0), bed=st.floats(0.0, 0.1), rows=st.integers(1, 4))
+def test_a_second_inlet_is_refused_exactly_when_the_buffers_overlap(xb: float, bed: float, rows: int) -> None:
+    scene, params = _bed_scene(domain=(-0.6, -0.2, 0.85, 0.6))
+    a = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)
+    b = Inlet(x=xb, bed=bed, depth=rows * L0, velocity=1.0)
+    ncol = max(2, int(np.ceil((params.re + L0) / L0)))  # the default buffer: re + l0, whole spacings
+    tol = 1e-6 * L0
+    overlap = (xb - ncol * L0 < -tol and -ncol * L0 < xb - tol and bed < 0.05 - tol and 0.0 < bed + rows * L0 - tol)
+    if overlap:
+        with pytest.raises(GeometryError, match="overlap"):
+            open_simulation(scene, params, inlets=[a, b])
+    else:
+        sim = open_simulation(scene, params, inlets=[a, b])
+        assert int(np.count_nonzero(sim.state().kind == Kind.INFLOW)) == 5 * ncol + rows * ncol
+
