@@ -122,7 +122,7 @@ def test_pvd_writer_relative_paths(running: Simulation, tmp_path: Path) -> None:
         pvd.add(0.5, io.write_vtu(running, tmp_path / "res" / "vtu" / "a.vtu"))
         pvd.add(1.25, io.write_vtu(running, tmp_path / "res" / "b.vtu"))
     assert io.read_pvd(tmp_path / "res" / "run.pvd") == [(0.5, "vtu/a.vtu"), (1.25, "b.vtu")]
-    with pytest.raises(ValueError, match="closed"):
+    with pytest.raises(wcmps.ParameterError, match="closed"):  # a ValueError too
         pvd.add(2.0, tmp_path / "res" / "b.vtu")
     # append keeps the entries (restart), drop_from removes those after a checkpoint
     pvd2 = io.PvdWriter(tmp_path / "res" / "run.pvd", append=True)
@@ -515,6 +515,10 @@ def test_checkpoint_folder_without_a_slash_and_a_closed_vtu_output(tmp_path: Pat
     sim.run(T_END, max_steps=10)
     n = len(list((tmp_path / "vtu").glob("*.vtu")))
     out.close()
-    with pytest.raises(ValueError, match="closed"):
+    with pytest.raises(wcmps.ParameterError, match="closed"):
         sim.run(T_END, max_steps=10)
+    with pytest.raises(wcmps.ParameterError, match="needs a schedule"):  # a user mistake: wcmps's error type
+        io.VtuOutput(tmp_path / "vtu2").attach(sim)
+    with pytest.raises(wcmps.ParameterError, match="needs a schedule"):
+        io.CheckpointEvery(tmp_path / "ck2.h5").attach(sim)
     assert len(list((tmp_path / "vtu").glob("*.vtu"))) == n
