@@ -755,3 +755,69 @@ def test_an_unknown_particle_field_names_the_fields() -> None:
         sim.view("pressure")
     with pytest.raises(KeyError, match="not allocated"):
         sim.view("nut")  # no turbulence model in this run
+
+
+def test_the_core_refuses_a_state_whose_static_kinds_differ() -> None:
+    """A ghost reads its wall particle's arrays: a state that turns a wall into a ghost (its
+    wall_of is -1) would read out of bounds, so set_state refuses it and changes nothing."""
+    sim = Simulation(tank(), small_params())
+    c = sim.core
+    names = ("x", "y", "u", "v", "p", "n", "xb", "yb", "kind", "surface", "id")
+    st = {k: np.array(c.view(k), copy=True) for k in names}
+    wall = int(np.nonzero(st["kind"] == Kind.WALL)[0][0])
+    bad = dict(st, kind=st["kind"].copy())
+    bad["kind"][wall] = Kind.GHOST
+    with pytest.raises(ValueError, match="kinds do not match the scene"):
+        c.set_state(0.0, sim.dt, 0, *(bad[k] for k in names))
+    bad = dict(st, kind=st["kind"].copy())
+    bad["kind"][-1] = Kind.WALL  # a fluid particle made static
+    with pytest.raises(ValueError, match="kinds do not match the scene"):
+        c.set_state(0.0, sim.dt, 0, *(bad[k] for k in names))
+    assert np.array_equal(c.view("kind"), st["kind"])
+    c.set_state(0.0, sim.dt, 0, *(st[k] for k in names))  # the scene's own kinds are taken
+    sim.run(0.01)
+
+
+def test_a_kernel_no_wider_than_the_spacing_and_absurd_thread_counts_are_refused() -> None:
+    with pytest.raises(ParameterError, match="re_ratio"):
+        small_params(re_ratio=1.0)  # no lattice neighbour inside the kernel: n0 = 0
+    with pytest.raises(ParameterError, match="threads"):
+        small_params(threads=100_000)
+    assert small_params(re_ratio=1.01).re_ratio == 1.01
+
+
+def test_inlet_state_given_to_the_core_must_be_finite() -> None:
+    sim = Simulation(tank(), small_params())
+    c = sim.core
+    row = np.array([0.01])
+    with pytest.raises(ValueError, match="finite"):
+        c.add_inlet(-0.05, 0.0, row, np.array([1.0]), np.array([np.nan]))  # would never enter a particle
+    with pytest.raises(ValueError, match="finite"):
+        c.add_inlet(-0.05, 0.0, np.array([np.inf]), np.array([1.0]), np.array([0.0]))
+    with pytest.raises(ValueError, match="finite"):
+        c.inlet_travel = [float("nan")]
+    with pytest.raises(ValueError, match="next_id"):
+        c.next_id = -1
+
+
+def test_a_second_thread_cannot_change_a_running_simulation() -> None:
+    """advance runs without the GIL: a call from another thread that would step or change the
+    solver meanwhile is refused with a clear error, not raced."""
+    s = Scene(spacing=0.005)
+    s.add_box(0.0, 0.0, 0.4, 0.3)
+    s.add_fluid(Rectangle(0.0, 0.0, 0.2, 0.2))
+    sim = Simulation(s, small_params(spacing=0.005, threads=1))
+    worker = threading.Thread(target=lambda: sim.core.advance(10.0, 4000))
+    worker.start()
+    refused = 0
+    try:
+        while worker.is_alive() and not refused:
+            try:
+                sim.core.threads = 1
+            except RuntimeError as exc:
+                assert "another thread" in str(exc)
+                refused += 1
+    finally:
+        worker.join()
+    assert refused == 1
+    sim.core.threads = 1  # free again once the run returned

@@ -764,7 +764,9 @@ def load_checkpoint(sim: Simulation, path: PathLike, *, strict_threads: bool = F
 
     After loading, ``sim.time``, ``sim.step``, ``sim.dt`` and all particle arrays equal
     those at the checkpoint, and stepping on gives bitwise the same results as the
-    uninterrupted run. Not restored: ``sim.stats``, ``sim.energy_log``, callbacks.
+    uninterrupted run, except with ``SolverParams.wall_pressure = "dynamic"``: the fluid's
+    last acceleration is not in a checkpoint, so the first step after loading carries the
+    wall pressure with a = 0. Not restored: ``sim.stats``, ``sim.energy_log``, callbacks.
     Returns the :func:`read_snapshot` dict.
 
     Callbacks: register the run's callbacks on ``sim`` *before* loading. Their schedules

@@ -70,6 +70,8 @@ def _finite(name: str, value: float) -> float:
     return v
 
 
+MAX_THREADS = 1024  #: the most OpenMP threads a run may ask for (an OpenMP team far beyond the processors fails)
+
 @dataclass(frozen=True)
 class SolverParams:
     """Parameters of the WC-MPS scheme.
@@ -143,11 +145,11 @@ class SolverParams:
 
     Accepted values (anything else raises :class:`ParameterError`): spacing, gamma,
     density, sound_speed_factor, c0, velocity_scale, velocity_bound > 0 and finite;
-    re_ratio in [1, 8]; courant in (0, 1]; beta in (0, 1); viscosity >= 0;
+    re_ratio in (1, 8]; courant in (0, 1]; beta in (0, 1); viscosity >= 0;
     smagorinsky_cs, artificial_viscosity, bulk_viscosity, shifting in [0, 1];
     wall_contact 0 or in [0.5, 1); wall_roughness in [0, spacing] (> 0 only without
     free_slip); gravity a pair of finite numbers; gravity_ramp, fixed_dt >= 0; wall_pressure_floor <= 0 (< 0 only with EXTRAPOLATED or DYNAMIC wall
-    pressure); threads an integer >= 0 (a numpy integer is taken as the int); c0 or
+    pressure); threads an integer in [0, MAX_THREADS] (a numpy integer is taken as the int); c0 or
     velocity_scale given; the flags clip_negative_pressure and free_slip True or False
     (a numpy bool is taken as the bool; 0, 1 or a string is refused).
     """
@@ -184,8 +186,8 @@ class SolverParams:
         set_ = object.__setattr__
         set_(self, "spacing", _finite_positive("spacing", self.spacing))
         re_ratio = _finite_positive("re_ratio", self.re_ratio)
-        if re_ratio < 1.0:
-            raise ParameterError(f"re_ratio = re/l0 must be >= 1 (usual 2.1 to 4.0), got {re_ratio}")
+        if re_ratio <= 1.0:  # at re = l0 no lattice neighbour lies inside the kernel: n0 = 0
+            raise ParameterError(f"re_ratio = re/l0 must be > 1 (usual 2.1 to 4.0), got {re_ratio}")
         if re_ratio > 8.0:
             raise ParameterError(f"re_ratio = {re_ratio} is far above the usual 2.1-4.0; use <= 8")
         set_(self, "re_ratio", re_ratio)
@@ -262,8 +264,9 @@ class SolverParams:
                                  "wall_pressure='extrapolated' or 'dynamic', or a floor of 0")
         set_(self, "wall_pressure_floor", floor)
         if (not isinstance(self.threads, (int, np.integer)) or isinstance(self.threads, (bool, np.bool_))
-                or self.threads < 0):
-            raise ParameterError(f"threads must be an integer >= 0 (0 = all), got {self.threads!r}")
+                or not 0 <= self.threads <= MAX_THREADS):
+            raise ParameterError(f"threads must be an integer from 0 (all processors) to {MAX_THREADS},"
+                                 f" got {self.threads!r}")
         set_(self, "threads", int(self.threads))
         for flag in ("clip_negative_pressure", "free_slip"):
             val = getattr(self, flag)

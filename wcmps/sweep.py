@@ -60,6 +60,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from .errors import GeometryError, ParameterError, SimulationDiverged, WcmpsError
+from .params import MAX_THREADS  # the most OpenMP threads a task may ask for
 
 __all__ = ["CaseSpec", "load_case", "check_overrides", "make_simulation", "parse_value", "parse_param",
            "combinations", "run_task", "write_json_atomic", "MIN_END_TIME", "MAX_THREADS",
@@ -71,7 +72,6 @@ STATUS_ERROR = "error"        #: the case raised (invalid parameter, geometry er
 STATUS_FAILED = "failed"      #: the task never returned (worker died, cluster lost)
 
 MIN_END_TIME = 1e-9  #: the shortest end time [s] a case or the command line may ask for (far below any time step)
-MAX_THREADS = 1024   #: the most OpenMP threads a task may ask for (the OpenMP runtime fails far beyond it)
 
 
 # ============================================================================ cases

@@ -59,6 +59,10 @@ void build(PointSet& ps, const double* x, const double* y, std::size_t n, double
             }
         stride = std::max(stride, cnt);
     }
+    // two int32 buffers of n x stride entries: refuse a cloud that would need gigabytes
+    if (static_cast<double>(n) * stride > 2.5e8)
+        throw std::invalid_argument("point cloud too dense for the neighbour list (points x densest neighbourhood"
+                                    " above 2.5e8): use fewer points or a smaller radius");
     ps.nl.reserve(std::max<std::size_t>(n, 1), stride);
     ps.nl.build(1, ps.grid, x, y, n, radius, inner, [](std::size_t) { return true; });
 }

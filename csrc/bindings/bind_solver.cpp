@@ -102,9 +102,13 @@ void register_solver(py::module_& m) {
              }),
              py::arg("config"), py::arg("x"), py::arg("y"), py::arg("u"), py::arg("v"), py::arg("kind"),
              py::arg("wall_of"), py::arg("capacity"), py::arg("threads") = 0)
-        .def("advance", &Solver::advance, py::arg("t_end"), py::arg("max_steps"),
-             py::call_guard<py::gil_scoped_release>(),
-             "Step until time t_end or max_steps; returns an AdvanceResult.")
+        .def("advance", [](Solver& s, double t_end, long long max_steps) {
+                 auto busy = s.exclusive();  // with the GIL held: a second caller is refused, not raced
+                 py::gil_scoped_release nogil;
+                 return s.advance(t_end, max_steps);
+             }, py::arg("t_end"), py::arg("max_steps"),
+             "Step until time t_end or max_steps; returns an AdvanceResult. Raises RuntimeError while\n"
+             "another thread is running this solver.")
         .def("add_inlet", [](Solver& s, double x_start, double x_end, ArrD row_y, ArrD row_u, ArrD travel) {
                  wcmps::Inlet in;
                  in.x_start = x_start;
@@ -116,7 +120,13 @@ void register_solver(py::module_& m) {
                      throw std::invalid_argument("inlet rows: row_y, row_u and travel need one equal, non-zero length");
                  for (double u : in.row_u)
                      if (!(u > 0.0) || !std::isfinite(u)) throw std::invalid_argument("inlet velocities must be positive");
+                 for (std::size_t k = 0; k < in.row_y.size(); ++k)  // a NaN travel would stop the inflow silently
+                     if (!std::isfinite(in.row_y[k]) || !std::isfinite(in.travel[k]) || in.travel[k] < 0.0)
+                         throw std::invalid_argument("inlet rows: row_y and travel must be finite, travel >= 0");
+                 if (!std::isfinite(x_start) || !std::isfinite(x_end))
+                     throw std::invalid_argument("inlet buffer ends must be finite");
                  if (!(x_end > x_start)) throw std::invalid_argument("inlet buffer needs x_end > x_start");
+                 auto busy = s.exclusive();
                  s.open_boundaries().add_inlet(std::move(in));
              }, py::arg("x_start"), py::arg("x_end"), py::arg("row_y"), py::arg("row_u"), py::arg("travel"),
              "Add an inlet: INFLOW rows y_k moving at u_k through the buffer [x_start, x_end].")
@@ -125,6 +135,7 @@ void register_solver(py::module_& m) {
                  o.x_out = x_out; o.y_min = y_min; o.y_from = y_from; o.level = level; o.length = length;
                  if (o.imposed() && !(std::isfinite(level) && length > 0.0))
                      throw std::invalid_argument("an imposed-level outlet needs a finite level and a positive buffer length");
+                 auto busy = s.exclusive();
                  s.open_boundaries().add_outlet(o);
              }, py::arg("x_out"), py::arg("y_min"), py::arg("y_from") = -1e300,
              py::arg("level") = std::numeric_limits<double>::quiet_NaN(), py::arg("length") = 0.0,
@@ -134,9 +145,19 @@ void register_solver(py::module_& m) {
         .def_property_readonly("entered", [](Solver& s) { return s.open_boundaries().entered(); })
         .def_property_readonly("removed", [](Solver& s) { return s.open_boundaries().removed(); })
         .def_property("inlet_travel", [](Solver& s) { return s.open_boundaries().travel_state(); },
-                      [](Solver& s, const std::vector<double>& v) { s.open_boundaries().set_travel_state(v); })
+                      [](Solver& s, const std::vector<double>& v) {
+                          for (double t : v)
+                              if (!std::isfinite(t) || t < 0.0)
+                                  throw std::invalid_argument("inlet travel must be finite and >= 0");
+                          auto busy = s.exclusive();
+                          s.open_boundaries().set_travel_state(v);
+                      })
         .def_property("next_id", [](Solver& s) { return s.open_boundaries().next_id(); },
-                      [](Solver& s, std::int32_t v) { s.open_boundaries().set_next_id(v); })
+                      [](Solver& s, std::int32_t v) {
+                          if (v < 0) throw std::invalid_argument("next_id must be >= 0");
+                          auto busy = s.exclusive();
+                          s.open_boundaries().set_next_id(v);
+                      })
         .def_property_readonly("time", &Solver::time)
         .def_property_readonly("step", &Solver::step_count)
         .def_property_readonly("dt", &Solver::dt)
@@ -151,7 +172,10 @@ void register_solver(py::module_& m) {
         .def_property_readonly("n_active", [](const Solver& s) { return s.particles().n_active; })
         .def_property_readonly("n_static", [](const Solver& s) { return s.particles().n_static; })
         .def_property_readonly("capacity", [](const Solver& s) { return s.particles().capacity; })
-        .def_property("threads", &Solver::threads, &Solver::set_threads)
+        .def_property("threads", &Solver::threads, [](Solver& s, int n) {
+            auto busy = s.exclusive();
+            s.set_threads(n);
+        })
         .def("timers", [](const Solver& s) {
             const auto& t = s.timers();
             py::dict d;
@@ -191,6 +215,7 @@ void register_solver(py::module_& m) {
             for (auto sz : {y.size(), u.size(), v.size(), p.size(), n.size(), xb.size(), yb.size(), kind.size(),
                             surface.size(), id.size()})
                 if (static_cast<std::size_t>(sz) != na) throw std::invalid_argument("state arrays differ in length");
+            auto busy = s.exclusive();
             s.set_state(t, dt, step, na, x.data(), y.data(), u.data(), v.data(), p.data(), n.data(), xb.data(),
                         yb.data(), kind.data(), surface.data(), id.data(), list_dirty);
         }, py::arg("t"), py::arg("dt"), py::arg("step"), py::arg("x"), py::arg("y"), py::arg("u"), py::arg("v"),

@@ -164,6 +164,11 @@ class OpenBoundaries {
                                   "capacity allows (raise the store size)";
                         return Status::StoreEmpty;
                     }
+                    if (next_id_ == std::numeric_limits<std::int32_t>::max()) {  // ids are int32
+                        message = "open boundary particle ids are exhausted: 2^31 - 1 particle ids "
+                                  "have been given out, the most an int32 id can hold";
+                        return Status::StoreEmpty;
+                    }
                     const std::size_t s = P.n_active++;
                     P.x[s] = in.x_start + in.travel[k];
                     P.y[s] = in.row_y[k];
@@ -188,7 +193,9 @@ class OpenBoundaries {
     void on_reorder(const Particles&) {}  // nothing here refers to particle indices
 
     void save_backup() {
-        b_travel_ = travel_state();
+        // in place: the buffer keeps its capacity, so no allocation after the first backup
+        b_travel_.clear();
+        for (const auto& in : inlets_) b_travel_.insert(b_travel_.end(), in.travel.begin(), in.travel.end());
         b_next_id_ = next_id_;
         b_entered_ = entered_;
         b_removed_ = removed_;

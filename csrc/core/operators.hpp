@@ -133,6 +133,7 @@ void gradient(int nt, const NeighborList& nl, const double* x, const double* y, 
               std::size_t n, double re, double n0, double* gx, double* gy, Want want) {
     const long long nn = static_cast<long long>(n);
     const double c = kDim / n0;
+    const double r2_floor = 1e-24 * re * re;  // (1e-12 re)^2, as number_density_pass floors r
     WCMPS_OMP_FOR(nt)
     for (long long ii = 0; ii < nn; ++ii) {
         const std::size_t i = static_cast<std::size_t>(ii);
@@ -146,7 +147,7 @@ void gradient(int nt, const NeighborList& nl, const double* x, const double* y, 
             const double r2 = dx * dx + dy * dy;
             const double w = kernel_weight(std::sqrt(r2), re);
             if (w == 0.0) continue;
-            const double a = (f[j] - f[i]) * w / r2;
+            const double a = (f[j] - f[i]) * w / std::max(r2, r2_floor);  // coincident points: finite
             sx += a * dx;
             sy += a * dy;
         }
@@ -282,6 +283,7 @@ void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, cons
                            double reach = std::numeric_limits<double>::infinity()) {
     const long long nn = static_cast<long long>(n);
     const double c = kDim / n0;
+    const double r2_floor = 1e-24 * re * re;  // (1e-12 re)^2, as number_density_pass floors r
     WCMPS_OMP_FOR(nt)
     for (long long ii = static_cast<long long>(first); ii < nn; ++ii) {
         const std::size_t i = static_cast<std::size_t>(ii);
@@ -298,7 +300,7 @@ void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, cons
             const double r2 = dx * dx + dy * dy;
             const double w = kernel_weight(std::sqrt(r2), re);
             if (w == 0.0) continue;
-            const double a = w / r2;
+            const double a = w / std::max(r2, r2_floor);  // coincident particles: a finite term
             const double du = (u[j] - u[i]) * a, dv = (v[j] - v[i]) * a;
             uxx += du * dx;
             uxy += du * dy;

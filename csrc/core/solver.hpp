@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -61,6 +62,8 @@ class Solver {
         const LatticeConstants lc = lattice_constants(re_, cfg_.l0);
         n0_ = lc.n0;
         lambda_ = lc.lambda;
+        if (!(n0_ > 0.0 && lambda_ > 0.0))  // re <= l0: no lattice neighbour inside the kernel
+            throw std::invalid_argument("kernel radius too small: re must exceed the spacing l0 (re_ratio > 1)");
         nu_art_ = cfg_.artificial_viscosity * cfg_.c0 * cfg_.l0;  // fluid-fluid pairs only
         zeta_ = cfg_.bulk_viscosity * cfg_.c0 * cfg_.l0;            // bulk viscosity, corrector
         nu_lam_ = cfg_.viscosity + nu_art_ + zeta_;                  // for the time-step limit
@@ -113,6 +116,16 @@ class Solver {
         dt_ = next_dt(0.0);
     }
 
+    // One caller at a time: the bindings hold this while a call steps or changes the solver
+    // (advance runs without the GIL, so a second Python thread could otherwise change the
+    // open boundaries or the state under it). A second caller gets a clear error.
+    std::unique_lock<std::mutex> exclusive() {
+        std::unique_lock<std::mutex> lock(busy_, std::try_to_lock);
+        if (!lock.owns_lock())
+            throw std::runtime_error("this simulation is running in another thread: one call at a time");
+        return lock;
+    }
+
     // ------------------------------------------------------------------ accessors
     const Config& config() const noexcept { return cfg_; }
     Particles& particles() noexcept { return P_; }
@@ -128,7 +141,10 @@ class Solver {
     long long rebuilds() const noexcept { return rebuilds_; }
     long long wall_contacts() const noexcept { return contacts_; }  // contacts applied (see wall_contact_pass)
     int threads() const noexcept { return nt_; }
-    void set_threads(int n) noexcept { nt_ = n > 0 ? n : hardware_threads(); }
+    // at most kMaxThreads (the Python side refuses more; an OpenMP team that cannot be
+    // created aborts the process)
+    void set_threads(int n) noexcept { nt_ = n > 0 ? std::min(n, kMaxThreads) : hardware_threads(); }
+    static constexpr int kMaxThreads = 1024;
     const NeighborList& neighbors() const noexcept { return nl_; }
     bool viscous_on() const noexcept { return viscous_on_; }
     bool dynamic_wall() const noexcept { return cfg_.wall_pressure_extrapolated && cfg_.wall_pressure_dynamic; }
@@ -170,6 +186,14 @@ class Solver {
                    bool list_dirty = false) {
         if (n_active > P_.capacity || n_active < P_.n_static)
             throw std::invalid_argument("state size does not match the scene");
+        // kinds first, nothing copied yet: the static particles keep theirs (a ghost reads
+        // its wall particle's arrays), the others must be water
+        for (std::size_t i = 0; i < n_active; ++i) {
+            const bool ok = i < P_.n_static ? kind[i] == P_.kind[i] : is_water(kind[i]);
+            if (!ok)
+                throw std::invalid_argument("state kinds do not match the scene: static particles keep their kind,"
+                                            " the others must be fluid, inflow or outflow");
+        }
         for (std::size_t i = 0; i < n_active; ++i) {
             P_.x[i] = x[i]; P_.y[i] = y[i]; P_.u[i] = u[i]; P_.v[i] = v[i];
             P_.p[i] = p[i]; P_.n[i] = n[i]; P_.xb[i] = xb[i]; P_.yb[i] = yb[i];
@@ -632,6 +656,7 @@ class Solver {
     }
 
     Config cfg_;
+    std::mutex busy_;  // exclusive()
     Particles P_;
     StateBackup backup_;
     CellGrid grid_;
