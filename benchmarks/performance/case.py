@@ -37,7 +37,9 @@ Measurements (per configuration: fluid particle target N, re/l0, threads)
 Targets (issue 7)
     >= 1e7 particle-steps/s at ~80k particles, re/l0 = 2.1, 2 threads; >= 1.8x from 1 to
     2 threads there; cost per particle-step within 25 % from 5k to 320k particles;
-    turbulence off measurably faster than on.
+    turbulence off measurably faster than on. A speedup above SUPERLINEAR_LIMIT (1.1) times
+    the thread count is not a measurement (a 1-thread timing slowed by other load): it is
+    stored as NaN, so its target reads n/a, with the raw ratio in speedup_2_threads_raw.
 
 Which particles a particle-step counts
     The sizes N are fluid particles, and the targets count fluid particle-steps: the
@@ -97,6 +99,11 @@ TARGETS = [
 ]
 
 A = 0.146
+#: A 2-thread speedup above this times the thread count is not a measurement: a 1-thread
+#: timing slowed by other load on the machine (two cores cannot give more than twice the work).
+#: Such a speedup is stored as NaN (its target reads n/a) with the raw ratio beside it.
+SUPERLINEAR_LIMIT = 1.1
+
 RUNTIME = {"quick": "~30 s", "default": "~7 min", "full": "~12 min"}
 G = 9.81
 _PASSES = ("neighbors", "viscous", "predict", "pressure", "correct", "shift", "open")
@@ -257,7 +264,11 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     # speedup and cost growth
     for (n, re, th), rec in by_key.items():
         one = by_key.get((n, re, 1))
-        rec["speedup_2_threads"] = rec["particle_steps_per_s"] / one["particle_steps_per_s"] if one and th > 1 else None
+        sp = rec["particle_steps_per_s"] / one["particle_steps_per_s"] if one and th > 1 else None
+        if sp is not None and sp > SUPERLINEAR_LIMIT * th:  # not a measurement: the target reads n/a
+            rec["speedup_2_threads_raw"] = sp
+            sp = math.nan
+        rec["speedup_2_threads"] = sp
     growth, growth_active = {}, {}
     for re in lv["res"]:
         for th in thread_set:
@@ -319,7 +330,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     rows = [[r["label"], r["fluid_particles"], r["particles"], r["steps"], f"{r['wall_s']:.2f}",
              f"{r['fluid_particle_steps_per_s'] / 1e6:.2f}", f"{r['ns_per_fluid_particle_step']:.0f}",
              f"{r['particle_steps_per_s'] / 1e6:.2f}", f"{r['ns_per_particle_step']:.0f}",
-             "" if r.get("speedup_2_threads") is None else f"{r['speedup_2_threads']:.2f}"] for r in runs]
+             _speedup_cell(r)] for r in runs]
     tables = [
         {"title": "Throughput", "columns": ["configuration", "fluid particles", "active particles", "steps",
                                             "wall [s]", "fluid Mpart-steps/s", "ns/fluid part-step",
@@ -366,3 +377,13 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
             "developed": developed,
             "operators_vs_reference": ops,
             "pareto": {"error_metric": "ns_per_fluid_particle_step", "cost_metric": "wall_s"}}
+
+
+def _speedup_cell(r: dict[str, Any]) -> str:
+    sp = r.get("speedup_2_threads")
+    if sp is None:
+        return ""
+    if math.isnan(sp):
+        return f"n/a (raw {r.get('speedup_2_threads_raw', math.nan):.2f}: a disturbed 1-thread timing)"
+    return f"{sp:.2f}"
+
