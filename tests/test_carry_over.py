@@ -4,17 +4,16 @@ thread count, and the stored result did not change in between."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 from pathlib import Path
 
 import pytest
 
+from _scripts import load_script
+
 REPO = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("carry_over_under_test", REPO / "scripts" / "carry_over_equivalent.py")
-C = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(C)  # type: ignore[union-attr]
+C = load_script("carry_over_equivalent.py")
 
 
 def _quick(front: float = 0.0667, wall_s: float = 1.0) -> dict:

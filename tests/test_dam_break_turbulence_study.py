@@ -3,19 +3,15 @@ and its bad arguments (the rung's run replaced by a stub: no runs here)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 from typing import Any
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("dam_break_turbulence_under_test",
-                                              REPO / "scripts" / "dam_break_turbulence.py")
-D = importlib.util.module_from_spec(spec)
-assert spec.loader is not None
-spec.loader.exec_module(D)
+from _scripts import load_script
+
+D = load_script("dam_break_turbulence.py")
 
 
 @pytest.fixture

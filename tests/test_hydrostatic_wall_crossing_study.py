@@ -3,19 +3,15 @@ second each)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 from typing import Any
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("hydrostatic_wall_crossing_under_test",
-                                              REPO / "scripts" / "hydrostatic_wall_crossing.py")
-S = importlib.util.module_from_spec(spec)
-assert spec.loader is not None
-spec.loader.exec_module(S)
+from _scripts import load_script
+
+S = load_script("hydrostatic_wall_crossing.py")
 
 
 def test_a_still_tank_records_no_crossing_and_its_energy(tmp_path: Path) -> None:

@@ -4,7 +4,6 @@ results stored under the earlier raw-bytes scheme."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
 import sys
@@ -17,6 +16,8 @@ from hypothesis import strategies as st
 
 from wcmps import validation
 from wcmps.validation import normalised_source
+
+from _scripts import load_script
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -103,10 +104,7 @@ def test_hash_follows_code_and_data_not_prose(fake_rung: Path) -> None:
 
 
 def _migrate_module():
-    spec = importlib.util.spec_from_file_location("_migrate_input_hash", REPO / "scripts" / "migrate_input_hash.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("migrate_input_hash.py")
 
 
 @pytest.mark.skipif(shutil.which("git") is None or not (REPO / ".git").exists(), reason="needs the git checkout")
@@ -174,10 +172,7 @@ def run(level, *, results_dir, threads=0, progress=None, cache=None):
 
 
 def _reassemble_module():
-    spec = importlib.util.spec_from_file_location("_reassemble_runs", REPO / "scripts" / "reassemble_runs.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("reassemble_runs.py")
 
 
 def test_reassembly_reuses_runs_only_when_the_run_code_is_unchanged(tmp_path: Path,

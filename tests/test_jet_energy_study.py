@@ -3,18 +3,15 @@ section-mean state, on synthetic columns (no runs here)."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("jet_energy_under_test", REPO / "scripts" / "dahan_ghaleh_jet_energy.py")
-J = importlib.util.module_from_spec(spec)
-assert spec.loader is not None
-spec.loader.exec_module(J)
+from _scripts import load_script
+
+J = load_script("dahan_ghaleh_jet_energy.py")
 
 G, RHO = J.h1d.G, J.h1d.RHO
 L0 = 0.1

@@ -4,19 +4,15 @@ differences (no runs here)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("scale_viscosity_under_test",
-                                              REPO / "scripts" / "dahan_ghaleh_scale_viscosity.py")
-S = importlib.util.module_from_spec(spec)
-assert spec.loader is not None
-spec.loader.exec_module(S)
+from _scripts import load_script
+
+S = load_script("dahan_ghaleh_scale_viscosity.py")
 
 ROWS = S.dg._ROWS
 

@@ -3,7 +3,6 @@ and how it merges records (the rung's run replaced by a stub: no runs here)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 from typing import Any
@@ -12,12 +11,9 @@ import pytest
 
 from wcmps import roughness_from_manning
 
-REPO = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("wall_roughness_under_test",
-                                              REPO / "scripts" / "dahan_ghaleh_wall_roughness.py")
-W = importlib.util.module_from_spec(spec)
-assert spec.loader is not None
-spec.loader.exec_module(W)
+from _scripts import load_script
+
+W = load_script("dahan_ghaleh_wall_roughness.py")
 
 
 @pytest.fixture
