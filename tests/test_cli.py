@@ -424,3 +424,69 @@ def test_validate_table_and_report_evaluate_targets_alike() -> None:
     ev = validation.evaluate_targets(data)
     assert [t["passed"] for t in ev] == [True, None, False, None]
     assert ev[0]["measured"] == 1.0 and ev[2]["measured"] == 1.0
+
+
+def test_a_restart_keeps_the_schedules_of_the_run_it_continues(tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    """The guide's two-leg recipe gave no intervals, so the second leg wrote output every
+    t_end / 20 of its own end time: other steps than the run it continued (0.79 m apart)."""
+    from wcmps import io
+
+    base = ["run", SILL, "--param", "resolution=5", "--threads", "1", "--no-progress"]
+    assert main([*base, "--t-end", "0.02", "--checkpoint-every", "0.01", "--out", str(tmp_path / "legs")]) == 0
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.04", "--out", str(tmp_path / "legs"), "--restart"]) == 0
+    assert "restart: --output-every 0.001 and --checkpoint-every 0.01 s from" in capsys.readouterr().out
+    info = json.loads((tmp_path / "legs" / "run.json").read_text())
+    assert info["output_every"] == pytest.approx(0.001) and info["checkpoint_every"] == 0.01
+    assert main([*base, "--t-end", "0.04", "--checkpoint-every", "0.01", "--output-every", "0.001",
+                 "--out", str(tmp_path / "one")]) == 0
+    a, b = (io.read_snapshot(tmp_path / d / "checkpoint.h5") for d in ("legs", "one"))
+    assert a["step"] == b["step"]
+    for k in a["arrays"]:
+        np.testing.assert_array_equal(a["arrays"][k], b["arrays"][k], err_msg=k)
+
+
+def test_a_restart_from_the_previous_checkpoint_says_which_file(tmp_path: Path,
+                                                                capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "ck"
+    base = ["run", SILL, "--param", "resolution=5", "--threads", "1", "--no-progress", "--no-output",
+            "--checkpoint-every", "0.005", "--out", str(out)]
+    assert main([*base, "--t-end", "0.01"]) == 0
+    latest = out / "checkpoint.h5"
+    latest.write_bytes(latest.read_bytes()[: latest.stat().st_size // 2])  # a damaged latest checkpoint
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.02", "--restart"]) == 0
+    cap = capsys.readouterr()
+    assert cap.err.startswith("wcmps: warning: cannot read snapshot") and "RuntimeWarning" not in cap.err
+    assert f"restarted from {out / 'checkpoint.prev.h5'}" in cap.out
+
+
+def test_output_paths_that_are_folders_and_bench_sizes_are_refused_first(tmp_path: Path,
+                                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "o"
+    (out / "checkpoint.h5").mkdir(parents=True)  # it used to be written into: o/checkpoint.h5/checkpoint.h5
+    assert main(["run", SILL, *TINY, "--checkpoint-every", "0.005", "--out", str(out)]) == 4
+    assert "checkpoint.h5: it is a folder" in capsys.readouterr().err
+    assert not any((out / "checkpoint.h5").iterdir()) and not (out / "run.json").exists()
+    assert main(["bench", "--sizes", "6,100000", "--steps", "1", "--threads", "1"]) == 2  # exit 3 before
+    assert "--sizes 100000" in capsys.readouterr().err
+    (tmp_path / "b.json").mkdir()
+    assert main(["bench", "--sizes", "6", "--steps", "1", "--threads", "1", "--json", str(tmp_path / "b.json")]) == 4
+    cap = capsys.readouterr()
+    assert "it is a folder" in cap.err and "particle-steps/s" not in cap.out  # before the measurement
+    assert main(["run", "dam_break_map", "--t-end", "1"]) == 2
+    assert "not a case to run or sweep" in capsys.readouterr().err
+
+
+def test_a_closed_stdout_does_not_stop_a_run(tmp_path: Path) -> None:
+    """`wcmps run ... | head -1` ended with "unexpected BrokenPipeError", exit 3."""
+    with subprocess.Popen([sys.executable, "-m", "wcmps", "run", SILL, "--param", "resolution=5", "--threads", "1",
+                           "--t-end", "0.01", "--no-progress", "--out", str(tmp_path / "o")],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path) as proc:
+        assert proc.stdout is not None and proc.stderr is not None
+        proc.stdout.close()  # the reader goes away before the first line
+        err = proc.stderr.read().decode()
+        assert proc.wait(timeout=120) == 0, err
+    assert "BrokenPipe" not in err
+    assert json.loads((tmp_path / "o" / "run.json").read_text())["status"] == "ok"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -529,3 +531,23 @@ def test_a_second_inlet_is_refused_exactly_when_the_buffers_overlap(xb: float, b
         sim = open_simulation(scene, params, inlets=[a, b])
         assert int(np.count_nonzero(sim.state().kind == Kind.INFLOW)) == 5 * ncol + rows * ncol
 
+
+
+def test_a_section_reaching_into_a_buffer_or_past_the_outlet_is_refused() -> None:
+    """The strip probe counts FLUID particles only: at the inlet section half its strip lies
+    in the buffer (a fresh-user audit read q = 0.100 of 0.2 m2/s there, with no word)."""
+    from wcmps.probes import section
+
+    sim = _channel()
+    sim.run(0.05)
+    inlet = sim.inlets[0]
+    assert inlet.buffer_start(sim.params) == pytest.approx(-L0 * np.ceil((sim.params.re + L0) / L0))
+    for x, where in ((0.0, "inlet buffer"), (-0.02, "inlet buffer"), (0.5 * L0, "inlet buffer"),
+                     (0.55, "past the outlet"), (0.55 - 0.5 * L0, "past the outlet")):
+        with pytest.raises(ParameterError, match=where):
+            section(sim, x)
+    assert section(sim, L0)["q"] > 0  # the strip [0, 2 l0] touches the section, not the buffer
+    with pytest.raises(ParameterError, match="inlet buffer"):
+        section(sim, 3 * L0, width=4 * L0)  # a wider strip reaches back in
+    mid = section(sim, 0.25)
+    assert math.isfinite(mid["q"]) and mid["depth"] > 0

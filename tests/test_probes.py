@@ -160,6 +160,25 @@ def test_probe_validation(tank: tuple[Simulation, pd.DataFrame]) -> None:
         ps.level("b", 0.2)
 
 
+def test_empty_point_lists_and_text_coordinates(tank: tuple[Simulation, pd.DataFrame]) -> None:
+    """No points in, no values out, whatever the empty container; text is not a coordinate
+    (NumPy reads the string "0.1" as 0.1, so water_level took it while section refused it)."""
+    sim, _ = tank
+    for empty in ([], (), np.empty((0, 2)), np.empty(0)):
+        assert pressure_at(sim, empty).shape == (0,)
+    assert water_level(sim, []).shape == (0,)
+    for bad in ("0.1", ["0.1", "0.2"], [True, False], [None]):
+        with pytest.raises(InputArrayError, match="must be numbers"):
+            water_level(sim, bad)
+    for bad in ("0.1,0.2", [["0.1", "0.2"]], [[True, False]]):
+        with pytest.raises(InputArrayError, match="must be numbers"):
+            pressure_at(sim, bad)
+    with pytest.raises(InputArrayError, match="must be numbers"):
+        grid_field(sim, "p", ["0.1"], [0.1])
+    assert np.isfinite(pressure_at(sim, np.array([[0.3, 0.1]], dtype=np.float32))[0])  # any real dtype is fine
+    assert np.isfinite(water_level(sim, [0, 1])[0])  # integers too (x = 0 and 1 m: on the left wall, beyond)
+
+
 def test_probe_options_are_checked_when_the_probe_is_added() -> None:
     # not at the first sample inside sim.run: nothing has to run to find the mistake
     for kw in ({"min_support": 0.0}, {"min_support": 1.5}, {"include_walls": "no"}, {"include_walls": 1}):

@@ -828,3 +828,26 @@ def test_a_second_thread_cannot_change_a_running_simulation() -> None:
         worker.join()
     assert refused == 1
     sim.core.threads = 1  # free again once the run returned
+
+
+def test_a_callback_that_runs_the_simulation_is_refused_and_the_run_can_go_on() -> None:
+    """sim.run() from inside one of its own callbacks used to recurse until RecursionError."""
+    sim = Simulation(tank(), small_params(threads=1))
+    ref = Simulation(tank(), small_params(threads=1))
+    calls = []
+
+    def nested(s: Simulation) -> None:
+        calls.append(s.step)
+        if len(calls) == 2:
+            s.run(s.time + 0.01, progress=False)
+
+    sim.add_callback(Every(steps=3), nested)
+    ref.add_callback(Every(steps=3), lambda s: None)
+    with pytest.raises(wcmps.WcmpsError, match="called while this simulation is running"):
+        sim.run(0.05, progress=False)
+    assert sim.step == 3  # the state the callback saw
+    sim.run(0.05, progress=False)  # not stuck in "running": it goes on, the same steps as a run without the nesting
+    ref.run(0.05, progress=False)
+    assert sim.step == ref.step
+    for k in ("x", "y", "u", "v", "p"):
+        np.testing.assert_array_equal(sim.view(k), ref.view(k), err_msg=k)

@@ -227,3 +227,32 @@ def test_parse_values_vectors_flags_and_empty_items() -> None:
     for bad in ("resolution=,", "resolution=5,", "gravity=[0,-9.81", "gravity=0,-9.81]", "gravity=[0,]"):
         with pytest.raises(ParameterError):
             parse_param(bad)
+
+
+def test_trial_builds_do_not_depend_on_the_order_of_the_values() -> None:
+    """Only the first combination used to be test-built: courant=5,0.2 refused the whole
+    sweep (exit 2) while courant=0.2,5 ran with one failed task (exit 3)."""
+    from wcmps.sweep import _trial_builds
+
+    spec = load_case("hydrostatic")
+    for order in ([5.0, 0.2], [0.2, 5.0]):
+        _trial_builds(spec, [{"resolution": 8, "courant": c} for c in order], 1)  # one builds: no error
+    with pytest.raises(ParameterError, match="courant"):
+        _trial_builds(spec, [{"resolution": 8, "courant": c} for c in (5.0, 7.0)], 1)  # none builds: refused
+
+
+def test_a_task_stopped_by_its_step_budget_says_so(tmp_path: Path) -> None:
+    """A task that ran out of max_steps before t_end was reported "ok", its metrics taken at
+    the time it stopped."""
+    from wcmps.sweep import STATUS_MAX_STEPS, _same_task, run_task
+
+    task = {"case": "hydrostatic", "index": 0, "params": {"resolution": 8}, "t_end": 1.0, "max_steps": 3,
+            "threads": 1, "code": "c", "path": str(tmp_path / "000.json")}
+    res = run_task(task)
+    assert res["status"] == STATUS_MAX_STEPS and res["steps"] == 3 and res["time"] < 1.0
+    assert "stopped after 3 steps" in res["error"]
+    assert json.loads(Path(task["path"]).read_text())["status"] == "max_steps"
+    assert _same_task(res, task)  # the same budget gives the same stop: reused, not rerun
+    assert not _same_task(res, dict(task, max_steps=4))
+    done = run_task(dict(task, max_steps=None, t_end=0.002, path=str(tmp_path / "001.json")))
+    assert done["status"] == "ok" and done["error"] is None

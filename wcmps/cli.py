@@ -16,6 +16,7 @@ import sys
 import tempfile
 import time
 import traceback
+import warnings
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -57,7 +58,12 @@ def _err(msg: str) -> None:
 
 
 def _info(msg: str) -> None:
-    print(msg, flush=True)
+    try:
+        print(msg, flush=True)
+    except BrokenPipeError:  # the reader went away (`wcmps run ... | head`): the command goes on, quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
 
 
 def _fmt(v: Any) -> str:
@@ -340,6 +346,39 @@ def _params_from(args_params: Sequence[str] | None) -> dict[str, Any]:
 MAX_OUTPUTS = 100_000  #: the most VTU files one `wcmps run` may be asked to write
 
 
+def _previous_schedule(out: Path, output_every: float | None,
+                       checkpoint_every: float | None) -> tuple[float | None, float | None]:
+    """For ``--restart``: the output and checkpoint intervals of the run that wrote
+    ``out/run.json``, for those not given on the command line. Callbacks land the steps on
+    their times, so a continuation with other intervals takes other steps than the run it
+    continues (not bitwise one uninterrupted run)."""
+    path = out / "run.json"
+    if (output_every and checkpoint_every) or not path.is_file():
+        return output_every, checkpoint_every
+    try:
+        prev = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return output_every, checkpoint_every
+    if not isinstance(prev, dict):
+        return output_every, checkpoint_every
+
+    def interval(key: str) -> float | None:
+        v = prev.get(key)
+        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0 \
+            else None
+
+    taken = []
+    if not output_every and interval("output_every"):
+        output_every = interval("output_every")
+        taken.append(f"--output-every {output_every:g}")
+    if not checkpoint_every and interval("checkpoint_every"):
+        checkpoint_every = interval("checkpoint_every")
+        taken.append(f"--checkpoint-every {checkpoint_every:g}")
+    if taken:
+        _info(f"restart: {' and '.join(taken)} s from {path} (the run it continues)")
+    return output_every, checkpoint_every
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from . import io
     from .errors import SimulationDiverged, WcmpsError
@@ -352,21 +391,28 @@ def cmd_run(args: argparse.Namespace) -> int:
         t_end = args.t_end if args.t_end is not None else spec.t_end
         if t_end is None:
             raise CliError(f"case {spec.name!r} has no default end time (T_END): give --t-end SECONDS", EXIT_USAGE)
+        out = Path(args.out) if args.out else Path("runs") / spec.name
+        output_every, checkpoint_every = args.output_every, args.checkpoint_every
+        if args.restart:  # the intervals not given are the previous run's: the same steps as one uninterrupted run
+            output_every, checkpoint_every = _previous_schedule(out, output_every, checkpoint_every)
         every = None
         if not args.no_output:
-            every = args.output_every if args.output_every else t_end / 20
+            every = output_every if output_every else t_end / 20
             if t_end / every > MAX_OUTPUTS:
                 raise CliError(f"--output-every {every:g} s would write {t_end / every:.3g} VTU files to t = {t_end:g} s"
                                f" (at most {MAX_OUTPUTS}): give a larger interval", EXIT_USAGE)
-        out = Path(args.out) if args.out else Path("runs") / spec.name
         if args.restart and (out / "checkpoint.h5").exists() and not (out / "checkpoint.h5").is_file():
             raise CliError(f"{out / 'checkpoint.h5'} is not a file: it cannot be a checkpoint to restart from",
                            EXIT_USAGE)
         sim = make_simulation(spec, overrides, threads=args.threads)
     except WcmpsError as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
-    if not args.no_output or args.checkpoint_every:
+    if not args.no_output or checkpoint_every:
         _writable_dir(out)  # before the run: a folder that cannot be written fails now, not after it
+    for name, wanted in (("checkpoint.h5", bool(checkpoint_every)), ("run.json", True)):
+        target = out / name
+        if wanted and target.exists() and not target.is_file():  # it would be written into, or fail at the end
+            raise CliError(f"cannot write {target}: it is a folder, not a file", EXIT_OUTPUT)
     ck = None
     vtu = None
     pvd_path = out / "particles.pvd"
@@ -374,8 +420,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         if every is not None:
             vtu = io.VtuOutput(out, Every(dt=every), fluid_only=args.fluid_only, append=args.restart).attach(sim)
-        if args.checkpoint_every:
-            ck = io.CheckpointEvery(out / "checkpoint.h5", Every(dt=args.checkpoint_every), keep_previous=True)
+        if checkpoint_every:
+            ck = io.CheckpointEvery(out / "checkpoint.h5", Every(dt=checkpoint_every), keep_previous=True)
             ck.attach(sim)
     except WcmpsError as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
@@ -390,14 +436,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.restart:
         path = out / "checkpoint.h5"
         if path.exists():
+            loader = ck or io.CheckpointEvery(path, keep_previous=True)
             try:
-                (ck or io.CheckpointEvery(path)).resume(sim)
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always", io.CheckpointFallbackWarning)
+                    loader.resume(sim)
             except WcmpsError as exc:
                 raise refuse_restart(str(exc)) from None
+            for w in caught:  # the latest checkpoint was damaged: one line, not a Python warning
+                print(f"wcmps: warning: {w.message}", file=sys.stderr)
+            loaded = loader.loaded_from or path
             if sim.time > t_end * (1 + 1e-12):
-                raise refuse_restart(f"the checkpoint {path} is at t = {sim.time:.6g} s, after the end time"
+                raise refuse_restart(f"the checkpoint {loaded} is at t = {sim.time:.6g} s, after the end time"
                                      f" {t_end:g} s: give a later --t-end to continue it")
-            _info(f"restarted from {path} at t = {sim.time:.6g} s (step {sim.step})")
+            _info(f"restarted from {loaded} at t = {sim.time:.6g} s (step {sim.step})")
         else:
             _info(f"no checkpoint at {path}: starting from t = 0")
     _info(f"wcmps run {spec.name}: {sim.n_active} particles ({sim.n_fluid} fluid), l0 = {sim.params.spacing:g} m,"
@@ -428,7 +480,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             io.write_vtu(sim, out / "last_good.vtu", fluid_only=args.fluid_only)
         st = sim.stats
         summary = {"case": spec.name, "status": status, "error": message, "time": sim.time, "step": sim.step,
-                   "t_end": t_end, "particles": sim.n_active, "threads": sim.threads, "steps_run": st.steps,
+                   "t_end": t_end, "output_every": every, "checkpoint_every": checkpoint_every,
+                   "particles": sim.n_active, "threads": sim.threads, "steps_run": st.steps,
                    "wall_s": st.wall_s, "particle_steps_per_s": st.particle_steps_per_s,
                    "params": sim.params.to_dict(), "overrides": overrides}
         if not args.no_output or ck is not None:
@@ -508,10 +561,26 @@ def bench_case(size: int, *, threads: int = 0) -> Any:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    from .errors import WcmpsError
+
+    if args.json:  # before the measurement: a path that cannot be written fails now, not after it
+        target = Path(args.json)
+        if target.is_dir():
+            raise CliError(f"cannot write {target}: it is a folder, not a file", EXIT_OUTPUT)
+        _writable_dir(target.parent if str(target.parent) else Path("."), what=str(target))
+    from .scene import MAX_SCENE_PARTICLES
+
+    for size in args.sizes:  # all of them before the first measurement
+        if 2 * size * size > MAX_SCENE_PARTICLES:  # the column alone holds 2 (a/l0)^2 particles
+            raise CliError(f"--sizes {size}: a column of a/l0 = {size} holds {2 * size * size:.3g} particles, more"
+                           f" than a scene may ({MAX_SCENE_PARTICLES:.3g})", EXIT_USAGE)
     rows = []
     results = []
     for size in args.sizes:
-        sim = bench_case(size, threads=args.threads)
+        try:
+            sim = bench_case(size, threads=args.threads)
+        except WcmpsError as exc:  # a size the scene cannot hold: an input error, not a failed run
+            raise CliError(f"--sizes {size}: {exc}", EXIT_USAGE) from None
         if args.warmup:
             sim.run(1e9, max_steps=args.warmup, progress=False)  # max_steps ends these runs
         s0, w0, p0 = sim.stats.steps, sim.stats.wall_s, sim.stats.particle_steps
@@ -539,7 +608,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 # ============================================================================ sweep
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .errors import WcmpsError
-    from .sweep import STATUS_OK, parse_param, sweep
+    from .sweep import STATUS_MAX_STEPS, STATUS_OK, parse_param, sweep
 
     grid: dict[str, list[Any]] = {}
     try:
@@ -564,9 +633,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     cols = [c for c in table.columns if c not in ("file", "error", "index")]
     _info("")
     _info(_table(["task"] + cols, [[r["index"]] + [r[c] for c in cols] for _, r in table.iterrows()]))
-    bad = table[table["status"] != STATUS_OK]
-    _info(f"\n{len(table) - len(bad)} of {len(table)} tasks ok; results in {Path(args.out) / 'sweep.csv'}"
-          " and one JSON file per task")
+    budget = table[table["status"] == STATUS_MAX_STEPS]
+    bad = table[(table["status"] != STATUS_OK) & (table["status"] != STATUS_MAX_STEPS)]
+    _info(f"\n{len(table) - len(bad) - len(budget)} of {len(table)} tasks ok"
+          + (f", {len(budget)} stopped by --max-steps before --t-end (status max_steps: their metrics are at the"
+             " time they reached)" if len(budget) else "")
+          + f"; results in {Path(args.out) / 'sweep.csv'} and one JSON file per task")
     for _, r in bad.iterrows():
         _err(f"task {r['index']} {r['status']}: {r['error']}")
     return EXIT_FAILED if len(bad) else EXIT_OK

@@ -98,6 +98,7 @@ __all__ = [
     "load_checkpoint",
     "simulation_from_snapshot",
     "CheckpointEvery",
+    "CheckpointFallbackWarning",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -552,6 +553,8 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
     import h5py
 
     path = Path(path)
+    if path.is_dir():
+        raise CheckpointError(f"snapshot file {path} is a folder, not a snapshot file")
     if not path.is_file():
         raise CheckpointError(f"snapshot file {path} does not exist")
     try:
@@ -881,6 +884,11 @@ def _realign_schedules(sim: Simulation) -> None:
     sim._catch_up_schedules()
 
 
+class CheckpointFallbackWarning(RuntimeWarning):
+    """:meth:`CheckpointEvery.resume` found the latest checkpoint damaged and loaded the
+    previous one (``CheckpointEvery.loaded_from`` names it)."""
+
+
 class CheckpointEvery:
     """A callback that writes a checkpoint on a schedule (atomically, see
     :func:`save_checkpoint`), keeping the latest and optionally the previous one.
@@ -913,6 +921,7 @@ class CheckpointEvery:
         self.every = every
         self.keep_previous = keep_previous
         self.written = 0
+        self.loaded_from: Path | None = None  #: the file the last resume() loaded
         self._last: tuple[int, float] | None = None
 
     @property
@@ -936,9 +945,11 @@ class CheckpointEvery:
 
     def resume(self, sim: Simulation) -> dict[str, Any]:
         """Load the latest checkpoint into ``sim``; if it is damaged and a previous one
-        is kept, load that one (with a warning). Mismatch errors are not retried."""
+        is kept, load that one (with a :class:`CheckpointFallbackWarning`; ``loaded_from``
+        names the file loaded). Mismatch errors are not retried."""
         try:
             snap = load_checkpoint(sim, self.path)
+            loaded = self.path
         except CheckpointError as first:
             prev = self.previous
             if not (self.keep_previous and prev.exists()) or "does not match this simulation" in str(first):
@@ -947,6 +958,9 @@ class CheckpointEvery:
                 snap = load_checkpoint(sim, prev)
             except CheckpointError:
                 raise first from None
-            warnings.warn(f"{first}; loaded the previous checkpoint {prev} instead", RuntimeWarning, stacklevel=2)
+            loaded = prev
+            warnings.warn(f"{first}; loaded the previous checkpoint {prev} instead", CheckpointFallbackWarning,
+                          stacklevel=2)
+        self.loaded_from = loaded
         self._last = (sim.step, sim.time)
         return snap

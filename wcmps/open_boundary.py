@@ -136,6 +136,13 @@ class Inlet:
             raise ParameterError("Inlet velocity must be finite and positive (flow enters in +x) on every row")
         return self.bed + eta, u
 
+    def buffer_start(self, params: SolverParams) -> float:
+        """The upstream end of the inflow buffer [m]: ``x`` less the buffer length rounded
+        up to whole spacings (at least 2)."""
+        l0 = params.spacing
+        length = self.buffer_length if self.buffer_length is not None else params.re + l0
+        return float(self.x - max(2, int(math.ceil(length / l0))) * l0)
+
     def discharge(self, l0: float) -> float:
         """The discharge per metre the inlet delivers at spacing l0: sum_k u_k l0 [m2/s]."""
         _, u = self.rows(l0)
@@ -282,9 +289,8 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
     fluid = ps.kind == Kind.FLUID
     laid: list[tuple[float, float, float, float]] = []  # the buffers so far: x_start, x, bed, top
     for inl in inlets:
-        length = inl.buffer_length if inl.buffer_length is not None else params.re + l0
-        ncol = max(2, int(math.ceil(length / l0)))
-        x_start = inl.x - ncol * l0
+        x_start = inl.buffer_start(params)
+        ncol = int(round((inl.x - x_start) / l0))
         ry, ru = inl.rows(l0)
         top = ry[-1] + 0.5 * l0
         tol = 1e-6 * l0

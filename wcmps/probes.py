@@ -85,12 +85,21 @@ def _min_neighbors(value: object) -> None:
         raise ParameterError(f"min_neighbors must be an integer >= 0, got {value!r}")
 
 
-def _coords(values: object, name: str) -> np.ndarray:
-    """A 1-D array of finite coordinates."""
+def _real_array(values: object, name: str) -> np.ndarray:
+    """``values`` as a float64 array; text, booleans and other objects are refused (NumPy
+    would read the string "0.1" as a number)."""
     try:
-        a = np.atleast_1d(np.asarray(values, dtype=np.float64))
+        raw = np.asarray(values)
     except (TypeError, ValueError):
         raise InputArrayError(f"{name} must be numbers, got {values!r:.60}") from None
+    if raw.dtype.kind not in "iuf":
+        raise InputArrayError(f"{name} must be numbers, got {values!r:.60}")
+    return raw.astype(np.float64, copy=False)
+
+
+def _coords(values: object, name: str) -> np.ndarray:
+    """A 1-D array of finite coordinates."""
+    a = np.atleast_1d(_real_array(values, name))
     if a.ndim != 1:
         raise InputArrayError(f"{name} must be a number or a 1-D array, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
@@ -106,10 +115,10 @@ def fluid_arrays(sim: "Simulation") -> dict[str, np.ndarray]:
 
 
 def _points(points: object) -> np.ndarray:
-    try:
-        a = np.atleast_2d(np.asarray(points, dtype=float))
-    except (TypeError, ValueError):
-        raise InputArrayError(f"probe points must be numbers of shape (M, 2) or (2,), got {points!r:.60}") from None
+    a = _real_array(points, "probe points (shape (M, 2) or (2,))")
+    if a.size == 0 and a.ndim <= 2 and (a.ndim < 2 or a.shape[1] in (0, 2)):  # [] or an empty (0, 2): no points
+        return np.empty((0, 2))
+    a = np.atleast_2d(a)
     if a.ndim != 2 or a.shape[1] != 2:
         raise InputArrayError(f"probe points must have shape (M, 2) or (2,), got {np.shape(points)}")
     if not np.all(np.isfinite(a)):
@@ -170,6 +179,23 @@ def water_level(sim: "Simulation", x: object, *, width: float | None = None) -> 
     return out
 
 
+def _section_clear_of_boundaries(sim: "Simulation", x: float, half: float) -> None:
+    """ParameterError when the strip |x_i - x| <= half reaches into an inlet buffer or
+    past an outlet section (where the fluid particles it counts are missing)."""
+    tol = 1e-9 * sim.params.spacing
+    for inl in getattr(sim, "inlets", ()):
+        start = inl.buffer_start(sim.params)
+        if x - half < inl.x - tol and x + half > start + tol:
+            raise ParameterError(f"section x = {x:g} m (strip +-{half:g} m) reaches into the inlet buffer x in"
+                                 f" [{start:g}, {inl.x:g}] m, whose particles it does not count (it would read part"
+                                 f" of the discharge): put it at x >= {inl.x + half:g} m")
+    for out in getattr(sim, "outlets", ()):
+        if x + half > out.x + tol:
+            raise ParameterError(f"section x = {x:g} m (strip +-{half:g} m) reaches past the outlet at x = {out.x:g} m,"
+                                 " beyond which fluid is removed or in the outflow buffer (it would read part of the"
+                                 f" discharge): put it at x <= {out.x - half:g} m")
+
+
 def section(sim: "Simulation", x: float, *, bed: float | None = None, width: float | None = None) -> dict[str, float]:
     """Discharge per metre, depth and mean velocity through the vertical section at x, as
     a dict ``{"q": [m2/s], "depth": [m], "velocity": [m/s]}``, from the FLUID particles
@@ -178,8 +204,12 @@ def section(sim: "Simulation", x: float, *, bed: float | None = None, width: flo
     q = sum(u_i) l0^2 / (2 width); depth from ``bed`` (default: the lowest of those
     particles minus l0/2) to the top one plus l0/2; velocity = q / depth. All NaN when
     no fluid particle is in the strip; depth and velocity NaN when depth <= 0. Inflow
-    and outflow (buffer) particles are not counted: keep the section out of inlet and
-    outlet buffers. Raises ParameterError / InputArrayError for a bad x, bed or width.
+    and outflow (buffer) particles are not counted, so a strip that reaches into an inlet
+    buffer (x - width < the inlet's x and x + width > its buffer start) or past an outlet
+    section (x + width > the outlet's x: fluid there is removed or in the outflow buffer)
+    would read part of the discharge: it raises ParameterError naming the boundary
+    (put the section at least ``width`` downstream of the inlet, upstream of the outlet).
+    Raises ParameterError / InputArrayError for a bad x, bed or width.
 
     A sample of q sees the particle lattice at one phase: when the flow moves a whole
     number of spacings between samples (fast flow, fixed sample interval) every sample
@@ -192,6 +222,7 @@ def section(sim: "Simulation", x: float, *, bed: float | None = None, width: flo
     b_in = _number("bed", bed, allow_none=True)
     l0 = sim.params.spacing
     half = _number("width", width, positive=True, allow_none=True) or l0
+    _section_clear_of_boundaries(sim, xv, half)
     f = fluid_arrays(sim)
     sel = np.abs(f["x"] - xv) <= half
     if not np.any(sel):

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from . import _core
-from .errors import GeometryError, InputArrayError, ParameterError, SimulationDiverged
+from .errors import GeometryError, InputArrayError, ParameterError, SimulationDiverged, WcmpsError
 from .params import PressureGradient, SolverParams, WallPressure
 from .scene import Kind, ParticleSet, Scene
 
@@ -327,6 +327,7 @@ class Simulation:
         self._core = _core.Solver(cfg, particles.x, particles.y, particles.u, particles.v, particles.kind,
                                   particles.wall_of, cap, params.threads)
         self._scheduled: list[_Scheduled] = []
+        self._running = False  # inside run(): a callback that calls run() again is refused
         # checks of what a run to t_end needs, made before it steps (open_simulation adds one)
         self._pre_run_checks: list[Callable[[float], None]] = []
         self.stats = RunStats()
@@ -475,6 +476,8 @@ class Simulation:
                 ``sim.divergence`` the error.
             Exception: whatever a callback raises propagates (the state is the one the
                 callback saw).
+            WcmpsError: ``run()`` called from one of this simulation's callbacks (while it
+                runs).
         """
         t_end = _real_param("t_end", t_end)
         if not math.isfinite(t_end):
@@ -485,6 +488,10 @@ class Simulation:
             if not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool) or max_steps < 0:
                 raise ParameterError(f"max_steps must be an integer >= 0 or None, got {max_steps!r}")
             max_steps = int(max_steps)
+        if self._running:
+            raise WcmpsError("sim.run() called while this simulation is running (from one of its callbacks?): a"
+                             " callback may read, probe and write the simulation but not advance it; call run()"
+                             " again after it returns")
         for check in self._pre_run_checks:
             check(t_end)
         if progress is None:
@@ -495,6 +502,7 @@ class Simulation:
             bar = tqdm(total=max(t_end - self.time, 0.0), unit="s", desc="wcmps", leave=False,
                        bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]")
         budget = max_steps if max_steps is not None else 2**62
+        self._running = True
         try:
             self._fire()
             while self.time < t_end * (1 - 1e-14) and budget > 0:
@@ -538,6 +546,7 @@ class Simulation:
                         f" stop at {target:.9g} s lies within the time's resolution (a schedule"
                         " period too short for this time?)")
         finally:
+            self._running = False
             if bar is not None:
                 bar.close()
         return self.stats

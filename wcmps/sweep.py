@@ -24,8 +24,9 @@ tasks go on. The table (a pandas DataFrame, one row per task) is also written to
 
 Result file fields (``"format": "wcmps-sweep-task"``, ``"schema": 1``): ``case``,
 ``index``, ``params`` (the swept values), ``t_end``, ``max_steps``, ``code`` (the
-fingerprint of :func:`case_code`), ``status`` (``ok``, ``diverged``, ``error`` or
-``failed``), ``error`` (message or null), ``diverged_at`` (``{"step", "time"}``, for a
+fingerprint of :func:`case_code`), ``status`` (``ok``; ``max_steps``: the step budget ran
+out before ``t_end``, the metrics are at ``time``; ``diverged``, ``error`` or ``failed``),
+``error`` (message or null; for ``max_steps`` where it stopped), ``diverged_at`` (``{"step", "time"}``, for a
 diverged task only), ``time`` [s]
 reached, ``steps``, ``particles``, ``wall_s``, ``particle_steps_per_s``, ``threads``,
 ``metrics`` (at the end, or at the last good state of a diverged run:
@@ -64,12 +65,14 @@ from .params import MAX_THREADS  # the most OpenMP threads a task may ask for
 
 __all__ = ["CaseSpec", "load_case", "check_overrides", "make_simulation", "parse_value", "parse_param",
            "combinations", "run_task", "write_json_atomic", "MIN_END_TIME", "MAX_THREADS",
-           "sweep", "STATUS_OK", "STATUS_DIVERGED", "STATUS_ERROR", "STATUS_FAILED"]
+           "sweep", "STATUS_OK", "STATUS_DIVERGED", "STATUS_ERROR", "STATUS_FAILED",
+           "STATUS_MAX_STEPS"]
 
 STATUS_OK = "ok"
 STATUS_DIVERGED = "diverged"  #: the divergence guard stopped the run (SimulationDiverged)
 STATUS_ERROR = "error"        #: the case raised (invalid parameter, geometry error, bug)
 STATUS_FAILED = "failed"      #: the task never returned (worker died, cluster lost)
+STATUS_MAX_STEPS = "max_steps"  #: the step budget (max_steps) ran out before t_end: metrics at the time reached
 
 MIN_END_TIME = 1e-9  #: the shortest end time [s] a case or the command line may ask for (far below any time step)
 
@@ -169,7 +172,10 @@ def load_case(case: str | os.PathLike[str]) -> CaseSpec:
     if s in RUNGS:
         mod = rung_module(s)
         if not callable(getattr(mod, "setup", None)):
-            raise ParameterError(f"rung {s!r} has no setup() function")
+            cases = sorted(r for r in RUNGS if callable(getattr(rung_module(r), "setup", None)))
+            raise ParameterError(f"rung {s!r} has no setup() function, so it is not a case to run or sweep (it"
+                                 f" times or maps other runs: `wcmps validate {s}`); the rungs that are cases:"
+                                 f" {', '.join(cases)}")
         return CaseSpec(s, mod, "rung")
     p = Path(s)
     if p.suffix == ".py" or os.sep in s or "/" in s:
@@ -561,6 +567,10 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         res["particles"] = sim.n_active
         res["threads"] = sim.threads
         sim.run(float(task["t_end"]), max_steps=task.get("max_steps"), progress=False)
+        if sim.time < float(task["t_end"]) * (1 - 1e-12):  # the step budget ran out first
+            res["status"] = STATUS_MAX_STEPS
+            res["error"] = (f"stopped after {task.get('max_steps')} steps at t = {sim.time:.6g} s, before"
+                            f" t_end = {float(task['t_end']):g} s")
     except SimulationDiverged as exc:
         res["status"] = STATUS_DIVERGED
         res["error"] = str(exc)
@@ -596,18 +606,29 @@ def _row(res: Mapping[str, Any], keys: Sequence[str], path: Path | None) -> dict
 
 
 def _trial_builds(spec: CaseSpec, combos: Sequence[Mapping[str, Any]], threads: int) -> None:
-    """In the caller, before a cluster starts: build the simulation of the first combination
-    of each set of swept names once, so that a name the case cannot take (one a ``setup()``
-    with ``**kwargs`` passes on and fails on) or a simulation that cannot be rebuilt with a
-    SolverParams field (:func:`make_simulation`) is a ParameterError now, not an error in
-    every task. A value that fails for its own sake (``courant=1.5``) stays that task's
-    error."""
-    seen: set[frozenset[str]] = set()
+    """In the caller, before a cluster starts: for each set of swept names, build the
+    simulations of its combinations in order until one builds, so that a name the case
+    cannot take (one a ``setup()`` with ``**kwargs`` passes on and fails on) or a
+    simulation that cannot be rebuilt with a SolverParams field (:func:`make_simulation`)
+    is an error now (the first combination's), not an error in every task. A value that
+    fails for its own sake (``courant=1.5``) beside one that builds stays that task's
+    error, whatever the order of the values; a sweep none of whose combinations builds is
+    refused."""
+    groups: dict[frozenset[str], list[Mapping[str, Any]]] = {}
     for c in combos:
-        keys = frozenset(c)
-        if keys not in seen:
-            seen.add(keys)
-            make_simulation(spec, c, threads=threads)
+        groups.setdefault(frozenset(c), []).append(c)
+    for group in groups.values():
+        first: Exception | None = None
+        for c in group:
+            try:
+                make_simulation(spec, c, threads=threads)
+            except (WcmpsError, TypeError, ValueError) as exc:
+                first = first or exc
+                continue
+            first = None
+            break
+        if first is not None:
+            raise first
 
 
 def case_code(spec: CaseSpec) -> str:
@@ -634,7 +655,7 @@ def case_code(spec: CaseSpec) -> str:
 
 
 def _same_task(old: Mapping[str, Any], task: Mapping[str, Any]) -> bool:
-    return (old.get("format") == "wcmps-sweep-task" and old.get("status") == STATUS_OK
+    return (old.get("format") == "wcmps-sweep-task" and old.get("status") in (STATUS_OK, STATUS_MAX_STEPS)
             and old.get("case") == task["case"] and old.get("params") == _jsonable(task["params"])
             and old.get("t_end") == float(task["t_end"]) and old.get("max_steps") == task.get("max_steps")
             and old.get("code") is not None and old.get("code") == task.get("code"))
@@ -663,8 +684,8 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
         force: rerun every task. Without it a task is not rerun when its result file
             holds a successful ("ok") run of the same case, parameters, ``t_end`` and
             ``max_steps`` under the same code (:func:`case_code`: an edited case file, rung
-            or core, or another wcmps version, reruns it); failed, diverged and errored
-            tasks are always rerun.
+            or core, or another wcmps version, reruns it), or one that stopped on that same
+            step budget ("max_steps"); failed, diverged and errored tasks are always rerun.
         progress: a tqdm bar (default: when stderr is a terminal).
         n_workers: worker processes of the local cluster (default: the CPU count, at most
             the number of tasks); not used with ``scheduler`` or ``client``.
@@ -676,9 +697,9 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
     any cluster starts and before ``out_dir`` is made, for an unknown case, a missing or
     non-positive ``t_end``, a bad ``max_steps`` or ``threads``, an empty sweep or a
     parameter the case cannot take (:func:`check_overrides`: an unknown name, a value of
-    the wrong kind; then a trial build of the first combination of each set of swept
-    names, which catches a name a ``setup(**kwargs)`` fails on and a simulation that
-    cannot be rebuilt); ``OSError`` when ``out_dir`` cannot be made or written (a file:
+    the wrong kind; then trial builds of each set of swept names' combinations until one
+    builds, which catch a name a ``setup(**kwargs)`` fails on and a simulation that
+    cannot be rebuilt: the first combination's error when none builds); ``OSError`` when ``out_dir`` cannot be made or written (a file:
     ``NotADirectoryError``). Task failures do not raise.
     """
     import pandas as pd
