@@ -490,3 +490,24 @@ def test_a_closed_stdout_does_not_stop_a_run(tmp_path: Path) -> None:
         assert proc.wait(timeout=120) == 0, err
     assert "BrokenPipe" not in err
     assert json.loads((tmp_path / "o" / "run.json").read_text())["status"] == "ok"
+
+
+def test_the_end_state_is_the_last_frame_and_the_previous_checkpoint_is_an_earlier_state(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """An output interval that does not divide --t-end left the end state without a frame;
+    the end-of-run checkpoint rewrote the state the schedule had just written, so
+    checkpoint.prev.h5 held the same state as checkpoint.h5 (no earlier one to fall back on)."""
+    from wcmps import io
+
+    out = tmp_path / "o"
+    assert main(["run", SILL, "--param", "resolution=5", "--threads", "1", "--no-progress", "--t-end", "0.01",
+                 "--output-every", "0.003", "--checkpoint-every", "0.005", "--out", str(out)]) == 0
+    times = [float(t) for t in re.findall(r'timestep="([^"]+)"', (out / "particles.pvd").read_text())]
+    assert times == pytest.approx([0.0, 0.003, 0.006, 0.009, 0.01])
+    latest, prev = io.read_snapshot(out / "checkpoint.h5"), io.read_snapshot(out / "checkpoint.prev.h5")
+    assert latest["time"] == pytest.approx(0.01) and prev["time"] == pytest.approx(0.005)
+    # a restart replaces the end frame with its own first one and goes on with the same schedule
+    assert main(["run", SILL, "--param", "resolution=5", "--threads", "1", "--no-progress", "--t-end", "0.015",
+                 "--out", str(out), "--restart"]) == 0
+    times = [float(t) for t in re.findall(r'timestep="([^"]+)"', (out / "particles.pvd").read_text())]
+    assert times == pytest.approx([0.0, 0.003, 0.006, 0.009, 0.01, 0.012, 0.015])

@@ -39,3 +39,17 @@ def test_cells_say_what_happened() -> None:
     assert m._cell({"stable": 0, "diverged_T": None}) == "DIVERGED"
     assert m._cell({"stable": 1, "front_error_mm": 0.104, "wall_p_hf_rms_rel": 0.333}) == "10.4 % / 0.33"
     assert m._cell({"stable": 1, "front_error_mm": math.nan, "wall_p_hf_rms_rel": None}) == "- / -"
+
+
+def test_an_incomplete_map_names_the_folder_its_points_are_kept_in(tmp_path) -> None:
+    """The note named results/runs/dam_break_map/ whatever --results said."""
+    import json
+
+    from wcmps.cli import main
+
+    res = tmp_path / "elsewhere"
+    assert main(["validate", "dam_break_map", "--quick", "--time-budget", "0", "--results", str(res), "--no-report",
+                 "--no-progress", "--threads", "1"]) == 0
+    data = json.loads((res / "dam_break_map.json").read_text())
+    note = next(t["note"] for t in data["tables"] if t["title"] == "Map summary")
+    assert "INCOMPLETE" in note and f"{res / 'runs' / 'dam_break_map'}/" in note

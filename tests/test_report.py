@@ -494,6 +494,17 @@ def test_the_headline_names_what_it_did_not_count_or_check(tmp_path):
     assert "1 rung(s) without targets" in head
     assert "1 rung(s) not checked for staleness" in head
     assert "1 results file(s) skipped" in head  # future.json, another schema
+    assert [name for name, _ in paths.skipped] == ["future.json"]
+
+
+def test_the_command_says_which_results_files_it_skipped(tmp_path, capsys):
+    """The report listed them under *Skipped files*, but `wcmps report` said nothing (exit 0)."""
+    from wcmps.cli import main
+
+    res = _write_results(tmp_path)
+    assert main(["report", "--results", str(res), "--out", str(tmp_path / "out"), "--no-pdf"]) == 0
+    err = capsys.readouterr().err
+    assert f"wcmps: warning: skipped {res / 'future.json'}: schema" in err
 
 
 @pytest.mark.parametrize("bad", [float("-inf"), float("inf")])

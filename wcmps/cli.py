@@ -198,8 +198,11 @@ def _build_report(results: Path, out: Path, *, pdf: bool, note: str | None = Non
     from .report import ReportError, build_report
 
     try:
-        return build_report(results, out, pdf=pdf, current_hashes=current_hashes(results), machine_note=note,
-                            notes=notes)
+        paths = build_report(results, out, pdf=pdf, current_hashes=current_hashes(results), machine_note=note,
+                             notes=notes)
+        for name, why in paths.skipped:  # listed in the report too (Skipped files), but said here as well
+            print(f"wcmps: warning: skipped {results / name}: {why}", file=sys.stderr)
+        return paths
     except ReportError as exc:  # a results or notes file it cannot read: an input error
         raise CliError(f"the report could not be built: {exc}", EXIT_USAGE) from None
     except OSError as exc:
@@ -462,8 +465,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         if sim.time < t_end * (1 - 1e-12):  # the step budget ran out first
             status = "max_steps"
             message = f"stopped after {args.max_steps} steps at t = {sim.time:.6g} s, before t_end = {t_end:g} s"
-            if vtu is not None and (not vtu.pvd.entries or vtu.pvd.entries[-1][0] < sim.time):
-                vtu(sim)  # the state it stopped in, as the last frame
+        if vtu is not None and (not vtu.pvd.entries or vtu.pvd.entries[-1][0] < sim.time * (1 - 1e-12)):
+            vtu(sim)  # the state it ended in, as the last frame (an interval that does not divide t_end, or max_steps)
     except SimulationDiverged as exc:
         status, message, code = "diverged", str(exc), EXIT_FAILED
     except KeyboardInterrupt:
@@ -475,7 +478,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             vtu.close()
     try:
         if ck is not None and status in ("ok", "max_steps"):
-            io.save_checkpoint(sim, ck.path, keep_previous=True)
+            ck(sim)  # the end state, unless the schedule has just written it (checkpoint.prev.h5 stays the one before)
         if status not in ("ok", "max_steps", "output-error") and not args.no_output:
             io.write_vtu(sim, out / "last_good.vtu", fluid_only=args.fluid_only)
         st = sim.stats

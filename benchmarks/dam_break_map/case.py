@@ -248,7 +248,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     summary = f"{len(done)} of {len(points)} points run, {nst} stable."
     if missing:
         summary += (" INCOMPLETE: not run yet: " + "; ".join(missing) + ". The next `wcmps validate dam_break_map` "
-                    "runs only these (the finished points are in results/runs/dam_break_map/).")
+                    f"runs only these (the finished points are in {Path(results_dir) / 'runs' / NAME}/).")
     tables.append({"title": "Map summary", "columns": ["points", "run", "stable", "diverged", "complete"],
                    "rows": [[len(points), len(done), nst, len(done) - nst, "yes" if complete else "NO"]],
                    "note": summary})

@@ -31,6 +31,7 @@ class ReportPaths:
     markdown: Path
     pdf: Path | None
     figures: list[Path]
+    skipped: tuple[tuple[str, str], ...] = ()  #: results files not read: (file name, reason)
 
 
 def _safe(name: str) -> str:
@@ -179,7 +180,7 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
         pdf_path = render_pdf(blocks, out / "validation.pdf",
                               footer="wcmps validation report · generated "
                                      + generated.strftime("%Y-%m-%d %H:%M"))
-    return ReportPaths(md_path, pdf_path, produced)
+    return ReportPaths(md_path, pdf_path, produced, tuple(loaded.skipped))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
