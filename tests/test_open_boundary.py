@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from wcmps.defaults import default_params
 from wcmps.errors import GeometryError, ParameterError, SimulationDiverged
 from wcmps.io import STATE_FIELDS
 from wcmps.open_boundary import Inlet, Outlet, open_simulation
+from wcmps.params import WcmpsWarning
 from wcmps.scene import Kind
 
 L0 = 0.01
@@ -27,7 +29,11 @@ def _channel(store: int | None = None, u: float = 1.0, outlet_x: float = 0.55) -
     scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
     params = default_params(L0, velocity_scale=2 * u, threads=1)
     inlet = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=u)
-    return open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=outlet_x, y_min=-0.1)], store=store)
+    with warnings.catch_warnings():
+        # an outlet inside the 0.5 m of starting water (outlet_x < 0.5) trims it at the first
+        # step, on purpose here: particles leave from the start (the warning has its own test)
+        warnings.filterwarnings("ignore", ".*fluid particles lie where the outlet", WcmpsWarning)
+        return open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=outlet_x, y_min=-0.1)], store=store)
 
 
 def test_inlet_delivers_the_prescribed_discharge_and_particles_are_conserved() -> None:
@@ -551,3 +557,26 @@ def test_a_section_reaching_into_a_buffer_or_past_the_outlet_is_refused() -> Non
         section(sim, 3 * L0, width=4 * L0)  # a wider strip reaches back in
     mid = section(sim, 0.25)
     assert math.isfinite(mid["q"]) and mid["depth"] > 0
+
+
+def test_starting_water_an_outlet_removes_at_once_is_named() -> None:
+    """A y_min set too high emptied a reservoir's lower layers at the first step without a word."""
+    def build(**outlet: object) -> wcmps.Simulation:
+        scene = wcmps.Scene(spacing=L0, domain=(-0.45, -0.2, 0.85, 0.6))
+        scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
+        scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
+        inlet = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)
+        return open_simulation(scene, default_params(L0, velocity_scale=2.0, threads=1), inlets=[inlet],
+                               outlets=[Outlet(**outlet)])
+
+    with pytest.warns(WcmpsWarning, match=r"100 of the scene's 250 fluid particles .*\(100 beyond x = 0\.3 m\)"):
+        sim = build(x=0.3)
+    with pytest.warns(WcmpsWarning, match=r"below its y_min = 0.02 m downstream of x = 0.2 m"):
+        build(x=0.55, y_min=0.02, y_min_from_x=0.2)
+    n0 = sim.n_active
+    sim.run(0.0, max_steps=1)
+    sim.run(1e-3, max_steps=1)
+    assert sim.core.removed >= 100 and sim.n_active <= n0 - 100 + sim.core.entered  # what the warning said
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        build(x=0.55, y_min=-0.1)  # the channel's own outlet: nothing to say

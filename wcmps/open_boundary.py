@@ -32,6 +32,7 @@ Example::
 from __future__ import annotations
 
 import math
+import warnings
 from collections import abc
 from dataclasses import dataclass
 from typing import Callable, Sequence
@@ -40,7 +41,7 @@ import numpy as np
 
 from .errors import GeometryError, ParameterError
 from .geometry import signed_distance_to_polyline
-from .params import SolverParams
+from .params import SolverParams, WcmpsWarning
 from .scene import Kind, ParticleSet, Scene
 from .simulation import Simulation
 
@@ -235,6 +236,34 @@ def _behind_nearest_wall(scene: Scene, pts: np.ndarray, l0: float) -> np.ndarray
     return nearest > 1e-6 * l0
 
 
+def _warn_water_in_removal_zones(ps: ParticleSet, outlets: Sequence[Outlet], params: SolverParams) -> None:
+    """A WcmpsWarning for starting water that an outlet removes at the first step: beyond
+    its end (the section of a free outflow, the end of an imposed-level buffer) or below
+    its ``y_min`` downstream of ``y_min_from_x``. Legal (the outlet trims the scene), but
+    often a wrong ``y_min`` that empties a reservoir's lower layers without a word."""
+    fluid = ps.kind == Kind.FLUID
+    n_fluid = int(np.count_nonzero(fluid))
+    for o in outlets:
+        end = o.buffer_end(params)
+        beyond = fluid & (ps.x > end)
+        below = np.zeros_like(fluid)
+        if o.y_min is not None:
+            y_from = -math.inf if o.y_min_from_x is None else o.y_min_from_x
+            below = fluid & (ps.x > y_from) & (ps.y < o.y_min)
+        n_beyond, n_below = int(np.count_nonzero(beyond)), int(np.count_nonzero(below & ~beyond))
+        if n_beyond or n_below:
+            parts = []
+            if n_beyond:
+                parts.append(f"{n_beyond} beyond x = {end:g} m")
+            if n_below:
+                where = "" if o.y_min_from_x is None else f" downstream of x = {o.y_min_from_x:g} m"
+                parts.append(f"{n_below} below its y_min = {o.y_min:g} m{where}")
+            warnings.warn(f"{n_beyond + n_below} of the scene's {n_fluid} fluid particles lie where the outlet at"
+                          f" x = {o.x:g} m removes water ({', '.join(parts)}): they are removed at the first step;"
+                          " end the starting water before the outlet, or check y_min / y_min_from_x",
+                          WcmpsWarning, stacklevel=3)
+
+
 def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inlet] = (),
                     outlets: Sequence[Outlet] = (), store: int | None = None, trim_fluid: bool = False,
                     **kwargs: object) -> Simulation:
@@ -262,6 +291,9 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             outside the domain box, an outlet upstream of an inlet or outside the box, an
             outlet level / y_min / buffer end outside the box, no bed under an
             imposed-level buffer; and whatever :meth:`Scene.build` raises.
+
+    Warns (:class:`~wcmps.WcmpsWarning`) when starting water lies where an outlet removes
+    it at the first step (beyond the outlet, or below its ``y_min``), with the count.
     """
     if "capacity" in kwargs:
         raise ParameterError("open_simulation sets the capacity itself (the scene's particles, the inlet buffers and"
@@ -380,6 +412,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
                 at = f" (none at x = {bare[0]:g})" if bare else ""
                 raise GeometryError(f"no wall lies under the outlet buffer x in [{o.x:g}, {end:g}] below its level"
                                     f" {o.level:g}{at}: the bed must continue under the whole buffer, below the level")
+    _warn_water_in_removal_zones(ps, outlets, params)
     if bx:
         ax = np.concatenate(bx)
         ps = ParticleSet(

@@ -189,7 +189,8 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
         r["label"] = label
         runs.append(r)
     # plots
-    prof_curves = [{"label": "rho g (H - y)", "x": [0.0, 1.0], "y": [1.0, 0.0], "style": "line"}]
+    # x is the depth below the surface (H - y) / H, y the pressure / rho g H: the hydrostatic line is y = x
+    prof_curves = [{"label": "rho g (H - y)", "x": [0.0, 1.0], "y": [0.0, 1.0], "style": "line"}]
     ke_curves = []
     for r in runs:
         yc, prof = r.pop("_profile")

@@ -312,15 +312,20 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
             pps_curves.append({"label": f"re/l0={re:g}, {th} thread(s)", "x": xs,
                                "y": [by_key[(n, re, th)]["fluid_particle_steps_per_s"] for n in lv["sizes"]],
                                "style": "line"})
+    idle = []  # passes that did not run in the timed steps: no point on a log axis, named in the title
     for p in ("viscous", "pressure", "correct", "neighbors", "shift", "predict"):
         xs = [by_key[(n, 2.1, thread_set[0])]["fluid_particles"] for n in lv["sizes"]]
-        cost_curves.append({"label": p, "x": xs, "y": [max(by_key[(n, 2.1, thread_set[0])]["pass_ns"][p], 1e-3)
-                                                       for n in lv["sizes"]], "style": "line"})
+        ys = [by_key[(n, 2.1, thread_set[0])]["pass_ns"][p] for n in lv["sizes"]]
+        if not any(y > 0 for y in ys):
+            idle.append(p)
+            continue
+        cost_curves.append({"label": p, "x": xs, "y": [y if y > 0 else math.nan for y in ys], "style": "line"})
+    idle_text = (f"; not run in the timed steps: {', '.join(idle)}" if idle else "")
     plots = [
         {"id": "throughput", "kind": "line", "title": "Throughput of the core", "logx": True,
          "xlabel": "fluid particles [-]", "ylabel": "fluid particle-steps per second [1/s]", "curves": pps_curves,
          "hlines": [{"y": 1e7, "label": "target 1e7 (80k, re/l0 2.1, 2 threads)"}]},
-        {"id": "pass_cost", "kind": "line", "title": "Cost per pass (re/l0 = 2.1, 1 thread)", "logx": True,
+        {"id": "pass_cost", "kind": "line", "title": f"Cost per pass (re/l0 = 2.1, 1 thread{idle_text})", "logx": True,
          "logy": True, "xlabel": "fluid particles [-]", "ylabel": "ns per active particle-step [ns]",
          "curves": cost_curves},
     ]
@@ -336,8 +341,10 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                                             "wall [s]", "fluid Mpart-steps/s", "ns/fluid part-step",
                                             "active Mpart-steps/s", "ns/active part-step", "2-thread speedup"],
          "rows": rows,
-         "note": f"best of {lv['repeats']} timings; machine: {platform.processor() or platform.machine()}, "
-                 f"{os.cpu_count()} logical CPUs"},
+         "note": f"best of at least {lv['repeats']} timings (more where they add up to under {MIN_TIMED_S:g} s: each "
+                 f"record's repeats), each over the just-released column, in which the neighbour list is not "
+                 f"rebuilt (its cost is in the developed-state table); machine: "
+                 f"{platform.processor() or platform.machine()}, {os.cpu_count()} logical CPUs"},
         {"title": f"Cost growth (max/min - 1 of the cost per particle-step over the sizes {lo_k}k to {hi_k}k)",
          "columns": ["configuration", "per fluid particle-step", "per active particle-step"],
          "rows": [[k, f"{v:.2f}", f"{growth_active[k]:.2f}"] for k, v in growth.items()],
@@ -346,7 +353,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                   f"and {100 * static_share[-1]:.1f} % at {hi_k}k, so per active particle the small sizes look "
                   "cheaper than their work")},
         {"title": "Physics a scene does not need is skipped",
-         "columns": ["scene", "Mpart-steps/s"],
+         "columns": ["scene", "active Mpart-steps/s"],
          "rows": [["default (laminar + bulk viscosity, no turbulence)", f"{skip['default_pps'] / 1e6:.2f}"],
                   ["Smagorinsky on (Cs = 0.12)", f"{skip['turbulence_on_pps'] / 1e6:.2f}"],
                   ["laminar, artificial and bulk viscosity off (viscous pass and divergence skipped)",
