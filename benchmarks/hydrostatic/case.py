@@ -244,7 +244,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                      "6 s) C error 0.9 / 3.2 / 6.1 % at h/L = 0.2 / 0.35 / 0.5 (min form 2.2 / 2.8 / 2.9 %: the 3 % "
                      "target fails at h/L = 0.35 and 0.5); Dahan Ghaleh 0.3 m jet length error 25 % (min 20 %), toe depth 12.7 % (min 16 %); "
                      "ogee C at Hd/l0 = 10 1.97 (min 2.00); dam break a/l0 = 40 front 10.6 % (min 10.4 %), wall "
-                     "pressure noise 0.24 (min 0.33), in the dam-break stabiliser table.")})
+                     "pressure noise 0.32 (min 0.33), in the dam-break stabiliser table.")})
     return {"runs": runs, "plots": plots, "tables": tables, "gradient_study": study,
             "pareto": {"error_metric": "pressure_rms_error", "cost_metric": "wall_s"}}
 
