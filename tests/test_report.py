@@ -523,3 +523,21 @@ def test_error_axes_are_labelled_relative_not_by_their_suffix():
     assert rep._axis_label("front_error_mm") == "front_error_mm (relative)"  # mm: Martin & Moyce
     assert rep._axis_label("wall_s") == "wall time [s]"
     assert rep._axis_label("depth_m") == "depth_m [m]"
+
+
+def test_a_long_legend_goes_under_the_axes_and_the_colours_do_not_repeat(tmp_path):
+    """A 27-entry legend covered the Dahan Ghaleh jet's landing points, and past ten curves the
+    default colour cycle gave two curves one colour."""
+    from PIL import Image
+
+    from wcmps.report import _plots
+
+    def spec(n):
+        return {"title": "t", "curves": [{"label": f"curve {i}", "x": [0, 1], "y": [i, i + 1]} for i in range(n)]}
+
+    short, long = (_plots.render_line(spec(n), tmp_path / f"{n}.png")[0] for n in (3, 12))
+    with Image.open(long) as a, Image.open(short) as b:
+        assert a.size[1] > b.size[1]  # a band for the legend under the axes
+    assert len(_plots._legend_labels(spec(12) | {"hlines": [{"y": 1, "label": "target"}]})) == 13
+    assert _plots._palette(10) is None  # the default cycle's ten colours suffice
+    assert len(set(_plots._palette(12)[:12])) == 12 and len(set(_plots._palette(27))) == 20

@@ -127,10 +127,42 @@ def _finite(a: np.ndarray) -> np.ndarray:
     return a[np.isfinite(a)]
 
 
-def _legend(ax) -> None:
+LEGEND_INSIDE_MAX = 8
+"""A line plot with more labelled entries than this gets its legend below the axes, in
+columns, and a taller figure: inside, a legend that long covers the data."""
+LEGEND_COLUMNS = 3
+LEGEND_ROW_IN = 0.15     # height of one legend row below the axes [in]
+
+
+def _legend(ax, *, below_columns: int = 0) -> None:
+    """The axes' legend: inside them, or (``below_columns`` > 0) in that many columns in
+    the band kept free at the foot of the figure."""
     handles, labels = ax.get_legend_handles_labels()
-    if handles:
+    if not handles:
+        return
+    if below_columns:
+        ax.figure.legend(handles, labels, fontsize=_RC["legend.fontsize"] - 0.5, framealpha=0.85,
+                         loc="lower center", bbox_to_anchor=(0.5, 0.01), ncol=below_columns)
+    else:
         ax.legend(handles, labels, fontsize=_RC["legend.fontsize"], framealpha=0.85)
+
+
+def _palette(n_curves: int) -> tuple | None:
+    """Colours for more curves than the default cycle's 10 (which would give two curves one
+    colour): a 20-colour cycle; None (the default cycle) for 10 or fewer."""
+    if n_curves <= 10:
+        return None
+    from matplotlib import colormaps
+
+    return tuple(colormaps["tab20"].colors)
+
+
+def _legend_labels(spec: dict[str, Any]) -> list[str]:
+    """The legend entries a line plot will have."""
+    out = [str(c["label"]) for c in spec.get("curves") or [] if c.get("label")]
+    out += [str(h["label"]) for h in spec.get("hlines") or [] if h.get("label")]
+    out += [str(v["label"]) for v in spec.get("vlines") or [] if isinstance(v, dict) and v.get("label")]
+    return out
 
 
 def _apply_limits(ax, spec: dict[str, Any]) -> None:
@@ -152,11 +184,21 @@ def render_line(spec: dict[str, Any], out: Path) -> tuple[Path | None, str]:
     curves = spec.get("curves") or []
     if not curves:
         return None, "plot has no curves"
-    fig = _figure(WIDTH_IN, LINE_HEIGHT_IN)
+    labels = _legend_labels(spec)
+    columns = 0
+    extra = 0.0
+    if len(labels) > LEGEND_INSIDE_MAX:  # the legend goes in a band under the axes and their labels
+        columns = LEGEND_COLUMNS if max(len(t) for t in labels) <= 28 else 2
+        extra = math.ceil(len(labels) / columns) * LEGEND_ROW_IN + 0.2
+    fig = _figure(WIDTH_IN, LINE_HEIGHT_IN + extra)
+    if columns:
+        h = LINE_HEIGHT_IN + extra
+        fig.subplots_adjust(bottom=(_MARGIN_IN["bottom"] + extra) / h, top=1 - _MARGIN_IN["top"] / h)
     ax = _axes(fig, spec)
     xs, ys = [], []
     nmark = 0
     notes = []
+    palette = _palette(len(curves))
     for i, c in enumerate(curves):
         x = np.asarray([np.nan if v is None else v for v in c.get("x", [])], dtype=float)
         y = np.asarray([np.nan if v is None else v for v in c.get("y", [])], dtype=float)
@@ -166,6 +208,8 @@ def render_line(spec: dict[str, Any], out: Path) -> tuple[Path | None, str]:
         kw: dict[str, Any] = {"label": c.get("label") or None}
         if c.get("color"):
             kw["color"] = c["color"]
+        elif palette is not None:
+            kw["color"] = palette[i % len(palette)]
         if style == "markers":
             kw.update(linestyle="none", marker=_MARKERS[nmark % len(_MARKERS)],
                       markersize=4.5, markerfacecolor="none", markeredgewidth=1.0)
@@ -198,7 +242,7 @@ def render_line(spec: dict[str, Any], out: Path) -> tuple[Path | None, str]:
     if spec.get("logx") or spec.get("logy"):
         ax.grid(True, which="minor", alpha=0.15, linewidth=0.4)
     _apply_limits(ax, spec)
-    _legend(ax)
+    _legend(ax, below_columns=columns)
     return _save(fig, out), "; ".join(notes)
 
 
