@@ -541,3 +541,13 @@ def test_a_long_legend_goes_under_the_axes_and_the_colours_do_not_repeat(tmp_pat
     assert len(_plots._legend_labels(spec(12) | {"hlines": [{"y": 1, "label": "target"}]})) == 13
     assert _plots._palette(10) is None  # the default cycle's ten colours suffice
     assert len(set(_plots._palette(12)[:12])) == 12 and len(set(_plots._palette(27))) == 20
+
+
+def test_particles_far_below_a_pixel_are_still_drawn_a_pixel_wide():
+    """The 180 m spillway at 0.1 m spacing drew 0.4-pixel squares: scattered dots and no walls."""
+    from wcmps.report import _plots
+
+    side_px = _plots._marker_size(5.0, 180.0, 0.1) ** 0.5 * _plots.DPI / 72.0
+    assert 1.0 <= side_px <= 1.5
+    fine = _plots._marker_size(5.0, 0.6, 0.0018)  # the dam break's finest: about a spacing per marker, unchanged
+    assert fine == pytest.approx((0.95 * 5.0 * 72.0 * 0.0018 / 0.6) ** 2)

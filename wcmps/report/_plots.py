@@ -287,7 +287,12 @@ def _marker_size(ax_width_in: float, xrange_: float, spacing: float) -> float:
     if not (xrange_ > 0 and spacing > 0):
         return 2.0
     side_pt = ax_width_in * 72.0 * spacing / xrange_
-    return float(np.clip((0.95 * side_pt) ** 2, 0.05, 30.0))
+    return float(np.clip((0.95 * side_pt) ** 2, MIN_MARKER_PT2, 30.0))
+
+
+MIN_MARKER_PT2 = (1.25 * 72.0 / DPI) ** 2
+"""The smallest particle marker: 1.25 pixels a side. Below a pixel (a 180 m spillway at
+0.1 m: 0.4 px per spacing) the squares drew as scattered dots and the walls vanished."""
 
 
 def _spacing(x: np.ndarray, y: np.ndarray) -> float:
@@ -355,7 +360,7 @@ def render_scatter(spec: dict[str, Any], results_dir: Path, out: Path) -> tuple[
     dx = _spacing(allx, ally)
     s = _marker_size(ax_w, xr, dx)
     if wx is not None and wx.size:
-        ax.scatter(wx, wy, s=s, c="0.6", marker="s", linewidths=0, label="wall")
+        ax.scatter(wx, wy, s=s, c="0.45", marker="s", linewidths=0, label="wall")
     finite_c = _finite(c)
     vmin = spec.get("vmin")
     vmax = spec.get("vmax")
@@ -383,8 +388,8 @@ def render_scatter(spec: dict[str, Any], results_dir: Path, out: Path) -> tuple[
     cb = fig.colorbar(sc, ax=ax, shrink=0.9, pad=0.02)
     cb.set_label(spec.get("clabel") or "", fontsize=_RC["axes.labelsize"])
     cb.ax.tick_params(labelsize=_RC["ytick.labelsize"])
-    if wx is not None and wx.size:
-        _legend(ax)
+    if wx is not None and wx.size:  # a legend marker of a readable size, whatever the particles' size
+        ax.legend(fontsize=_RC["legend.fontsize"], framealpha=0.85, markerscale=max(1.0, (20.0 / s) ** 0.5))
     note = f"{x.size} fluid particles" + (f", {wx.size} wall particles" if wx is not None else "")
     return _save(fig, out), note
 
