@@ -47,3 +47,19 @@ def test_the_slope_case_starts_in_its_frictionless_steady_state() -> None:
         assert top == pytest.approx(h, abs=sim.params.spacing)       # the depth of the energy balance
         assert np.mean(u[near]) == pytest.approx(q / h, rel=0.03)    # u = q / h
     assert u.max() < c["U"] * 1.0001 and u.min() > 0.0
+
+
+def test_the_discharge_figure_windows_the_crossing_count() -> None:
+    """The figure drew the strip probe (std 2-9 % in the supercritical cases) against +-1 %
+    lines that the target reads on the particle-crossing count; it now draws that count's
+    discharge over windows of the run."""
+    l0 = 0.01
+    t = np.arange(0.0, 1.5 + 1e-9, 0.01)
+    n = np.floor(200.0 * t * 10)  # 10 rows crossing at 200 particles per second each: q = 2000 l0^2 = 0.2 m2/s
+    tw, qw = oc._windowed_discharge(t, n, l0, 0.1)
+    assert tw.size == 15 and tw[-1] == pytest.approx(1.5)
+    assert np.allclose(qw, 0.2, rtol=1e-2)
+    stalled = np.where(t < 0.75, n, n[t < 0.75][-1])  # no crossing in the second half
+    _, q2 = oc._windowed_discharge(t, stalled, l0, 0.1)
+    assert q2[-1] == 0.0 and q2[0] == pytest.approx(0.2, rel=1e-2)
+    assert oc._windowed_discharge(t[:1], n[:1], l0, 0.1)[0].size == 0

@@ -258,7 +258,7 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
     wall = time.perf_counter() - w0
     arr = np.array(rec) if rec else np.full((1, 4), np.nan)
     parr = np.array(prec) if prec else np.full((1, 4), np.nan)
-    series = arr  # time, q mid, depth mid, q out: the discharge plot
+    series = arr  # time, q mid, depth mid, q out (strip probe; its means go in the run table)
 
     def late(a: np.ndarray) -> np.ndarray:
         m = a[:, 0] >= 0.5 * t_end
@@ -314,7 +314,29 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
         "p_slow_rel_mid": rel(slow_std(6), 6), "pressure_samples": int(len(late(parr))),
         "entered": int(sim.core.entered), "removed": int(sim.core.removed),
         "_series": series,
+        "_flux": (cross_mid.times, cross_mid.counts, cross_out.counts),
     }
+
+
+FLUX_WINDOWS = 15
+"""The discharge figure divides each run into this many windows (0.1 s of a 1.5 s run)."""
+
+
+def _windowed_discharge(t: np.ndarray, n: np.ndarray, l0: float, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """Discharge per metre [m2/s] from a running crossing count over consecutive windows of
+    ``width`` seconds: l0^2 times the count gained over each window over its length. Returns
+    the window ends and the discharges (empty with fewer than two samples)."""
+    t = np.asarray(t, dtype=float)
+    n = np.asarray(n, dtype=float)
+    if t.size < 2 or not width > 0:
+        return np.empty(0), np.empty(0)
+    edges = np.arange(t[0], t[-1] + 1e-9 * width, width)
+    idx = np.searchsorted(t, edges - 1e-9 * width)  # the first sample at or after each edge
+    idx = np.clip(idx, 0, t.size - 1)
+    te, ne = t[idx], n[idx]
+    dt = np.diff(te)
+    ok = dt > 0
+    return te[1:][ok], (l0 * l0 * np.diff(ne) / np.where(dt > 0, dt, 1.0))[ok]
 
 
 def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | None = None) -> dict[str, Any]:
@@ -322,14 +344,18 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     runs = [run_one(case, lv["resolution"], lv["t_scale"], threads=threads, progress=progress) for case in lv["cases"]]
     q_curves = []
     for r in runs:
-        s = r.pop("_series")
-        q_curves.append({"label": f"{r['label']}: mid-channel", "x": s[:, 0].tolist(),
-                         "y": (s[:, 1] / r["q_in"]).tolist(), "style": "line"})
-        q_curves.append({"label": f"{r['label']}: near outlet", "x": s[:, 0].tolist(),
-                         "y": (s[:, 3] / r["q_in"]).tolist(), "style": "line"})
-    plots = [{"id": "discharge", "kind": "line", "title": "Discharge through sections / prescribed",
-              "xlabel": "t [s]", "ylabel": "q / q_in [-]", "curves": q_curves,
-              "hlines": [{"y": 1.01, "label": "+1 %"}, {"y": 0.99, "label": "-1 %"}]}]
+        r.pop("_series")  # the strip probe's samples: its means are in the run table, not drawn
+        t, n_mid, n_out = r.pop("_flux")
+        for label, n in (("mid-channel", n_mid), ("near outlet", n_out)):
+            tw, qw = _windowed_discharge(t, n, r["spacing"], r["t_end"] / FLUX_WINDOWS)
+            q_curves.append({"label": f"{r['label']}: {label}", "x": (tw / r["t_end"]).tolist(),
+                             "y": (qw / r["q_in"]).tolist(), "style": "line"})
+    plots = [{"id": "discharge", "kind": "line",
+              "title": (f"Discharge from particle crossings (the targets' measure), in {FLUX_WINDOWS} windows of "
+                        "the run / prescribed; the targets read the second half"),
+              "xlabel": "t / t_end [-] (window ends)", "ylabel": "q / q_in [-]", "curves": q_curves,
+              "hlines": [{"y": 1.01, "label": "+1 %"}, {"y": 0.99, "label": "-1 %"}],
+              "vlines": [{"x": 0.5, "label": "start of the averaging window"}]}]
     rows = [[r["label"], f"{r['froude']:.2f}", f"{r['q_in']:.4f}", f"{r['q_mid']:.4f}", f"{r['q_out']:.4f}",
              f"{100 * r['q_mid_error']:.2f}", f"{100 * r['q_out_error']:.2f}", f"{100 * r['q_mid_strip_error']:.2f}",
              f"{100 * r['q_out_strip_error']:.2f}", f"{r['depth_mid']:.4f}",
