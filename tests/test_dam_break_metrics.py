@@ -169,3 +169,16 @@ def test_stabiliser_configs_start_with_the_defaults_and_cover_every_gradient_for
     assert sorted(forms) == sorted(v.value for v in PressureGradient)
     for c in cfgs:
         PressureGradient(c[4])  # a valid form name (a typo would only fail hours into the rung)
+
+
+def test_the_figure_series_keeps_the_peaks():
+    """Every k-th sample drew the wall-pressure peaks 8.22 / 5.60 against the table's 8.78 / 5.74."""
+    t = np.linspace(0.0, 6.0, 30001)
+    p = np.exp(-((t - 3.1234) / 0.002) ** 2) * 8.78  # a sharp impact peak between the kept samples
+    px, py = case._decimate(t, p)
+    assert len(px) <= 2 * 2500 + 2 and max(py) == pytest.approx(8.78, rel=1e-3)
+    assert px == sorted(px)  # time order
+    short_x, short_y = case._decimate(t[:100], p[:100])
+    assert short_x == t[:100].tolist() and short_y == p[:100].tolist()  # short series unchanged
+    nan_x, nan_y = case._decimate(t, np.full_like(t, np.nan))
+    assert len(nan_x) == math.ceil(t.size / math.ceil(t.size / 2500)) and all(math.isnan(v) for v in nan_y)

@@ -453,8 +453,21 @@ def _public(r: dict[str, Any]) -> dict[str, Any]:
 
 
 def _decimate(x: np.ndarray, y: np.ndarray, n: int = 2500) -> tuple[list[float], list[float]]:
+    """At most about 2 n points of a long series for a figure: from each of n buckets the
+    samples with its lowest and its highest y, in time order, so the peaks survive (every
+    k-th sample had drawn the wall-pressure peaks 2-6 % low)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     k = max(1, int(math.ceil(len(x) / n)))
-    return np.asarray(x)[::k].tolist(), np.asarray(y)[::k].tolist()
+    if k == 1:
+        return x.tolist(), y.tolist()
+    keep = []
+    for start in range(0, len(x), k):
+        seg = y[start:start + k]
+        if not np.any(np.isfinite(seg)):
+            keep.append(start)
+            continue
+        keep.extend(sorted({start + int(np.nanargmin(seg)), start + int(np.nanargmax(seg))}))
+    return x[keep].tolist(), y[keep].tolist()
 
 
 def _write_json_atomic(path: Path, data: Any) -> None:
