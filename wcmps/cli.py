@@ -371,11 +371,9 @@ def _previous_schedule(out: Path, output_every: float | None,
             else None
 
     taken = []
-    if not output_every and interval("output_every"):
-        output_every = interval("output_every")
+    if not output_every and (output_every := interval("output_every")):
         taken.append(f"--output-every {output_every:g}")
-    if not checkpoint_every and interval("checkpoint_every"):
-        checkpoint_every = interval("checkpoint_every")
+    if not checkpoint_every and (checkpoint_every := interval("checkpoint_every")):
         taken.append(f"--checkpoint-every {checkpoint_every:g}")
     if taken:
         _info(f"restart: {' and '.join(taken)} s from {path} (the run it continues)")
@@ -386,7 +384,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from . import io
     from .errors import SimulationDiverged, WcmpsError
     from .simulation import Every
-    from .sweep import load_case, make_simulation, write_json_atomic
+    from .sweep import load_case, make_simulation, stopped_early, write_json_atomic
 
     overrides = _params_from(args.param)
     try:
@@ -462,9 +460,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     code = EXIT_OK
     try:
         sim.run(t_end, max_steps=args.max_steps, progress=_progress(args))
-        if sim.time < t_end * (1 - 1e-12):  # the step budget ran out first
-            status = "max_steps"
-            message = f"stopped after {args.max_steps} steps at t = {sim.time:.6g} s, before t_end = {t_end:g} s"
+        stopped = stopped_early(sim, t_end, args.max_steps)
+        if stopped:  # the step budget ran out first
+            status, message = "max_steps", stopped
         if vtu is not None and (not vtu.pvd.entries or vtu.pvd.entries[-1][0] < sim.time * (1 - 1e-12)):
             vtu(sim)  # the state it ended in, as the last frame (an interval that does not divide t_end, or max_steps)
     except SimulationDiverged as exc:
@@ -570,7 +568,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         target = Path(args.json)
         if target.is_dir():
             raise CliError(f"cannot write {target}: it is a folder, not a file", EXIT_OUTPUT)
-        _writable_dir(target.parent if str(target.parent) else Path("."), what=str(target))
+        _writable_dir(target.parent, what=str(target))
     from .scene import MAX_SCENE_PARTICLES
 
     for size in args.sizes:  # all of them before the first measurement

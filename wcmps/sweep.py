@@ -66,7 +66,7 @@ from .params import MAX_THREADS  # the most OpenMP threads a task may ask for
 __all__ = ["CaseSpec", "load_case", "check_overrides", "make_simulation", "parse_value", "parse_param",
            "combinations", "run_task", "write_json_atomic", "MIN_END_TIME", "MAX_THREADS",
            "sweep", "STATUS_OK", "STATUS_DIVERGED", "STATUS_ERROR", "STATUS_FAILED",
-           "STATUS_MAX_STEPS"]
+           "STATUS_MAX_STEPS", "stopped_early"]
 
 STATUS_OK = "ok"
 STATUS_DIVERGED = "diverged"  #: the divergence guard stopped the run (SimulationDiverged)
@@ -544,6 +544,14 @@ def _provenance() -> dict[str, Any]:
             "timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
 
 
+def stopped_early(sim: Any, t_end: float, max_steps: int | None) -> str | None:
+    """After ``sim.run(t_end, max_steps=max_steps)``: why it stopped before ``t_end`` (the
+    step budget ran out), or None when it reached it."""
+    if sim.time < t_end * (1 - 1e-12):
+        return f"stopped after {max_steps} steps at t = {sim.time:.6g} s, before t_end = {t_end:g} s"
+    return None
+
+
 def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
     """Run one sweep task and write its result file; never raises for a case failure.
 
@@ -567,10 +575,9 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         res["particles"] = sim.n_active
         res["threads"] = sim.threads
         sim.run(float(task["t_end"]), max_steps=task.get("max_steps"), progress=False)
-        if sim.time < float(task["t_end"]) * (1 - 1e-12):  # the step budget ran out first
-            res["status"] = STATUS_MAX_STEPS
-            res["error"] = (f"stopped after {task.get('max_steps')} steps at t = {sim.time:.6g} s, before"
-                            f" t_end = {float(task['t_end']):g} s")
+        stopped = stopped_early(sim, float(task["t_end"]), task.get("max_steps"))
+        if stopped:
+            res["status"], res["error"] = STATUS_MAX_STEPS, stopped
     except SimulationDiverged as exc:
         res["status"] = STATUS_DIVERGED
         res["error"] = str(exc)
@@ -622,12 +629,11 @@ def _trial_builds(spec: CaseSpec, combos: Sequence[Mapping[str, Any]], threads: 
         for c in group:
             try:
                 make_simulation(spec, c, threads=threads)
+                break
             except (WcmpsError, TypeError, ValueError) as exc:
                 first = first or exc
-                continue
-            first = None
-            break
-        if first is not None:
+        else:
+            assert first is not None  # a group holds at least one combination
             raise first
 
 
