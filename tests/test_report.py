@@ -551,3 +551,27 @@ def test_particles_far_below_a_pixel_are_still_drawn_a_pixel_wide():
     assert 1.0 <= side_px <= 1.5
     fine = _plots._marker_size(5.0, 0.6, 0.0018)  # the dam break's finest: about a spacing per marker, unchanged
     assert fine == pytest.approx((0.95 * 5.0 * 72.0 * 0.0018 / 0.6) ** 2)
+
+
+def test_a_positive_series_set_by_a_few_peaks_is_drawn_on_a_log_axis(tmp_path):
+    """The Dahan Ghaleh cavitation index (0.5 to 205, median 3.3) drew its 1.8 line and the
+    bulk of the data squashed on the floor of a linear axis set by spikes under the nappe."""
+    from wcmps.report import _plots
+
+    x = list(range(100))
+    spiky = [3.0] * 97 + [150.0, 200.0, 0.5]
+    flat = [3.0 + 0.01 * i for i in range(100)]
+    line = [{"y": 1.8, "label": "sigma = 1.8"}]
+    note = _plots._auto_log_y({"hlines": line}, [np.asarray(spiky)])
+    assert note is not None and "log y axis" in note and "0.5 to 200" in note
+    assert _plots._auto_log_y({"hlines": line}, [np.asarray(flat)]) is None        # no peaks
+    assert _plots._auto_log_y({}, [np.asarray([0.0] + spiky)]) is None             # a zero: not positive
+    assert _plots._auto_log_y({"hlines": [{"y": -1.0}]}, [np.asarray(spiky)]) is None
+    assert _plots._auto_log_y({"ylim": [0, 5]}, [np.asarray(spiky)]) is None       # the rung chose its axis
+    assert _plots._auto_log_y({"logy": True}, [np.asarray(spiky)]) is None         # already log
+    path, shown = _plots.render_line({"title": "sigma", "curves": [{"label": "run", "x": x, "y": spiky}],
+                                      "hlines": line}, tmp_path / "s.png")
+    assert path is not None and path.exists() and "log y axis" in shown
+    _, plain = _plots.render_line({"title": "flat", "curves": [{"label": "run", "x": x, "y": flat}]},
+                                  tmp_path / "f.png")
+    assert "log" not in plain

@@ -177,6 +177,29 @@ def _log_ok(arrays: list[np.ndarray]) -> bool:
     return any(np.any(_finite(a) > 0) for a in arrays)
 
 
+AUTO_LOG_RATIO = 20.0
+"""A line plot that sets neither ``logy`` nor ``ylim`` is drawn on a log y axis when all its
+values (and horizontal lines) are positive and the largest is at least this many times the
+median: on a linear axis a few spikes then set the scale and the bulk of the data, with any
+threshold line near it, sits squashed on the floor (the Dahan Ghaleh cavitation index: 0.5 to
+205 with median 3.3 and the 1.8 line). The figure's note says so."""
+
+
+def _auto_log_y(spec: dict[str, Any], ys: list[np.ndarray]) -> str | None:
+    """The note for a y axis :data:`AUTO_LOG_RATIO` puts on a log scale, None to keep it linear."""
+    if spec.get("logy") or spec.get("ylim") is not None:
+        return None
+    y = np.concatenate([_finite(a) for a in ys]) if ys else np.empty(0)
+    lines = [float(h["y"]) for h in spec.get("hlines") or []]
+    if y.size < 3 or np.any(y <= 0) or any(not v > 0 for v in lines):
+        return None
+    med = float(np.median(y))
+    if float(y.max()) < AUTO_LOG_RATIO * med:
+        return None
+    return (f"log y axis: the values span {y.min():.3g} to {y.max():.3g} with median {med:.3g}, "
+            f"so a linear axis would be set by a few peaks")
+
+
 # ---------------------------------------------------------------------- line
 
 
@@ -234,12 +257,16 @@ def render_line(spec: dict[str, Any], out: Path) -> tuple[Path | None, str]:
             ax.set_xscale("log")
         else:
             notes.append("no positive x values: linear x axis used")
+    auto_log = _auto_log_y(spec, ys)
     if spec.get("logy"):
         if _log_ok(ys):
             ax.set_yscale("log")
         else:
             notes.append("no positive y values: linear y axis used")
-    if spec.get("logx") or spec.get("logy"):
+    elif auto_log:
+        ax.set_yscale("log")
+        notes.append(auto_log)
+    if spec.get("logx") or spec.get("logy") or auto_log:
         ax.grid(True, which="minor", alpha=0.15, linewidth=0.4)
     _apply_limits(ax, spec)
     _legend(ax, below_columns=columns)
