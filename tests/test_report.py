@@ -525,7 +525,7 @@ def test_error_axes_are_labelled_relative_not_by_their_suffix():
     assert rep._axis_label("depth_m") == "depth_m [m]"
 
 
-def test_a_long_legend_goes_under_the_axes_and_the_colours_do_not_repeat(tmp_path):
+def test_a_long_legend_goes_under_the_axes_and_the_colours_do_not_repeat(tmp_path, monkeypatch):
     """A 27-entry legend covered the Dahan Ghaleh jet's landing points, and past ten curves the
     default colour cycle gave two curves one colour."""
     from PIL import Image
@@ -541,6 +541,19 @@ def test_a_long_legend_goes_under_the_axes_and_the_colours_do_not_repeat(tmp_pat
     assert len(_plots._legend_labels(spec(12) | {"hlines": [{"y": 1, "label": "target"}]})) == 13
     assert _plots._palette(10) is None  # the default cycle's ten colours suffice
     assert len(set(_plots._palette(12)[:12])) == 12 and len(set(_plots._palette(27))) == 20
+    import matplotlib.pyplot as plt
+
+    captured = []
+    real_plot = plt.Axes.plot
+
+    def spy(self, *a, **kw):
+        captured.append(kw)
+        return real_plot(self, *a, **kw)
+
+    monkeypatch.setattr(plt.Axes, "plot", spy)
+    _plots.render_line(spec(27), tmp_path / "27.png")
+    styles = [kw.get("linestyle") for kw in captured]
+    assert styles[:20] == [None] * 20 and styles[20:] == [":"] * 7  # a curve sharing a colour is dotted
 
 
 def test_particles_far_below_a_pixel_are_still_drawn_a_pixel_wide():

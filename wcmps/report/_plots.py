@@ -244,6 +244,8 @@ def render_line(spec: dict[str, Any], out: Path) -> tuple[Path | None, str]:
             kw.update(linewidth=1.3, linestyle="--")
         else:
             kw.update(linewidth=1.4)
+        if palette is not None and i >= len(palette) and "linestyle" not in kw and "color" not in c:
+            kw["linestyle"] = ":"  # past 20 curves the colours repeat: tell the second round apart
         ax.plot(x, y, **kw)
     for h in spec.get("hlines") or []:
         ax.axhline(float(h["y"]), color=h.get("color", "0.25"), linestyle="--", linewidth=1.0,
