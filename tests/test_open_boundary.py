@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import wcmps
+import wcmps.probes  # used as wcmps.probes.section: imported here, not left to an earlier test file
 from wcmps.defaults import default_params
 from wcmps.errors import GeometryError, ParameterError, SimulationDiverged
 from wcmps.io import STATE_FIELDS
@@ -522,8 +523,11 @@ def test_open_simulation_can_trim_fluid_behind_a_wall() -> None:
 
 
 @settings(max_examples=25, deadline=None, database=None)
-@given(xb=st.floats(-0.12, 0.0), bed=st.floats(0.0, 0.1), rows=st.integers(1, 4))
-def test_a_second_inlet_is_refused_exactly_when_the_buffers_overlap(xb: float, bed: float, rows: int) -> None:
+@given(xb=st.one_of(st.just(0.0), st.floats(-0.12, 0.0)), bed=st.floats(0.0, 0.1), rows=st.integers(1, 4))
+def test_a_second_inlet_is_refused_exactly_when_the_buffers_overlap_or_stand_elsewhere(
+        xb: float, bed: float, rows: int) -> None:
+    """Buffers that overlap are refused; so are inlets at different sections (the core would
+    throw one's water across the other's buffer); stacked at one section they are fine."""
     scene, params = _bed_scene(domain=(-0.6, -0.2, 0.85, 0.6))
     a = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)
     b = Inlet(x=xb, bed=bed, depth=rows * L0, velocity=1.0)
@@ -532,6 +536,9 @@ def test_a_second_inlet_is_refused_exactly_when_the_buffers_overlap(xb: float, b
     overlap = (xb - ncol * L0 < -tol and -ncol * L0 < xb - tol and bed < 0.05 - tol and 0.0 < bed + rows * L0 - tol)
     if overlap:
         with pytest.raises(GeometryError, match="overlap"):
+            open_simulation(scene, params, inlets=[a, b])
+    elif abs(xb) > tol:
+        with pytest.raises(GeometryError, match="different sections"):
             open_simulation(scene, params, inlets=[a, b])
     else:
         sim = open_simulation(scene, params, inlets=[a, b])

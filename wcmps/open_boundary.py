@@ -17,7 +17,8 @@ dropped), carries the hydrostatic pressure ``rho g (level - y)`` (0 above the le
 the fluid upstream sees the imposed depth, and it returns to the store at the buffer's
 end. The store is allocated up front (:func:`open_simulation`'s ``store``); running out
 of it stops the run with :class:`~wcmps.errors.SimulationDiverged` naming the cause,
-never a silent stop of the inflow. Flow enters in +x; gravity acts along -y.
+never a silent stop of the inflow. Flow enters in +x; gravity acts along -y (other
+gravity is refused). Several inlets stand at one section, stacked one above the other.
 
 Example::
 
@@ -195,6 +196,11 @@ class Outlet:
             if self.level is None:
                 raise ParameterError("Outlet.buffer_length applies to an imposed-level outlet: give level too")
 
+    @property
+    def removal_x_from(self) -> float:
+        """Where ``y_min`` starts to apply: ``y_min_from_x``, or -inf (everywhere) [m]."""
+        return -math.inf if self.y_min_from_x is None else float(self.y_min_from_x)
+
     def buffer_end(self, params: SolverParams) -> float:
         """The downstream end of the outlet: ``x`` for a free outflow, the end of the
         buffer for an imposed level [m]."""
@@ -248,8 +254,7 @@ def _warn_water_in_removal_zones(ps: ParticleSet, outlets: Sequence[Outlet], par
         beyond = fluid & (ps.x > end)
         below = np.zeros_like(fluid)
         if o.y_min is not None:
-            y_from = -math.inf if o.y_min_from_x is None else o.y_min_from_x
-            below = fluid & (ps.x > y_from) & (ps.y < o.y_min)
+            below = fluid & (ps.x > o.removal_x_from) & (ps.y < o.y_min)
         n_beyond, n_below = int(np.count_nonzero(beyond)), int(np.count_nonzero(below & ~beyond))
         if n_beyond or n_below:
             parts = []
@@ -313,6 +318,10 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         if not isinstance(o, Outlet):
             raise ParameterError(f"outlets must hold Outlet objects, got {type(o).__name__}")
     l0 = params.spacing
+    if params.gravity[0] != 0.0:
+        raise ParameterError(f"open boundaries need gravity along -y, got gravity = {params.gravity}: the"
+                             " outlet's hydrostatic pressure and the inlet's rows assume it; tilt the geometry"
+                             " instead of gravity")
     if not isinstance(trim_fluid, (bool, np.bool_)):
         raise ParameterError(f"trim_fluid must be True or False, got {trim_fluid!r}")
     ps = scene.build(params.re_ratio, trim_fluid=bool(trim_fluid))
@@ -329,8 +338,18 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         for xa, xb, ya, yb in laid:
             if x_start < xb - tol and xa < inl.x - tol and inl.bed < yb - tol and ya < top - tol:
                 raise GeometryError(f"the inlet buffers x in [{xa:g}, {xb:g}], y in [{ya:g}, {yb:g}] and x in"
-                                    f" [{x_start:g}, {inl.x:g}], y in [{inl.bed:g}, {top:g}] overlap: give each"
-                                    " inlet its own section (or one inlet with a velocity profile)")
+                                    f" [{x_start:g}, {inl.x:g}], y in [{inl.bed:g}, {top:g}] overlap: stack the"
+                                    " inlets one above the other at their section (or use one inlet with a velocity"
+                                    " profile)")
+            if abs(xb - inl.x) > tol:
+                # The core turns an inflow particle into fluid past any inlet's section, and
+                # meets fluid that reaches an inlet's buffer from upstream, above its bed, as a
+                # wall (mirrored downstream of the section): inlets in series would throw one
+                # another's water across their buffers.
+                raise GeometryError(f"the inlets at x = {xb:g} and x = {inl.x:g} stand at different sections: all"
+                                    " inlets must share one section (stacked at the same x, or one inlet with a"
+                                    " velocity profile); an inlet's section is a wall above its bed for water"
+                                    " arriving from upstream")
         laid.append((x_start, float(inl.x), float(inl.bed), top))
         clash = fluid & (ps.x < inl.x) & (ps.x > x_start - 0.5 * l0) & (ps.y > inl.bed) & (ps.y < top)
         if np.any(clash):
@@ -386,10 +405,9 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         if o.y_min is not None:
             # y_min removes fluid below it wherever x > y_min_from_x: applied at an inlet, it
             # takes the inflow's lower rows out as soon as they leave the buffer
-            y_from = -math.inf if o.y_min_from_x is None else o.y_min_from_x
             for inl in inlets:
                 low = float(inl.rows(l0)[0][0])  # the lowest inflow row's centre
-                if y_from <= inl.x and low < o.y_min:
+                if o.removal_x_from <= inl.x and low < o.y_min:
                     where = "everywhere" if o.y_min_from_x is None else f"downstream of x = {o.y_min_from_x:g}"
                     raise GeometryError(f"outlet y_min = {o.y_min:g} applies {where}, so it would remove the inflow of"
                                         f" the inlet at x = {inl.x:g} (rows from y = {low:g}) as soon as it enters:"
@@ -433,8 +451,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
     for o in outlets:
         level = math.nan if o.level is None else float(o.level)
         length = 0.0 if o.level is None else o.buffer_end(params) - o.x
-        sim.core.add_outlet(o.x, -1e300 if o.y_min is None else o.y_min,
-                            -1e300 if o.y_min_from_x is None else o.y_min_from_x, level, length)
+        sim.core.add_outlet(o.x, -1e300 if o.y_min is None else o.y_min, o.removal_x_from, level, length)
     if specs and not outlets:
         sim._pre_run_checks.append(_store_check(sim, [ru for _, _, _, ru, _ in specs], l0))
     sim.inlets = tuple(inlets)  # type: ignore[attr-defined]

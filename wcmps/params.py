@@ -19,6 +19,11 @@ class WcmpsWarning(UserWarning):
     """Warnings about parameters that run but may give poor results."""
 
 
+COURANT_BOUND = 0.5
+"""The scheme's Courant bound (Shakibaeinia & Jin 2010, eq. 21): SolverParams accepts up
+to 1 and warns above this."""
+
+
 class WallPressure(str, enum.Enum):
     """How wall particles get their pressure.
 
@@ -89,7 +94,8 @@ class SolverParams:
         c0: artificial sound speed [m/s], or None to derive it from velocity_scale.
         velocity_scale: expected maximum flow speed [m/s].
         sound_speed_factor: c0 / velocity_scale when c0 is derived.
-        courant: Courant number C, 0 < C <= 1. The time step is the smallest of
+        courant: Courant number C, 0 < C <= 1 (a WcmpsWarning above 0.5, the scheme's
+            bound). The time step is the smallest of
             C l0 / (c0 + u_max), the viscous limit 0.125 l0^2 / (nu + nu_art + zeta +
             max nu_t) and the gravity limit 0.25 sqrt(l0 / |g|) (then shortened to land
             on callback and end times).
@@ -194,6 +200,10 @@ class SolverParams:
         courant = _finite("courant", self.courant)
         if not (0.0 < courant <= 1.0):
             raise ParameterError(f"courant must be in (0, 1] (0.1-0.5 usual), got {courant}")
+        if courant > COURANT_BOUND:
+            warnings.warn(f"courant = {courant:g} is above the scheme's bound C <= {COURANT_BOUND:g} (Shakibaeinia &"
+                          " Jin 2010, eq. 21); the dam-break stability map covers 0.1-0.5", WcmpsWarning,
+                          stacklevel=3)
         set_(self, "courant", courant)
         beta = _finite("beta", self.beta)
         if not (0.0 < beta < 1.0):

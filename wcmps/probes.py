@@ -116,7 +116,7 @@ def fluid_arrays(sim: "Simulation") -> dict[str, np.ndarray]:
 
 def _points(points: object) -> np.ndarray:
     a = _real_array(points, "probe points (shape (M, 2) or (2,))")
-    if a.size == 0 and a.ndim <= 2 and (a.ndim < 2 or a.shape[1] in (0, 2)):  # [] or an empty (0, 2): no points
+    if a.shape in ((0,), (0, 0), (0, 2)):  # [] or an empty (0, 2) array: no points
         return np.empty((0, 2))
     a = np.atleast_2d(a)
     if a.ndim != 2 or a.shape[1] != 2:

@@ -106,12 +106,35 @@ def _check_particle_set(ps: ParticleSet, params: SolverParams) -> ParticleSet:
 def _check_grid(ps: ParticleSet, params: SolverParams) -> None:
     """The core allocates a neighbour grid over the domain box: bound its size."""
     xmin, ymin, xmax, ymax = ps.bounds
-    h = params.re * (1.0 + 0.3 / params.re_ratio)
+    h = params.re * (1.0 + _core.Config().skin_ratio / params.re_ratio)  # the core's cell: re + skin
     cells = (math.ceil((xmax - xmin) / h) + 1) * (math.ceil((ymax - ymin) / h) + 1)
     if cells > MAX_GRID_CELLS:
         raise GeometryError(
             f"the domain box {ps.bounds} holds {cells:.3g} neighbour cells of {h:.3g} m (limit"
             f" {MAX_GRID_CELLS:.0e}): shrink the domain or increase the spacing")
+
+MEMORY_FRACTION = 0.8
+"""A Simulation whose arrays would take more than this fraction of the machine's physical
+memory is refused (an allocation that large is killed by the operating system, not raised)."""
+
+
+def _physical_memory() -> float | None:
+    """The machine's physical memory [bytes], None where the platform does not say."""
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE")) * float(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def _check_memory(cfg: "_core.Config", capacity: int) -> None:
+    need = _core.memory_bytes(cfg, capacity)
+    have = _physical_memory()
+    if have is not None and need > MEMORY_FRACTION * have:
+        raise ParameterError(
+            f"{capacity} particles (with the store) need about {need / 2**30:.3g} GiB, more than"
+            f" {MEMORY_FRACTION:.0%} of this machine's {have / 2**30:.3g} GiB: use fewer particles or a smaller"
+            " store (a larger re_ratio also costs memory: every particle keeps a row of its neighbours)")
+
 
 _GRADIENT = {
     PressureGradient.STANDARD: _core.PressureGradient.standard,
@@ -323,6 +346,7 @@ class Simulation:
             raise ParameterError(f"capacity {cap} exceeds the core's int32 particle ids: use fewer particles")
         if cap < len(particles):
             raise ParameterError(f"capacity {cap} is below the particle count {len(particles)}")
+        _check_memory(cfg, cap)
         self._config = cfg
         self._core = _core.Solver(cfg, particles.x, particles.y, particles.u, particles.v, particles.kind,
                                   particles.wall_of, cap, params.threads)
@@ -380,7 +404,10 @@ class Simulation:
 
     @property
     def core(self) -> "_core.Solver":
-        """The compiled solver (advanced use)."""
+        """The compiled solver (advanced use, unchecked). Its ``view`` arrays are the
+        solver's own memory: writing into them bypasses every check (a ghost particle given
+        no wall particle, for one, makes the core read out of bounds); read the state with
+        :meth:`view` or :meth:`state` instead."""
         return self._core
 
     def view(self, name: str) -> np.ndarray:

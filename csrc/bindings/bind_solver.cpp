@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "core/solver.hpp"
@@ -94,6 +95,9 @@ void register_solver(py::module_& m) {
     using ArrI8 = py::array_t<std::int8_t, py::array::c_style | py::array::forcecast>;
     using ArrI32 = py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>;
 
+    m.def("memory_bytes", &Solver::memory_bytes, py::arg("config"), py::arg("capacity"),
+          "Bytes a Solver with this configuration allocates for `capacity` particles.");
+
     py::class_<Solver>(m, "Solver")
         .def(py::init([](const Config& cfg, ArrD x, ArrD y, ArrD u, ArrD v, ArrI8 kind, ArrI32 wall_of,
                          std::size_t capacity, int threads) {
@@ -130,17 +134,17 @@ void register_solver(py::module_& m) {
                  s.open_boundaries().add_inlet(std::move(in));
              }, py::arg("x_start"), py::arg("x_end"), py::arg("row_y"), py::arg("row_u"), py::arg("travel"),
              "Add an inlet: INFLOW rows y_k moving at u_k through the buffer [x_start, x_end].")
-        .def("add_outlet", [](Solver& s, double x_out, double y_min, double y_from, double level, double length) {
+        .def("add_outlet", [](Solver& s, double x_out, double y_min, double x_from, double level, double length) {
                  wcmps::Outlet o;
-                 o.x_out = x_out; o.y_min = y_min; o.y_from = y_from; o.level = level; o.length = length;
+                 o.x_out = x_out; o.y_min = y_min; o.x_from = x_from; o.level = level; o.length = length;
                  if (o.imposed() && !(std::isfinite(level) && length > 0.0))
                      throw std::invalid_argument("an imposed-level outlet needs a finite level and a positive buffer length");
                  auto busy = s.exclusive();
                  s.open_boundaries().add_outlet(o);
-             }, py::arg("x_out"), py::arg("y_min"), py::arg("y_from") = -1e300,
+             }, py::arg("x_out"), py::arg("y_min"), py::arg("x_from") = -1e300,
              py::arg("level") = std::numeric_limits<double>::quiet_NaN(), py::arg("length") = 0.0,
              "Add an outlet: fluid with x > x_out (or, with a level, beyond the buffer [x_out, x_out + length],\n"
-             "in which it carries the hydrostatic pressure under the level), or with y < y_min where x > y_from,\n"
+             "in which it carries the hydrostatic pressure under the level), or with y < y_min where x > x_from,\n"
              "is removed.")
         .def_property_readonly("entered", [](Solver& s) { return s.open_boundaries().entered(); })
         .def_property_readonly("removed", [](Solver& s) { return s.open_boundaries().removed(); })
@@ -150,6 +154,10 @@ void register_solver(py::module_& m) {
                               if (!std::isfinite(t) || t < 0.0)
                                   throw std::invalid_argument("inlet travel must be finite and >= 0");
                           auto busy = s.exclusive();
+                          if (v.size() != s.open_boundaries().travel_size())
+                              throw std::invalid_argument("inlet travel needs one entry per inlet row (" +
+                                                          std::to_string(s.open_boundaries().travel_size()) +
+                                                          "), got " + std::to_string(v.size()));
                           s.open_boundaries().set_travel_state(v);
                       })
         .def_property("next_id", [](Solver& s) { return s.open_boundaries().next_id(); },
@@ -183,7 +191,10 @@ void register_solver(py::module_& m) {
             for (std::size_t i = 0; i < t.size(); ++i) d[names[i]] = t[i];
             return d;
         })
-        .def("reset_timers", &Solver::reset_timers)
+        .def("reset_timers", [](Solver& s) {
+            auto busy = s.exclusive();  // advance writes the timers without the GIL
+            s.reset_timers();
+        })
         .def("gravity_factor", &Solver::gravity_factor)
         .def("view", [](py::object self, const std::string& name) -> py::object {
             const Solver& s = self.cast<const Solver&>();

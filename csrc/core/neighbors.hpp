@@ -94,6 +94,7 @@ class CellGrid {
 // reserve(), never in the time loop.
 class NeighborList {
   public:
+    static constexpr int kLevels = 8;  // distance levels of a row (see prefix())
     void reserve(std::size_t capacity, int stride) {
         if (stride < 1 || stride > 65535) throw std::invalid_argument("neighbour list stride out of range (1 to 65535)");
         stride_ = stride;
@@ -201,7 +202,6 @@ class NeighborList {
     // over kLevels buckets: rows are short (about 20 entries at re/l0 = 2.1). Rows longer than
     // kSortCap (re/l0 above about 5) stay whole at every level: the order is a speed matter.
     static constexpr int kSortCap = 256;
-    static constexpr int kLevels = 8;
     static void bucket_row(std::int32_t* idx, const double* key, int cnt, const double* r2l,
                            std::uint16_t* lev) noexcept {
         std::int8_t b[kSortCap];

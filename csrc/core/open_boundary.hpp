@@ -38,14 +38,21 @@ struct Inlet {
     double x_start = 0.0, x_end = 0.0;
     std::vector<double> row_y, row_u;  // lattice rows and their velocity (> 0)
     std::vector<double> travel;        // s_k: distance since the last particle entered
-    double y_lo() const { return row_y.empty() ? 0.0 : *std::min_element(row_y.begin(), row_y.end()); }
-    double y_hi() const { return row_y.empty() ? 0.0 : *std::max_element(row_y.begin(), row_y.end()); }
+    double y_lo() const noexcept { return lo_; }  // lowest and highest row (set by OpenBoundaries::add_inlet)
+    double y_hi() const noexcept { return hi_; }
+    void cache_extent() {
+        lo_ = row_y.empty() ? 0.0 : *std::min_element(row_y.begin(), row_y.end());
+        hi_ = row_y.empty() ? 0.0 : *std::max_element(row_y.begin(), row_y.end());
+    }
+
+  private:
+    double lo_ = 0.0, hi_ = 0.0;
 };
 
 struct Outlet {
     double x_out = 0.0;      // fluid with x > x_out is removed (free outflow) ...
     double y_min = -1e300;   // fluid with y < y_min is removed (falls out of the domain) ...
-    double y_from = -1e300;  // ... where x > y_from (a nappe falling beyond a crest)
+    double x_from = -1e300;  // ... where x > x_from (a nappe falling beyond a crest)
     double level = std::numeric_limits<double>::quiet_NaN();  // imposed free-surface elevation (NaN: free)
     double length = 0.0;     // buffer length of an imposed-level outlet
     bool imposed() const noexcept { return !std::isnan(level); }
@@ -63,6 +70,7 @@ class OpenBoundaries {
     void set_next_id(std::int32_t id) { next_id_ = id; }
     void add_inlet(Inlet in) {
         if (in.travel.size() != in.row_y.size()) in.travel.assign(in.row_y.size(), 0.0);
+        in.cache_extent();
         inlets_.push_back(std::move(in));
         backup_valid_ = false;
     }
@@ -90,6 +98,12 @@ class OpenBoundaries {
         for (const auto& in : inlets_) s.insert(s.end(), in.travel.begin(), in.travel.end());
         return s;
     }
+    std::size_t travel_size() const noexcept {
+        std::size_t n = 0;
+        for (const auto& in : inlets_) n += in.travel.size();
+        return n;
+    }
+    // s: one entry per inlet row, in travel_state() order (the bindings check the length)
     void set_travel_state(const std::vector<double>& s) {
         std::size_t k = 0;
         for (auto& in : inlets_)
@@ -134,7 +148,7 @@ class OpenBoundaries {
                 const bool fl = P.kind[i] == kind_code(Kind::Fluid), of = P.kind[i] == kind_code(Kind::Outflow);
                 if (fl || of) {
                     for (const auto& o : outlets_) {
-                        if (P.y[i] < o.y_min && P.x[i] > o.y_from) out = true;
+                        if (P.y[i] < o.y_min && P.x[i] > o.x_from) out = true;
                         if (!o.imposed()) out = out || P.x[i] > o.x_out;
                         else if (P.x[i] > o.x_out + o.length) out = true;
                         else if (fl && P.x[i] > o.x_out) {

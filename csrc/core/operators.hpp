@@ -276,11 +276,15 @@ inline void near_surface_flags(const NeighborList& nl, const PairTerm* pair_a, c
 
 // Eddy viscosity nu_t = (Cs l0)^2 sqrt(2 S:S) with the strain rate from the MPS velocity
 // gradient (Gotoh et al. 2001 sub-particle-scale model). Rows in [first, n) with want(i).
+// water_only (may be null: every neighbour) limits the gradient to neighbours j with
+// water_only[j] != 0: with free-slip walls, whose particles rest at u = 0 but do not hold
+// the fluid back, as viscous_acceleration leaves them out of its sum.
 template <class Want>
 void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, const double* y,
                            const double* u, const double* v, std::size_t first, std::size_t n, double re, double n0,
                            double cs_l0_sq, double* nut, Want want,
-                           double reach = std::numeric_limits<double>::infinity()) {
+                           double reach = std::numeric_limits<double>::infinity(),
+                           const std::int32_t* water_only = nullptr) {
     const long long nn = static_cast<long long>(n);
     const double c = kDim / n0;
     const double r2_floor = 1e-24 * re * re;  // (1e-12 re)^2, as number_density_pass floors r
@@ -296,6 +300,7 @@ void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, cons
         double uxx = 0, uxy = 0, vxx = 0, vxy = 0;  // du/dx, du/dy, dv/dx, dv/dy
         for (int k = 0; k < cnt; ++k) {
             const std::int32_t j = row[k];
+            if (water_only != nullptr && water_only[j] == 0) continue;
             const double dx = x[j] - x[i], dy = y[j] - y[i];
             const double r2 = dx * dx + dy * dy;
             const double w = kernel_weight(std::sqrt(r2), re);

@@ -108,8 +108,7 @@ class Solver {
 
         grid_.configure(cfg_.xmin, cfg_.ymin, cfg_.xmax, cfg_.ymax, re_ + skin_);
         grid_.reserve(capacity);
-        const double expected = M_PI * (re_ + skin_) * (re_ + skin_) / (cfg_.l0 * cfg_.l0);
-        nl_.reserve(capacity, static_cast<int>(std::ceil(2.5 * expected)) + 8);
+        nl_.reserve(capacity, neighbor_stride(cfg_));
         pair_a_.assign(nl_.pair_capacity(), PairTerm(0));
         live_.assign(capacity, 0);
         rebuild(true);
@@ -150,6 +149,28 @@ class Solver {
     bool dynamic_wall() const noexcept { return cfg_.wall_pressure_extrapolated && cfg_.wall_pressure_dynamic; }
     bool turbulence_on() const noexcept { return turbulence_on_; }
     void reset_timers() { timers_.assign(timers_.size(), 0.0); }
+
+    // Entries reserved per neighbour-list row: 2.5 times the lattice neighbours within
+    // re + skin, plus 8 (a compressed row overflowing it is reported, never written past).
+    static int neighbor_stride(const Config& cfg) noexcept {
+        const double r = (cfg.re_ratio + cfg.skin_ratio) * cfg.l0;
+        return static_cast<int>(std::ceil(2.5 * (M_PI * r * r / (cfg.l0 * cfg.l0)))) + 8;
+    }
+    // Bytes the constructor allocates for `capacity` particles (every array sized by it:
+    // particles, backup, scratch, grid, neighbour list, pair terms), so that the Python
+    // side can refuse a capacity the machine cannot hold before it is allocated.
+    static double memory_bytes(const Config& cfg, std::size_t capacity) noexcept {
+        const double s = neighbor_stride(cfg);
+        const bool turb = cfg.smagorinsky_cs > 0.0, shift = cfg.shifting > 0.0, bulk = cfg.bulk_viscosity > 0.0;
+        const bool dyn = cfg.wall_pressure_extrapolated && cfg.wall_pressure_dynamic;
+        const double particle = 8.0 * (10 + turb + 2 * shift + bulk + 4 * dyn) + shift + 2 + 4 + 4;
+        const double backup = 8.0 * 8 + 2 + 4;
+        const double scratch = 8.0 + 1 + 4 + 1 + 4;                 // tmp_d_, tmp_i8_, tmp_i32_, water_, live_
+        const double grid = 2 * 4.0;                                // cell of each point, sorted order
+        const double list = 4.0 + 8 + 2.0 * NeighborList::kLevels   // count, offset, levels
+                            + s * (4.0 + 4 + sizeof(PairTerm));     // scratch and packed rows, pair terms
+        return static_cast<double>(capacity) * (particle + backup + scratch + grid + list);
+    }
     const std::vector<double>& timers() const noexcept { return timers_; }
 
     // Gravity at time t (smooth cosine ramp over cfg.gravity_ramp seconds).
@@ -332,10 +353,12 @@ class Solver {
         const std::int8_t* kind = P_.kind.data();
         auto fluid = [kind](std::size_t i) { return kind[i] == kind_code(Kind::Fluid); };
         double* nut = nullptr;
+        if (viscous_reads_water(turbulence_on_, !cfg_.free_slip, nu_art_)) refresh_water_flags();
         if (turbulence_on_) {
             const double csl = cfg_.smagorinsky_cs * cfg_.l0;
             smagorinsky_viscosity(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), ns, na, re_, n0_,
-                                  csl * csl, P_.nut.data(), fluid, pair_reach());
+                                  csl * csl, P_.nut.data(), fluid, pair_reach(),
+                                  cfg_.free_slip ? water_.data() : nullptr);
             nut = P_.nut.data();
             double m = 0.0;
             const long long nn = static_cast<long long>(na);
@@ -343,7 +366,6 @@ class Solver {
             for (long long i = 0; i < nn; ++i) m = std::max(m, nut[i]);
             nut_max_ = m;
         }
-        if (viscous_reads_water(turbulence_on_, !cfg_.free_slip, nu_art_)) refresh_water_flags();
         viscous_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), nut, water_.data(), ns, na, re_, n0_,
                              lambda_, cfg_.viscosity, nu_art_, !cfg_.free_slip, P_.ax.data(), P_.ay.data(), fluid,
                              pair_reach());
