@@ -19,6 +19,14 @@ evidence instead, in two phases on one machine with one thread count:
    revisions, CPU, thread count, date, the rung's quick-level digest). The report names it
    under the rung. Every other result is left as it is (and shows as stale).
 
+``--description`` (carry only) also accepts a change of the rung's ``description`` alone:
+where the quick level's digest differs from the record's but the two agree once the
+top-level ``description`` is left out (the prose that says what the rung measures, one
+constant for every level), the stored result is carried over and its ``description``
+replaced by the new code's, the evidence saying so. Use it for a correction of that prose
+(it may not describe a change of what runs: the quick numbers must still be bitwise the
+same).
+
 The evidence is the quick level: a change that alters only what a longer level runs
 (a finer resolution, another discharge) would pass unseen, so use this only for changes
 meant to leave valid runs alone, and say which in the commit. A rung whose numbers are
@@ -31,6 +39,8 @@ timings (``performance``) is never carried: rerun it (seconds).
         --work /tmp/eq_new --record /tmp/eq_old/record.json --threads 2
 
 (from /tmp, because the source tree has no compiled core and would shadow the package).
+``record --rung NAME`` (repeatable) records only the named rungs, for a change that touches
+one rung's code.
 """
 from __future__ import annotations
 
@@ -78,9 +88,13 @@ def numbers_only(data: Any, *, top: bool = True) -> Any:
     return data
 
 
-def digest(data: dict[str, Any]) -> str:
-    """SHA-256 of :func:`numbers_only` of a result, floats written exactly (``repr``)."""
-    return hashlib.sha256(json.dumps(numbers_only(data), sort_keys=True, allow_nan=True).encode()).hexdigest()
+def digest(data: dict[str, Any], *, description: bool = True) -> str:
+    """SHA-256 of :func:`numbers_only` of a result, floats written exactly (``repr``);
+    ``description=False`` leaves the top-level ``description`` out too."""
+    n = numbers_only(data)
+    if not description:
+        n.pop("description", None)
+    return hashlib.sha256(json.dumps(n, sort_keys=True, allow_nan=True).encode()).hexdigest()
 
 
 def _git_rev(repo: Path) -> str:
@@ -106,11 +120,18 @@ def _quick(rung: str, work: Path, threads: int) -> dict[str, Any]:
     return res[0].data
 
 
-def record(results: Path, work: Path, threads: int, repo: Path) -> int:
+def record(results: Path, work: Path, threads: int, repo: Path, only: list[str] | None = None) -> int:
     work.mkdir(parents=True, exist_ok=True)
     rec: dict[str, Any] = {"cpu": v.cpu_model(), "threads": threads, "git_revision": _git_rev(repo),
                            "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"), "rungs": {}}
-    for rung, (path, data) in _stored(results).items():
+    stored_all = _stored(results)
+    for rung in only or []:
+        if rung not in stored_all:
+            print(f"--rung {rung}: no stored result of that rung in {results}", file=sys.stderr)
+            return 2
+    for rung, (path, data) in stored_all.items():
+        if only and rung not in only:
+            continue
         stored = data["provenance"].get("input_hash")
         if rung in NEVER_CARRY:
             print(f"{rung}: its numbers are timings, never carried (rerun it)")
@@ -119,14 +140,16 @@ def record(results: Path, work: Path, threads: int, repo: Path) -> int:
             print(f"{rung}: {path.name} was not made by the installed code (stale already), not recorded")
             continue
         q = _quick(rung, work, threads)
-        rec["rungs"][rung] = {"stored_hash": stored, "quick_digest": digest(q)}
+        rec["rungs"][rung] = {"stored_hash": stored, "quick_digest": digest(q),
+                              "quick_digest_without_description": digest(q, description=False)}
         print(f"{rung}: recorded (quick digest {rec['rungs'][rung]['quick_digest'][:12]}...)")
     (work / "record.json").write_text(json.dumps(rec, indent=1))
     print(f"wrote {work / 'record.json'}")
     return 0
 
 
-def carry(results: Path, work: Path, threads: int, repo: Path, record_file: Path) -> int:
+def carry(results: Path, work: Path, threads: int, repo: Path, record_file: Path, *,
+          description: bool = False) -> int:
     rec = json.loads(record_file.read_text())
     if rec["cpu"] != v.cpu_model() or rec["threads"] != threads:
         print(f"the record was made on {rec['cpu']} with {rec['threads']} thread(s); this is {v.cpu_model()} "
@@ -151,15 +174,22 @@ def carry(results: Path, work: Path, threads: int, repo: Path, record_file: Path
             continue
         q = _quick(rung, work, threads)
         d = digest(q)
+        evidence = "quick level bitwise identical (every number of its runs, tables and series; timings left out)"
         if d != r["quick_digest"]:
-            print(f"{rung}: quick level differs ({d[:12]}... vs {r['quick_digest'][:12]}...), left stale: rerun it")
-            continue
+            text_only = (description and "quick_digest_without_description" in r
+                         and digest(q, description=False) == r["quick_digest_without_description"])
+            if not text_only:
+                print(f"{rung}: quick level differs ({d[:12]}... vs {r['quick_digest'][:12]}...), left stale:"
+                      " rerun it")
+                continue
+            evidence = ("quick level bitwise identical but for the rung's description (every number of its runs, "
+                        "tables and series; timings left out); the description replaced by the new code's")
+            data["description"] = q.get("description")
         prov.setdefault("carried_over", []).append({
             "from_hash": r["stored_hash"], "to_hash": new, "from_revision": rec["git_revision"],
             "to_revision": to_rev, "cpu": rec["cpu"], "threads": threads,
             "recorded": rec["date"], "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
-            "evidence": "quick level bitwise identical (every number of its runs, tables and series; timings "
-                        "left out)", "quick_digest": d})
+            "evidence": evidence, "quick_digest": d})
         prov["input_hash"] = new
         v._write_atomic(path, json.dumps(data, indent=1))
         carried += 1
@@ -175,13 +205,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--work", type=Path, required=True, help="a scratch folder for the quick runs")
     ap.add_argument("--threads", type=int, required=True, help="OpenMP threads (the same in both phases)")
     ap.add_argument("--record", type=Path, help="carry: the record.json that `record` wrote")
+    ap.add_argument("--rung", action="append", dest="rungs", metavar="NAME",
+                    help="record: only this rung (repeat for more; default: every stored rung)")
+    ap.add_argument("--description", action="store_true",
+                    help="carry: also carry a rung whose quick level differs in its description only, and"
+                         " replace the stored description by the new code's")
     a = ap.parse_args(argv)
     repo = Path(__file__).resolve().parents[1]
+    if a.rungs and a.phase != "record":
+        ap.error("--rung applies to record (carry takes the rungs its record holds)")
     if a.phase == "record":
-        return record(a.results, a.work, a.threads, repo)
+        return record(a.results, a.work, a.threads, repo, a.rungs)
     if a.record is None:
         ap.error("carry needs --record")
-    return carry(a.results, a.work, a.threads, repo, a.record)
+    if a.description and a.phase != "carry":
+        ap.error("--description applies to carry")
+    return carry(a.results, a.work, a.threads, repo, a.record, description=a.description)
 
 
 if __name__ == "__main__":

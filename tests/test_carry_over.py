@@ -109,3 +109,35 @@ def test_timing_rungs_are_never_carried(world) -> None:
     (res / "performance.json").write_text(json.dumps(d))
     C.record(res, tmp / "old", 2, REPO)
     assert json.loads((tmp / "old" / "record.json").read_text())["rungs"] == {}
+
+
+def test_a_description_only_change_carries_only_when_asked(world) -> None:
+    """--description: the rung's prose corrected, every number bitwise the same."""
+    res, state, tmp = world
+    state["quick"] = _quick() | {"description": "the head 3 Hd upstream"}
+    C.record(res, tmp / "old", 2, REPO)
+    state["hash"], state["quick"] = "NEW", _quick() | {"description": "the head over -3.5 to -2.5 Hd"}
+    before = (res / "dam_break.json").read_text()
+    assert _carry(res, tmp) == 0
+    assert (res / "dam_break.json").read_text() == before  # not asked: left stale
+    assert C.carry(res, tmp / "new", 2, REPO, tmp / "old" / "record.json", description=True) == 0
+    d = json.loads((res / "dam_break.json").read_text())
+    assert d["description"] == "the head over -3.5 to -2.5 Hd" and d["provenance"]["input_hash"] == "NEW"
+    assert "description replaced" in d["provenance"]["carried_over"][0]["evidence"]
+
+
+def test_a_description_change_does_not_hide_a_change_of_numbers(world) -> None:
+    res, state, tmp = world
+    state["quick"] = _quick() | {"description": "old words"}
+    C.record(res, tmp / "old", 2, REPO)
+    state["hash"], state["quick"] = "NEW", _quick(front=0.0668) | {"description": "new words"}
+    before = (res / "dam_break.json").read_text()
+    assert C.carry(res, tmp / "new", 2, REPO, tmp / "old" / "record.json", description=True) == 0
+    assert (res / "dam_break.json").read_text() == before
+
+
+def test_record_can_be_limited_to_named_rungs(world) -> None:
+    res, state, tmp = world
+    assert C.record(res, tmp / "old", 2, REPO, ["ogee"]) == 2  # not stored: refused
+    assert C.record(res, tmp / "old", 2, REPO, ["dam_break"]) == 0
+    assert list(json.loads((tmp / "old" / "record.json").read_text())["rungs"]) == ["dam_break"]
