@@ -22,8 +22,9 @@ def _load_report():
     try:
         import wcmps.report as rep  # installed package, or source tree with _core built
         return rep
-    except Exception:  # noqa: BLE001 - wcmps/__init__ needs the compiled core
-        pass
+    except ImportError as exc:  # wcmps/__init__ needs the compiled core: only its absence falls back
+        if "_core" not in str(exc):
+            raise
     name = "_wcmps_report_under_test"
     if name in sys.modules:
         return sys.modules[name]

@@ -417,11 +417,13 @@ def evaluate_target(t: Mapping[str, Any], runs: list[dict[str, Any]]) -> TargetR
 
     if v is None or not math.isfinite(v):
         return na("target value is not a finite number")
-    if where == "all":
-        if not runs:
+    labelled = [r for r in runs if str(r.get("label")) == where] if where not in ("all", "finest") else []
+    if where == "all" or len(labelled) > 1:  # several runs with one label: the worst of them, as for all
+        pool_runs = runs if where == "all" else labelled
+        if not pool_runs:
             return na("no runs")
         vals: list[tuple[float, dict[str, Any]]] = []
-        for r in runs:
+        for r in pool_runs:
             x = as_float(r.get(metric))
             if x is None or not math.isfinite(x):
                 return na(f"{metric} missing or not finite in run {r.get('label', '?')}")
@@ -432,17 +434,17 @@ def evaluate_target(t: Mapping[str, Any], runs: list[dict[str, Any]]) -> TargetR
         for x, r in pool[1:]:
             if _worse(x, worst, op, v):
                 worst, worst_run = x, r
+        note = "worst of all runs" if where == "all" else f"worst of the {len(pool_runs)} runs labelled {where!r}"
         return TargetResult(label, metric, op, value, where, "MISS" if failing else "PASS",
-                            worst, str(worst_run.get("label", "")), "worst of all runs")
+                            worst, str(worst_run.get("label", "")), note)
     if where == "finest":
         run, note = finest_run(runs)
         if run is None:
             return na(note)
     else:
-        matches = [r for r in runs if str(r.get("label")) == where]
-        if not matches:
+        if not labelled:
             return na(f"no run labelled {where!r}")
-        run, note = matches[-1], ""
+        run, note = labelled[0], ""
     x = as_float(run.get(metric))
     rl = str(run.get("label", ""))
     if x is None or not math.isfinite(x):
