@@ -1,10 +1,13 @@
-"""Load a script of ``scripts/`` as a module for its tests (scripts are not a package)."""
+"""Helpers for tests: load a script of ``scripts/`` as a module (scripts are not a package),
+and install a fake rung for the validation layer."""
 
 from __future__ import annotations
 
 import importlib.util
 from pathlib import Path
 from types import ModuleType
+
+import pytest
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
@@ -17,3 +20,24 @@ def load_script(filename: str) -> ModuleType:
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def install_fake_rung(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, package: str, rung: str,
+                      case_source: str) -> Path:
+    """``<tmp_path>/<package>/<rung>/case.py`` = ``case_source``, importable, registered in
+    ``wcmps.validation.RUNGS`` under ``rung`` (undone with ``monkeypatch``); returns the
+    rung's folder. Modules of ``package`` left from an earlier call are dropped first."""
+    import sys
+
+    from wcmps import validation
+
+    folder = tmp_path / package / rung
+    folder.mkdir(parents=True)
+    (folder.parent / "__init__.py").write_text("")
+    (folder / "__init__.py").write_text("")
+    (folder / "case.py").write_text(case_source)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(validation, "RUNGS", {**validation.RUNGS, rung: f"{package}.{rung}.case"})
+    for name in [m for m in sys.modules if m.split(".")[0] == package]:
+        monkeypatch.delitem(sys.modules, name)
+    return folder

@@ -141,3 +141,28 @@ def test_record_can_be_limited_to_named_rungs(world) -> None:
     assert C.record(res, tmp / "old", 2, REPO, ["ogee"]) == 2  # not stored: refused
     assert C.record(res, tmp / "old", 2, REPO, ["dam_break"]) == 0
     assert list(json.loads((tmp / "old" / "record.json").read_text())["rungs"]) == ["dam_break"]
+
+
+def test_carry_refuses_another_thread_count(world) -> None:
+    res, state, tmp = world
+    C.record(res, tmp / "old", 2, REPO)
+    state["hash"] = "NEW"
+    before = (res / "dam_break.json").read_text()
+    assert C.carry(res, tmp / "new", 4, REPO, tmp / "old" / "record.json") == 2
+    assert (res / "dam_break.json").read_text() == before
+
+
+def test_unchanged_code_carries_nothing_and_a_second_carry_keeps_the_first(world) -> None:
+    res, state, tmp = world
+    C.record(res, tmp / "old", 2, REPO)
+    before = (res / "dam_break.json").read_text()
+    assert C.carry(res, tmp / "new", 2, REPO, tmp / "old" / "record.json") == 0  # same hash
+    assert (res / "dam_break.json").read_text() == before
+    state["hash"] = "MID"
+    assert C.carry(res, tmp / "new", 2, REPO, tmp / "old" / "record.json") == 0
+    C.record(res, tmp / "mid", 2, REPO)
+    state["hash"] = "NEW"
+    assert C.carry(res, tmp / "new2", 2, REPO, tmp / "mid" / "record.json") == 0
+    prov = json.loads((res / "dam_break.json").read_text())["provenance"]
+    assert [(c["from_hash"], c["to_hash"]) for c in prov["carried_over"]] == [("OLD", "MID"), ("MID", "NEW")]
+    assert prov["input_hash"] == "NEW"

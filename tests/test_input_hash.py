@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from wcmps import validation
 from wcmps.validation import normalised_source
 
-from _scripts import load_script
+from _scripts import install_fake_rung, load_script
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -177,16 +177,7 @@ def _reassemble_module():
 
 def test_reassembly_reuses_runs_only_when_the_run_code_is_unchanged(tmp_path: Path,
                                                                      monkeypatch: pytest.MonkeyPatch) -> None:
-    root = tmp_path / "fake_cbench"
-    folder = root / "fake_cached"
-    folder.mkdir(parents=True)
-    (root / "__init__.py").write_text("")
-    (folder / "__init__.py").write_text("")
-    (folder / "case.py").write_text(CACHED_CASE)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.setattr(validation, "RUNGS", {**validation.RUNGS, "fake_cached": "fake_cbench.fake_cached.case"})
-    for name in [m for m in sys.modules if m.split(".")[0] == "fake_cbench"]:
-        monkeypatch.delitem(sys.modules, name)
+    folder = install_fake_rung(tmp_path, monkeypatch, "fake_cbench", "fake_cached", CACHED_CASE)
     res = tmp_path / "results"
     validation.validate(["fake_cached"], "quick", res, threads=1)          # runs, cached
     old_hash = validation._code_hash(validation.rung_module("fake_cached"))  # what the cache was keyed with

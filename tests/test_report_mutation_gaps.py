@@ -18,7 +18,7 @@ from wcmps import validation
 from wcmps.report import build_report
 from wcmps.report import _load
 
-from _scripts import load_script
+from _scripts import install_fake_rung, load_script
 
 C = load_script("carry_over_equivalent.py")
 REPO = Path(__file__).resolve().parents[1]
@@ -203,15 +203,7 @@ def run(level, *, results_dir, threads=0, progress=None):
 
 @pytest.fixture
 def fake_rung(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
-    root = tmp_path / "fake_gapbench"
-    folder = root / "fake_gap"
-    folder.mkdir(parents=True)
-    (root / "__init__.py").write_text("")
-    (folder / "__init__.py").write_text("")
-    (folder / "case.py").write_text(CASE)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.setattr(validation, "RUNGS", {**validation.RUNGS, "fake_gap": "fake_gapbench.fake_gap.case"})
-    yield folder
+    yield install_fake_rung(tmp_path, monkeypatch, "fake_gapbench", "fake_gap", CASE)
     for name in [m for m in sys.modules if m.split(".")[0] == "fake_gapbench"]:
         del sys.modules[name]
 
@@ -311,46 +303,6 @@ def test_only_the_top_level_command_and_pareto_are_left_out() -> None:
     ``provenance``): it is data and stays in the digest."""
     assert C.digest(_quick(pareto=[1.0, 2.0])) != C.digest(_quick(pareto=[1.0, 2.5]))
     assert C.digest(_quick(command="a")) != C.digest(_quick(command="b"))
-
-
-@pytest.fixture
-def world(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
-    res = tmp_path / "results"
-    res.mkdir()
-    stored = {"schema": 1, "rung": "dam_break", "level": "default", "runs": [],
-              "provenance": {"input_hash": "OLD", "git_revision": "aaa"}}
-    (res / "dam_break.json").write_text(json.dumps(stored))
-    state = {"hash": "OLD", "quick": _quick(), "cpu": "CPU X"}
-    monkeypatch.setattr(C.v, "input_hash", lambda rung, level: state["hash"])
-    monkeypatch.setattr(C.v, "cpu_model", lambda: state["cpu"])
-    monkeypatch.setattr(C, "_quick", lambda rung, work, threads: state["quick"])
-    monkeypatch.setattr(C, "_git_rev", lambda repo: "rev-" + state["hash"])
-    return res, state, tmp_path
-
-
-def test_carry_refuses_another_thread_count(world) -> None:
-    res, state, tmp = world
-    C.record(res, tmp / "old", 2, REPO)
-    state["hash"] = "NEW"
-    before = (res / "dam_break.json").read_text()
-    assert C.carry(res, tmp / "new", 4, REPO, tmp / "old" / "record.json") == 2
-    assert (res / "dam_break.json").read_text() == before
-
-
-def test_unchanged_code_carries_nothing_and_a_second_carry_keeps_the_first(world) -> None:
-    res, state, tmp = world
-    C.record(res, tmp / "old", 2, REPO)
-    before = (res / "dam_break.json").read_text()
-    assert C.carry(res, tmp / "new", 2, REPO, tmp / "old" / "record.json") == 0  # same hash
-    assert (res / "dam_break.json").read_text() == before
-    state["hash"] = "MID"
-    assert C.carry(res, tmp / "new", 2, REPO, tmp / "old" / "record.json") == 0
-    C.record(res, tmp / "mid", 2, REPO)
-    state["hash"] = "NEW"
-    assert C.carry(res, tmp / "new2", 2, REPO, tmp / "mid" / "record.json") == 0
-    prov = json.loads((res / "dam_break.json").read_text())["provenance"]
-    assert [(c["from_hash"], c["to_hash"]) for c in prov["carried_over"]] == [("OLD", "MID"), ("MID", "NEW")]
-    assert prov["input_hash"] == "NEW"
 
 
 def test_a_label_shared_by_several_runs_is_read_on_the_worst_of_them() -> None:
