@@ -214,12 +214,12 @@ def main(argv: list[str] | None = None) -> int:
     repo = Path(__file__).resolve().parents[1]
     if a.rungs and a.phase != "record":
         ap.error("--rung applies to record (carry takes the rungs its record holds)")
+    if a.description and a.phase != "carry":
+        ap.error("--description applies to carry")
     if a.phase == "record":
         return record(a.results, a.work, a.threads, repo, a.rungs)
     if a.record is None:
         ap.error("carry needs --record")
-    if a.description and a.phase != "carry":
-        ap.error("--description applies to carry")
     return carry(a.results, a.work, a.threads, repo, a.record, description=a.description)
 
 

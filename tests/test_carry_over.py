@@ -166,3 +166,10 @@ def test_unchanged_code_carries_nothing_and_a_second_carry_keeps_the_first(world
     prov = json.loads((res / "dam_break.json").read_text())["provenance"]
     assert [(c["from_hash"], c["to_hash"]) for c in prov["carried_over"]] == [("OLD", "MID"), ("MID", "NEW")]
     assert prov["input_hash"] == "NEW"
+
+
+@pytest.mark.parametrize("argv", [["record", "--description"], ["carry", "--rung", "ogee", "--record", "r.json"]])
+def test_an_option_of_the_other_phase_is_refused(argv, tmp_path) -> None:
+    with pytest.raises(SystemExit) as exc:
+        C.main([*argv, "--results", str(tmp_path), "--work", str(tmp_path / "w"), "--threads", "1"])
+    assert exc.value.code == 2
