@@ -587,3 +587,28 @@ def test_starting_water_an_outlet_removes_at_once_is_named() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         build(x=0.55, y_min=-0.1)  # the channel's own outlet: nothing to say
+
+
+def test_fluid_put_past_an_imposed_level_section_at_rest_stays_fluid_until_it_moves_on() -> None:
+    # Particle shifting or a wall contact can move a fluid particle past the section without
+    # a downstream velocity. As an OUTFLOW particle it kept u = 0 (its backward velocity
+    # dropped) and never reached the buffer's end; it now stays fluid until it moves on.
+    sim = _subcritical(True)
+    sim.run(0.3)
+    core = sim.core
+    kind, x, u = core.view("kind"), core.view("x"), core.view("u")
+    fluid = np.nonzero(kind == Kind.FLUID)[0]
+    i = fluid[np.argmax(x[fluid])]  # the fluid particle nearest the section
+    pid = int(core.view("id")[i])
+    x[i] = 0.6 + 0.05 * L0
+    u[i] = -0.02
+    sim.run(sim.time + 1e-9, max_steps=1)  # one step: the open-boundary pass sees it past x
+    st = sim.state()
+    j = np.nonzero(st.id == pid)[0]
+    assert j.size == 1 and st.kind[j[0]] == Kind.FLUID and st.u[j[0]] <= 0.0 and st.x[j[0]] > 0.6
+    sim.run(sim.time + 0.5)
+    st = sim.state()
+    out = st.kind == Kind.OUTFLOW
+    assert np.any(out) and np.all(st.u[out] > 0.0)  # every buffer particle moves on
+    j = np.nonzero(st.id == pid)[0]
+    assert j.size == 0 or st.kind[j[0]] == Kind.FLUID or st.u[j[0]] > 0.0

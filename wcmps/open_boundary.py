@@ -12,10 +12,11 @@ spacing, so the discharge that enters is the prescribed one (``sum_k u_k l0``).
 An :class:`Outlet` removes fluid particles downstream of ``x`` (free outflow) or below
 ``y_min`` (a jet falling out of the domain); they go back to the store. With a ``level``
 (an imposed downstream water level, for subcritical flow), fluid crossing ``x`` enters an
-outflow buffer instead: there it keeps the velocity it had (its backward component
-dropped), carries the hydrostatic pressure ``rho g (level - y)`` (0 above the level), so
-the fluid upstream sees the imposed depth, and it returns to the store at the buffer's
-end. The store is allocated up front (:func:`open_simulation`'s ``store``); running out
+outflow buffer instead: there it keeps the velocity it had, carries the hydrostatic
+pressure ``rho g (level - y)`` (0 above the level), so the fluid upstream sees the
+imposed depth, and it returns to the store at the buffer's end. Fluid that is past ``x``
+without moving downstream (put there at rest by particle shifting or a wall contact)
+stays fluid until it does: a buffer particle that cannot move on would stay forever. The store is allocated up front (:func:`open_simulation`'s ``store``); running out
 of it stops the run with :class:`~wcmps.errors.SimulationDiverged` naming the cause,
 never a silent stop of the inflow. Flow enters in +x; gravity acts along -y (other
 gravity is refused). Several inlets stand at one section, stacked one above the other.

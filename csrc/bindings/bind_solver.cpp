@@ -154,9 +154,10 @@ void register_solver(py::module_& m) {
                               if (!std::isfinite(t) || t < 0.0)
                                   throw std::invalid_argument("inlet travel must be finite and >= 0");
                           auto busy = s.exclusive();
-                          if (v.size() != s.open_boundaries().travel_size())
+                          const std::size_t rows = s.open_boundaries().travel_state().size();
+                          if (v.size() != rows)
                               throw std::invalid_argument("inlet travel needs one entry per inlet row (" +
-                                                          std::to_string(s.open_boundaries().travel_size()) +
+                                                          std::to_string(rows) +
                                                           "), got " + std::to_string(v.size()));
                           s.open_boundaries().set_travel_state(v);
                       })

@@ -37,6 +37,8 @@ class CellGrid {
         cell_of_.resize(capacity);
         sorted_.resize(capacity);
     }
+    // bytes reserve() takes per point (the cells themselves are counted by the grid's size)
+    static constexpr std::size_t slot_bytes() noexcept { return sizeof(int) + sizeof(std::int32_t); }
 
     int nx() const noexcept { return nx_; }
     int ny() const noexcept { return ny_; }
@@ -103,6 +105,11 @@ class NeighborList {
         scratch_.assign(capacity * static_cast<std::size_t>(stride), 0);
         index_.assign(capacity * static_cast<std::size_t>(stride), 0);
         levels_.assign(capacity * kLevels, 0);
+    }
+    // bytes reserve() takes per row of `stride` entries
+    static constexpr std::size_t slot_bytes(int stride) noexcept {
+        return sizeof(int) + sizeof(std::size_t) + 2 * sizeof(std::int32_t) * static_cast<std::size_t>(stride) +
+               sizeof(std::uint16_t) * kLevels;
     }
     int stride() const noexcept { return stride_; }
     int count(std::size_t i) const noexcept { return count_[i]; }

@@ -12,10 +12,12 @@
 // downstream of x_end with its upstream velocity dropped.
 // Outlet: fluid particles beyond x_out (or below y_min, a free fall) go back to the store.
 // An outlet with an imposed level (a subcritical outflow) has instead a buffer [x_out,
-// x_out + length]: fluid crossing x_out becomes OUTFLOW, keeps the velocity it had (its
-// backward component dropped) and carries the hydrostatic pressure rho g (level - y)
-// (0 above the level), so the fluid upstream sees the imposed depth; it goes back to the
-// store at the end of the buffer.
+// x_out + length]: fluid past x_out that moves downstream (u > 0) becomes OUTFLOW, keeps
+// the velocity it had and carries the hydrostatic pressure rho g (level - y) (0 above
+// the level), so the fluid upstream sees the imposed depth; it goes back to the store at
+// the end of the buffer. Fluid put past x_out at rest or moving back (by particle
+// shifting or a wall contact, not by its velocity) stays fluid until it moves downstream:
+// an OUTFLOW particle at u <= 0 would never reach the buffer's end.
 //
 // The store is the index range [n_active, capacity) of the particle arrays, allocated up
 // front; running out of it is Status::StoreEmpty (never a silent stop of the inflow).
@@ -98,11 +100,6 @@ class OpenBoundaries {
         for (const auto& in : inlets_) s.insert(s.end(), in.travel.begin(), in.travel.end());
         return s;
     }
-    std::size_t travel_size() const noexcept {
-        std::size_t n = 0;
-        for (const auto& in : inlets_) n += in.travel.size();
-        return n;
-    }
     // s: one entry per inlet row, in travel_state() order (the bindings check the length)
     void set_travel_state(const std::vector<double>& s) {
         std::size_t k = 0;
@@ -151,9 +148,8 @@ class OpenBoundaries {
                         if (P.y[i] < o.y_min && P.x[i] > o.x_from) out = true;
                         if (!o.imposed()) out = out || P.x[i] > o.x_out;
                         else if (P.x[i] > o.x_out + o.length) out = true;
-                        else if (fl && P.x[i] > o.x_out) {
+                        else if (fl && P.x[i] > o.x_out && P.u[i] > 0.0) {
                             P.kind[i] = kind_code(Kind::Outflow);
-                            P.u[i] = std::max(P.u[i], 0.0);
                         }
                     }
                 }

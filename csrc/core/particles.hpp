@@ -5,7 +5,9 @@
 // store of inactive particles used by open boundaries. All storage is allocated by
 // allocate(); nothing here allocates afterwards.
 #pragma once
+#include <algorithm>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "types.hpp"
@@ -27,19 +29,41 @@ struct Particles {
     std::vector<std::int32_t> wall_of; // ghost -> index of its wall particle (static range)
     std::size_t n_static = 0, n_active = 0, capacity = 0;
 
+    // Every per-particle array, and whether it is sized under the given options: the one
+    // list that allocate() sizes and slot_bytes() counts.
+    template <class F>
+    void for_each_array(bool turbulence, bool shifting, bool bulk, bool dynamic_wall, F&& f) {
+        for (auto* a : {&x, &y, &u, &v, &p, &n, &xb, &yb, &ax, &ay}) f(*a, true);
+        f(nut, turbulence);
+        f(gnx, shifting);
+        f(gny, shifting);
+        f(near_surface, shifting);
+        f(divu, bulk);
+        for (auto* a : {&accx, &accy, &gvx, &gvy}) f(*a, dynamic_wall);
+        f(kind, true);
+        f(surface, true);
+        f(id, true);
+        f(wall_of, true);
+    }
+
     void allocate(std::size_t cap, bool turbulence, bool shifting, bool bulk, bool dynamic_wall) {
         capacity = cap;
-        for (auto* a : {&x, &y, &u, &v, &p, &n, &xb, &yb, &ax, &ay}) a->assign(cap, 0.0);
-        nut.assign(turbulence ? cap : 0, 0.0);
-        gnx.assign(shifting ? cap : 0, 0.0);
-        gny.assign(shifting ? cap : 0, 0.0);
-        near_surface.assign(shifting ? cap : 0, 0);
-        divu.assign(bulk ? cap : 0, 0.0);
-        for (auto* a : {&accx, &accy, &gvx, &gvy}) a->assign(dynamic_wall ? cap : 0, 0.0);
-        kind.assign(cap, kind_code(Kind::Stored));
-        surface.assign(cap, 0);
-        id.assign(cap, -1);
-        wall_of.assign(cap, -1);
+        for_each_array(turbulence, shifting, bulk, dynamic_wall, [cap](auto& a, bool sized) {
+            a.assign(sized ? cap : 0, typename std::decay_t<decltype(a)>::value_type{});
+        });
+        std::fill(kind.begin(), kind.end(), kind_code(Kind::Stored));
+        std::fill(id.begin(), id.end(), -1);
+        std::fill(wall_of.begin(), wall_of.end(), -1);
+    }
+
+    // Bytes allocate() takes per capacity slot under the given options.
+    static std::size_t slot_bytes(bool turbulence, bool shifting, bool bulk, bool dynamic_wall) {
+        Particles none;
+        std::size_t b = 0;
+        none.for_each_array(turbulence, shifting, bulk, dynamic_wall, [&b](auto& a, bool sized) {
+            if (sized) b += sizeof(typename std::decay_t<decltype(a)>::value_type);
+        });
+        return b;
     }
 
     bool is(std::size_t i, Kind k) const noexcept { return kind[i] == kind_code(k); }
@@ -57,11 +81,21 @@ struct StateBackup {
     bool list_dirty = false;  // the neighbour list is due for a full rebuild
     bool valid = false;
 
+    template <class F>
+    void for_each_array(F&& f) {  // the one list allocate() sizes and slot_bytes() counts
+        for (auto* a : {&x, &y, &u, &v, &p, &n, &xb, &yb}) f(*a);
+        f(kind);
+        f(surface);
+        f(id);
+    }
     void allocate(std::size_t cap) {
-        for (auto* a : {&x, &y, &u, &v, &p, &n, &xb, &yb}) a->assign(cap, 0.0);
-        kind.assign(cap, 0);
-        surface.assign(cap, 0);
-        id.assign(cap, 0);
+        for_each_array([cap](auto& a) { a.assign(cap, typename std::decay_t<decltype(a)>::value_type{}); });
+    }
+    static std::size_t slot_bytes() {
+        StateBackup none;
+        std::size_t b = 0;
+        none.for_each_array([&b](auto& a) { b += sizeof(typename std::decay_t<decltype(a)>::value_type); });
+        return b;
     }
 };
 

@@ -73,7 +73,7 @@ class Solver {
 
         P_.allocate(capacity, turbulence_on_, cfg_.shifting > 0.0, zeta_ > 0.0, dynamic_wall());
         backup_.allocate(capacity);
-        tmp_d_.resize(capacity);
+        tmp_d_.resize(capacity);  // scratch: counted by scratch_slot_bytes(), with live_ below
         tmp_i8_.resize(capacity);
         tmp_i32_.resize(capacity);
         water_.assign(capacity, 0);
@@ -109,7 +109,7 @@ class Solver {
         grid_.configure(cfg_.xmin, cfg_.ymin, cfg_.xmax, cfg_.ymax, re_ + skin_);
         grid_.reserve(capacity);
         nl_.reserve(capacity, neighbor_stride(cfg_));
-        pair_a_.assign(nl_.pair_capacity(), PairTerm(0));
+        pair_a_.assign(nl_.pair_capacity(), PairTerm(0));  // counted with the list in memory_bytes()
         live_.assign(capacity, 0);
         rebuild(true);
         dt_ = next_dt(0.0);
@@ -157,19 +157,19 @@ class Solver {
         return static_cast<int>(std::ceil(2.5 * (M_PI * r * r / (cfg.l0 * cfg.l0)))) + 8;
     }
     // Bytes the constructor allocates for `capacity` particles (every array sized by it:
-    // particles, backup, scratch, grid, neighbour list, pair terms), so that the Python
-    // side can refuse a capacity the machine cannot hold before it is allocated.
+    // particles, backup, grid, neighbour list, and the solver's own scratch and pair terms
+    // below), so that the Python side can refuse a capacity the machine cannot hold before
+    // it is allocated. The particle, backup, grid and list sizes are counted by the classes
+    // that allocate them.
     static double memory_bytes(const Config& cfg, std::size_t capacity) noexcept {
-        const double s = neighbor_stride(cfg);
-        const bool turb = cfg.smagorinsky_cs > 0.0, shift = cfg.shifting > 0.0, bulk = cfg.bulk_viscosity > 0.0;
+        const int s = neighbor_stride(cfg);
         const bool dyn = cfg.wall_pressure_extrapolated && cfg.wall_pressure_dynamic;
-        const double particle = 8.0 * (10 + turb + 2 * shift + bulk + 4 * dyn) + shift + 2 + 4 + 4;
-        const double backup = 8.0 * 8 + 2 + 4;
-        const double scratch = 8.0 + 1 + 4 + 1 + 4;                 // tmp_d_, tmp_i8_, tmp_i32_, water_, live_
-        const double grid = 2 * 4.0;                                // cell of each point, sorted order
-        const double list = 4.0 + 8 + 2.0 * NeighborList::kLevels   // count, offset, levels
-                            + s * (4.0 + 4 + sizeof(PairTerm));     // scratch and packed rows, pair terms
-        return static_cast<double>(capacity) * (particle + backup + scratch + grid + list);
+        const std::size_t particles =
+            Particles::slot_bytes(cfg.smagorinsky_cs > 0.0, cfg.shifting > 0.0, cfg.bulk_viscosity > 0.0, dyn);
+        const std::size_t list = NeighborList::slot_bytes(s) + sizeof(PairTerm) * static_cast<std::size_t>(s);
+        return static_cast<double>(capacity) *
+               static_cast<double>(particles + StateBackup::slot_bytes() + CellGrid::slot_bytes() + list +
+                                   scratch_slot_bytes());
     }
     const std::vector<double>& timers() const noexcept { return timers_; }
 
@@ -235,6 +235,10 @@ class Solver {
     bool list_dirty() const noexcept { return list_dirty_; }
 
   private:
+    // bytes per capacity slot of the solver's scratch arrays (constructor)
+    static constexpr std::size_t scratch_slot_bytes() noexcept {
+        return sizeof(double) + sizeof(std::int8_t) + 3 * sizeof(std::int32_t);  // tmp_d_, tmp_i8_, tmp_i32_, water_, live_
+    }
     enum Timer { TNeighbors = 0, TViscous, TPredict, TPressure, TCorrect, TOpen, TShift, NTimers };
 
     Status step(double dt, AdvanceResult& res) {
