@@ -151,18 +151,15 @@ def main(argv: list[str] | None = None) -> None:
     a = ap.parse_args(argv)
     import matplotlib.pyplot as plt
 
+    from wcmps import plot
+
     sim = setup(a.spacing)
     r, series = run(sim, a.t_end)
     print(f"l0 = {r.spacing:g} m, {r.particles} particles, {r.steps} steps, {r.wall_s:.0f} s")
     print(f"q inlet {r.q_inlet:.4f} m2/s, q over the crest {r.q_crest:.4f} m2/s; head {1e3 * r.head:.1f} mm"
           f" (drift {1e3 * r.head_drift:+.1f} mm); C = {r.C:.3f}")
-    st = sim.state()
-    fl = st.fluid()
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), layout="constrained")
-    sc = ax1.scatter(st.x[fl], st.y[fl], c=np.hypot(st.u[fl], st.v[fl]), s=3)
-    ax1.scatter(st.x[~fl], st.y[~fl], s=1, c="grey")
-    fig.colorbar(sc, ax=ax1, label="|u| [m/s]")
-    ax1.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title=f"t = {sim.time:.2f} s")
+    plot.particles(sim, plot.Field.SPEED, ax=ax1, size=3)  # water by speed, walls grey
     ax2.plot(series[:, 0], 1e3 * series[:, 1], label=f"head at x = {X_HEAD} m")
     ax2.axvline(0.6 * a.t_end, color="grey", ls=":", label="averaging window starts")
     ax2.set(xlabel="t [s]", ylabel="h [mm]")

@@ -57,7 +57,7 @@ def measure(sim: Simulation) -> dict[str, float]:
 def main(t_end: float = T_END, png: str = "sill_dam_break.png") -> None:
     import matplotlib.pyplot as plt
 
-    from wcmps import Every
+    from wcmps import Every, plot
 
     sim = setup()
     rows: list[dict[str, float]] = []
@@ -67,13 +67,8 @@ def main(t_end: float = T_END, png: str = "sill_dam_break.png") -> None:
 
     df = pd.DataFrame(rows)
     print(df.iloc[::10].to_string(index=False))
-    st = sim.state()
-    fl = st.fluid()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.5), layout="constrained")
-    sc = ax1.scatter(st.x[fl], st.y[fl], c=st.p[fl], s=6)
-    ax1.scatter(st.x[~fl], st.y[~fl], s=2, c="grey")
-    fig.colorbar(sc, ax=ax1, label="p [Pa]")
-    ax1.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title=f"t = {sim.time:.2f} s")
+    plot.particles(sim, plot.Field.PRESSURE, ax=ax1, size=6)  # water by pressure, walls grey
     ax2.plot(df["t_s"], df["front_x_m"], label="front position [m]")
     ax2.plot(df["t_s"], df["level_x0.1_m"], label="water level at x = 0.1 m [m]")
     ax2.plot(df["t_s"], df["level_x0.65_m"], label="water level at x = 0.65 m (on the sill) [m]")
