@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from wcmps import validation
-from wcmps.cli import EXIT_CODES_HELP, main
+from wcmps.cli import EXIT_CODES_HELP, PNG_FIELDS, main
 from wcmps.sweep import make_simulation
 
 REPO = Path(__file__).resolve().parents[1]
@@ -223,6 +223,23 @@ def test_run_case_file_and_no_output(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert main(["run", str(example), "--threads", "1", "--param", "resolution=6", "--t-end", "0.01",
                  "--out", str(out), "--fluid-only", "--no-progress"]) == 0
     assert meshio.read(out / "particles_00000.vtu").points.shape[0] == 6 * 5  # 0.24 x 0.3 m at l0 = 0.05
+
+
+def test_run_png_draws_the_last_state(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from wcmps import plot
+
+    assert set(PNG_FIELDS) == {f.value for f in plot.Field}  # the parser's copy of the fields
+    case = tmp_path / "tank.py"
+    case.write_text(TANK_CASE)
+    out = tmp_path / "o"
+    assert main(["run", str(case), "--threads", "1", "--out", str(out), "--no-output", "--max-steps", "3",
+                 "--png", "speed"]) == 0
+    png = out / "particles_speed.png"
+    assert f"plot: {png}" in capsys.readouterr().out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and sorted(p.name for p in out.iterdir()) == [png.name]
+    # an unknown field is a usage error before anything runs
+    assert main(["run", str(case), "--out", str(tmp_path / "x"), "--png", "pressure"]) == 2
+    assert "invalid choice: 'pressure'" in capsys.readouterr().err and not (tmp_path / "x").exists()
 
 
 def test_bench(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -380,6 +380,30 @@ def _previous_schedule(out: Path, output_every: float | None,
     return output_every, checkpoint_every
 
 
+PNG_FIELDS = ("p", "speed", "u", "v", "n")
+"""The fields ``run --png`` colours by: the values of :class:`wcmps.plot.Field` (listed here so
+that building the parser imports no plotting)."""
+
+
+def _write_png(sim: Any, out: Path, field: str) -> Path | None:
+    """The particles of ``sim`` as ``out/particles_<field>.png`` (no display needed); None,
+    with a warning, when there is nothing to draw (no water left)."""
+    from matplotlib.figure import Figure
+
+    from . import plot
+    from .errors import WcmpsError
+
+    fig = Figure(figsize=(10.0, 4.0), layout="constrained")
+    try:
+        plot.particles(sim, field, ax=fig.add_subplot())
+    except WcmpsError as exc:
+        print(f"wcmps: warning: no plot written: {exc}", file=sys.stderr)
+        return None
+    path = out / f"particles_{field}.png"
+    fig.savefig(path, dpi=150)
+    return path
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from . import io
     from .errors import SimulationDiverged, WcmpsError
@@ -408,7 +432,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         sim = make_simulation(spec, overrides, threads=args.threads)
     except WcmpsError as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
-    if not args.no_output or checkpoint_every:
+    if not args.no_output or checkpoint_every or args.png:
         _writable_dir(out)  # before the run: a folder that cannot be written fails now, not after it
     for name, wanted in (("checkpoint.h5", bool(checkpoint_every)), ("run.json", True)):
         target = out / name
@@ -458,6 +482,7 @@ def cmd_run(args: argparse.Namespace) -> int:
           + (f" or {args.max_steps} steps" if args.max_steps else ""))
     status, message = "ok", None
     code = EXIT_OK
+    png: Path | None = None
     try:
         sim.run(t_end, max_steps=args.max_steps, progress=_progress(args))
         stopped = stopped_early(sim, t_end, args.max_steps)
@@ -487,6 +512,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                    "params": sim.params.to_dict(), "overrides": overrides}
         if not args.no_output or ck is not None:
             write_json_atomic(out / "run.json", summary)
+        png = _write_png(sim, out, args.png) if args.png and status != "output-error" else None
     except OSError as exc:
         raise CliError(f"cannot write output to {out}: {exc}", EXIT_OUTPUT) from None
     _info(f"t = {sim.time:.6g} s, step {sim.step}: {sim.stats.steps} steps in {sim.stats.wall_s:.2f} s,"
@@ -495,6 +521,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         _info(f"output: {vtu.pvd.path} ({len(vtu.files)} VTU files)")
     if ck is not None and status in ("ok", "max_steps"):
         _info(f"checkpoint: {ck.path}")
+    if png is not None:
+        _info(f"plot: {png}" + ("" if status in ("ok", "max_steps") else " (the last good state)"))
     if status == "max_steps":
         _info(message + (" (continue with --restart)" if ck is not None else ""))
     if code == EXIT_OUTPUT:
@@ -711,6 +739,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="VTU output interval [s] (default t_end/20)")
     p.add_argument("--no-output", action="store_true", help="write no VTU/PVD output nor run.json")
     p.add_argument("--fluid-only", action="store_true", help="write only fluid particles to the VTU files")
+    p.add_argument("--png", metavar="FIELD", choices=PNG_FIELDS,
+                   help="also write OUT/particles_FIELD.png: the last state's particles, the water coloured by"
+                        " FIELD (p, speed, u, v or n; wcmps.plot.particles)")
     p.add_argument("--checkpoint-every", type=_positive_float, metavar="SECONDS",
                    help="write OUT/checkpoint.h5 (atomically, previous kept) every SECONDS and at the end")
     p.add_argument("--restart", action="store_true",
