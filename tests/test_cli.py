@@ -178,6 +178,7 @@ def test_run_rung_outputs_checkpoint_and_restart(tmp_path: Path, capsys: pytest.
     assert main([*base, "--t-end", "0.03", "--restart"]) == 0
     out_text = capsys.readouterr().out
     assert "restarted from" in out_text and "t = 0.02" in out_text
+    assert "(4 VTU files, 2 of them by this run)" in out_text  # the collection (this run rewrote t = 0.02)
     info2 = json.loads((out / "run.json").read_text())
     assert info2["time"] == pytest.approx(0.03) and info2["step"] > info["step"]
     assert info2["steps_run"] == info2["step"] - info["step"]

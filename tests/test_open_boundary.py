@@ -612,3 +612,53 @@ def test_fluid_put_past_an_imposed_level_section_at_rest_stays_fluid_until_it_mo
     assert np.any(out) and np.all(st.u[out] > 0.0)  # every buffer particle moves on
     j = np.nonzero(st.id == pid)[0]
     assert j.size == 0 or st.kind[j[0]] == Kind.FLUID or st.u[j[0]] > 0.0
+
+
+def test_outflow_particles_move_horizontally_and_stay_in_the_water() -> None:
+    # Nearly still tailwater at the imposed level (a user audit): buffer particles kept the
+    # vertical velocity they came with, drifted through the bed or up out of the water, and
+    # one left the domain box at t = 4.2 s. They now move horizontally at their entry height.
+    l0, h = 0.02, 0.16
+    scene = wcmps.Scene(spacing=l0)
+    scene.add_wall(np.array([[-0.3, 0.4], [-0.3, 0.0], [1.3, 0.0], [1.3, -0.3]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 1.0 - l0, h))
+    sim = open_simulation(scene, default_params(l0, velocity_scale=2.0, threads=1),
+                          inlets=[Inlet.from_discharge(x=0.0, bed=0.0, depth=h, discharge=0.01)],
+                          outlets=[Outlet(x=1.0, level=h)])
+    seen = []
+
+    def look(s: wcmps.Simulation) -> None:
+        st = s.state()
+        out = st.kind == Kind.OUTFLOW
+        seen.append((np.count_nonzero(out), st.v[out].copy(), st.y[out].copy(), st.u[out].copy()))
+
+    sim.add_callback(wcmps.Every(dt=0.05), look)
+    sim.run(1.5)
+    assert sum(n for n, *_ in seen) > 0
+    for _, v, y, u in seen:
+        assert np.all(v == 0.0) and np.all(u > 0.0)
+        assert np.all(y > 0.0) and np.all(y < h + L0 * 2)  # between the bed and just above the level
+
+
+def test_an_outlet_level_at_the_bed_or_a_buffer_inside_a_solid_is_refused() -> None:
+    scene, params = _bed_scene()
+    inlet = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.3)
+    with pytest.raises(GeometryError, match="less than half a spacing above the bed"):
+        open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=0.55, level=0.4 * L0)])
+    open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=0.55, level=0.6 * L0)])  # one row: fine
+    blocked, params = _bed_scene()
+    blocked.add_wall(wcmps.Polyline(np.array([[0.62, 0.3], [0.62, 0.02], [0.54, 0.02], [0.54, 0.3], [0.62, 0.3]])))
+    with pytest.raises(GeometryError, match="inside a solid"):
+        open_simulation(blocked, params, inlets=[inlet], outlets=[Outlet(x=0.55, level=0.1)])
+
+
+def test_an_inlet_at_or_near_the_sound_speed_is_refused_or_warned_of() -> None:
+    scene, params = _bed_scene()
+    c0 = params.sound_speed
+    with pytest.raises(ParameterError, match="not below the sound speed"):
+        open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.01 * c0)])
+    with pytest.warns(WcmpsWarning, match="above c0 / 10"):
+        open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.2 * c0)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.09 * c0)])

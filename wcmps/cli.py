@@ -518,7 +518,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     _info(f"t = {sim.time:.6g} s, step {sim.step}: {sim.stats.steps} steps in {sim.stats.wall_s:.2f} s,"
           f" {_fmt(sim.stats.particle_steps_per_s)} particle-steps/s")
     if vtu is not None:
-        _info(f"output: {vtu.pvd.path} ({len(vtu.files)} VTU files)")
+        frames, written = len(vtu.pvd.entries), len(vtu.files)
+        _info(f"output: {vtu.pvd.path} ({frames} VTU files" + (f", {written} of them by this run)" if written != frames else ")"))
     if ck is not None and status in ("ok", "max_steps"):
         _info(f"checkpoint: {ck.path}")
     if png is not None:

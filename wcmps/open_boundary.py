@@ -12,11 +12,12 @@ spacing, so the discharge that enters is the prescribed one (``sum_k u_k l0``).
 An :class:`Outlet` removes fluid particles downstream of ``x`` (free outflow) or below
 ``y_min`` (a jet falling out of the domain); they go back to the store. With a ``level``
 (an imposed downstream water level, for subcritical flow), fluid crossing ``x`` enters an
-outflow buffer instead: there it keeps the velocity it had, carries the hydrostatic
+outflow buffer instead: there it keeps the horizontal velocity it had, carries the hydrostatic
 pressure ``rho g (level - y)`` (0 above the level), so the fluid upstream sees the
 imposed depth, and it returns to the store at the buffer's end. Fluid that is past ``x``
 without moving downstream (put there at rest by particle shifting or a wall contact)
-stays fluid until it does: a buffer particle that cannot move on would stay forever. The store is allocated up front (:func:`open_simulation`'s ``store``); running out
+stays fluid until it does: a buffer particle that cannot move on would stay forever.
+The store is allocated up front (:func:`open_simulation`'s ``store``); running out
 of it stops the run with :class:`~wcmps.errors.SimulationDiverged` naming the cause,
 never a silent stop of the inflow. Flow enters in +x; gravity acts along -y (other
 gravity is refused). Several inlets stand at one section, stacked one above the other.
@@ -157,10 +158,12 @@ class Outlet:
     """An outflow section.
 
     Free outflow (``level`` None): fluid with x > ``x`` is removed to the store.
-    Imposed level: fluid with x > ``x`` enters a buffer of length ``buffer_length``
-    (default: the kernel radius plus one spacing) in which it moves with the velocity it
-    had and carries the hydrostatic pressure under ``level``; it is removed at the end of
-    the buffer. The bed must continue under the buffer. Either way, fluid below ``y_min``
+    Imposed level: fluid with x > ``x`` that moves downstream enters a buffer of length
+    ``buffer_length`` (default: the kernel radius plus one spacing) in which it moves with
+    the horizontal velocity it had (its vertical one dropped) and carries the hydrostatic
+    pressure under ``level``; it is removed at the end of the buffer. The bed must continue
+    under the buffer, at least half a spacing below the level. The outlet only takes water
+    out: over nearly still water the level drains below ``level``. Either way, fluid below ``y_min``
     downstream of ``y_min_from_x`` (default: everywhere) is removed too, e.g. a nappe
     falling beyond a crest.
 
@@ -330,12 +333,23 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
     bx, by, bu, specs = [], [], [], []
     fluid = ps.kind == Kind.FLUID
     laid: list[tuple[float, float, float, float]] = []  # the buffers so far: x_start, x, bed, top
+    c0 = params.sound_speed
     for inl in inlets:
         x_start = inl.buffer_start(params)
         ncol = int(round((inl.x - x_start) / l0))
         ry, ru = inl.rows(l0)
         top = ry[-1] + 0.5 * l0
         tol = 1e-6 * l0
+        u_in = float(np.max(ru))
+        if not u_in < c0:
+            raise ParameterError(f"the inlet at x = {inl.x:g} enters at up to {u_in:.4g} m/s, not below the sound speed"
+                                 f" c0 = {c0:.4g} m/s: the weakly compressible scheme needs the flow far below c0"
+                                 f" (raise velocity_scale to the inlet velocity, {u_in:.4g} m/s or more, or check"
+                                 " the discharge and depth)")
+        if u_in > 0.1 * c0:
+            warnings.warn(f"the inlet at x = {inl.x:g} enters at up to {u_in:.4g} m/s, above c0 / 10 ="
+                          f" {0.1 * c0:.4g} m/s: density errors will exceed about 1 %; raise velocity_scale to the"
+                          " inlet velocity or more", WcmpsWarning, stacklevel=2)
         for xa, xb, ya, yb in laid:
             if x_start < xb - tol and xa < inl.x - tol and inl.bed < yb - tol and ya < top - tol:
                 raise GeometryError(f"the inlet buffers x in [{xa:g}, {xb:g}], y in [{ya:g}, {yb:g}] and x in"
@@ -431,6 +445,19 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
                 at = f" (none at x = {bare[0]:g})" if bare else ""
                 raise GeometryError(f"no wall lies under the outlet buffer x in [{o.x:g}, {end:g}] below its level"
                                     f" {o.level:g}{at}: the bed must continue under the whole buffer, below the level")
+            bed = max(float(np.max(wy[(np.abs(wx - c) <= 0.75 * l0) & (wy < o.level)])) for c in cols) + 0.5 * l0
+            mid = np.column_stack([cols, np.full(cols.size, 0.5 * (bed + o.level))])
+            inside = _behind_nearest_wall(scene, mid, l0)
+            if np.any(inside):
+                i = int(np.nonzero(inside)[0][0])
+                raise GeometryError(f"the outlet buffer x in [{o.x:g}, {end:g}] lies inside a solid (at x = {cols[i]:.6g},"
+                                    f" half way from the bed to the level, it is behind the nearest wall surface):"
+                                    " move the outlet onto the water's side of the walls")
+            # the bed surface lies l0/2 above its first wall layer: a level within half a
+            # spacing of it holds no row of water (an Inlet refuses such a depth too)
+            if o.level < bed + 0.5 * l0 * (1 - 1e-9):
+                raise GeometryError(f"outlet level = {o.level:g} is less than half a spacing above the bed under its"
+                                    f" buffer (y = {bed:.6g}): the level holds no row of water; raise it")
     _warn_water_in_removal_zones(ps, outlets, params)
     if bx:
         ax = np.concatenate(bx)

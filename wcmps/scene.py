@@ -208,13 +208,19 @@ class Scene:
             _check_total(built, l0)
         S = np.concatenate(solid_pts) if solid_pts else np.zeros((0, 2))
         SK = np.concatenate(solid_layer) if solid_layer else np.zeros(0, dtype=int)
-        # keep solid points on the solid side of every wall and at least l0/2 from the surface
+        # keep solid points on the solid side of the nearest wall surface (among the walls
+        # whose layer band reaches them) and at least l0/2 behind it: the layers of one face
+        # of a thin plate that stick out in front of the other face go, while the bed's layers
+        # under a gate hung a few spacings above it stay (their nearest surface is the bed,
+        # which they lie behind). With one wall this is the band rule of that wall alone.
         if len(S):
-            keep = np.ones(len(S), dtype=bool)
-            for w in self.walls:
-                sd = signed_distance_to_polyline(S, w.oriented)
-                band = (w.layers or need) * l0 + 1e-9
-                keep &= ~((np.abs(sd) < band) & (sd < 0.5 * l0 * (1 - 1e-6)))
+            sd = np.stack([signed_distance_to_polyline(S, w.oriented) for w in self.walls])
+            band = np.array([(w.layers or need) * l0 + 1e-9 for w in self.walls])[:, None]
+            inband = np.abs(sd) < band
+            front = inband & (sd < 0.5 * l0 * (1 - 1e-6))
+            dist = np.where(inband, np.abs(sd), np.inf)
+            nearest = inband & (dist <= dist.min(axis=0) + 1e-6 * l0)  # ties: every wall as near
+            keep = ~(np.any(nearest & front, axis=0) & ~np.any(nearest & ~front, axis=0))
             S, SK = S[keep], SK[keep]
             S, SK = _dedupe(S, SK, 0.5 * l0)
         # fluid

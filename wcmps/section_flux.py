@@ -59,7 +59,10 @@ class SectionFlux:
     inflow into fluid or is removed by an outlet between them is missed: keep the
     section further than one sample interval of travel (u * dt_sample) from an inlet
     section and from an outlet's removal line (a free outlet's x, the end of an
-    imposed-level buffer, y_min).
+    imposed-level buffer, y_min). A y band that the flow crosses (the opening under a gate,
+    with the jet rising into it) misses the particles that enter it between samples: under
+    a gate whose lip is above the section, count the whole section instead (the sluice
+    case of a user audit read 10 % low with ``y_max`` at the opening).
     """
 
     def __init__(self, x: float, *, y_min: float | None = None, y_max: float | None = None) -> None:

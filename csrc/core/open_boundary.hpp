@@ -13,9 +13,10 @@
 // Outlet: fluid particles beyond x_out (or below y_min, a free fall) go back to the store.
 // An outlet with an imposed level (a subcritical outflow) has instead a buffer [x_out,
 // x_out + length]: fluid past x_out that moves downstream (u > 0) becomes OUTFLOW, keeps
-// the velocity it had and carries the hydrostatic pressure rho g (level - y) (0 above
-// the level), so the fluid upstream sees the imposed depth; it goes back to the store at
-// the end of the buffer. Fluid put past x_out at rest or moving back (by particle
+// the horizontal velocity it had (its vertical one dropped: nothing accelerates it, so a
+// kept v would carry it through the bed or out of the water) and carries the hydrostatic
+// pressure rho g (level - y) (0 above the level), so the fluid upstream sees the imposed
+// depth; it goes back to the store at the end of the buffer. Fluid put past x_out at rest or moving back (by particle
 // shifting or a wall contact, not by its velocity) stays fluid until it moves downstream:
 // an OUTFLOW particle at u <= 0 would never reach the buffer's end.
 //
@@ -150,6 +151,7 @@ class OpenBoundaries {
                         else if (P.x[i] > o.x_out + o.length) out = true;
                         else if (fl && P.x[i] > o.x_out && P.u[i] > 0.0) {
                             P.kind[i] = kind_code(Kind::Outflow);
+                            P.v[i] = 0.0;
                         }
                     }
                 }
