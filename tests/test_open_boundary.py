@@ -662,3 +662,19 @@ def test_an_inlet_at_or_near_the_sound_speed_is_refused_or_warned_of() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.09 * c0)])
+
+
+def test_an_inlet_bed_above_the_real_bed_is_warned_of_and_a_0d_array_is_a_number() -> None:
+    # A user audit: bed = 0.1 over a bed at 0 went through without a word (the buffer floats).
+    scene, params = _bed_scene()
+    with pytest.warns(WcmpsWarning, match="enters as a jet above the bed"):
+        open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.1, depth=0.05, velocity=0.3)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.3)])
+        inlet = Inlet.from_discharge(x=0.0, bed=np.array(0.0), depth=np.array(0.05), discharge=np.array(0.015))
+    assert inlet.discharge(L0) == pytest.approx(0.015)
+    with pytest.raises(ParameterError, match="must be a number"):
+        Inlet.from_discharge(x=0.0, bed=0.0, depth=0.05, discharge=np.array([0.015]))
+    with pytest.raises(ParameterError, match="must be a number"):
+        Inlet(x=0.0, bed=0.0, depth=0.05, velocity=np.bool_(True))

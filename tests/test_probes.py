@@ -201,3 +201,21 @@ def test_front_is_found_behind_many_lone_splash_particles() -> None:
     sim = Simulation(scene, SolverParams(spacing=0.01, c0=15.0, threads=1))
     assert front_position(sim, min_neighbors=3) == pytest.approx(0.095)
     assert front_position(sim, min_neighbors=0) == pytest.approx(0.3 + 0.02 * 299 + 0.005)
+
+
+def test_a_probe_outside_the_domain_box_is_refused_when_attached_or_first_sampled() -> None:
+    # A user audit: ProbeSet.level(x=1e9) was accepted and read NaN at every sample.
+    scene = Scene(spacing=L0)
+    scene.add_box(0.0, 0.0, W, H + 4 * L0)
+    scene.add_fluid(Rectangle(0.0, 0.0, W, H))
+    sim = Simulation(scene, default_params(L0, velocity_scale=3.0, threads=1))
+    x0, y0, x1, y1 = sim.particles.bounds
+    for probe in (ProbeSet().level("far", 1e9), ProbeSet().section("left", x0 - 0.01),
+                  ProbeSet().pressure("high", [0.3, y1 + 0.01])):
+        with pytest.raises(ParameterError, match="outside the simulation's domain box"):
+            probe.attach(sim, Every(dt=0.1))
+        with pytest.raises(ParameterError, match="outside the simulation's domain box"):
+            probe.sample(sim)
+    ok = ProbeSet().level("mid", 0.3).pressure("bottom", [0.3, 0.02]).front("front")
+    ok.attach(sim, Every(dt=0.1))
+    assert len(ok.sample(sim)) == 2 + 3

@@ -76,3 +76,16 @@ def test_net_crossings_equal_the_change_of_the_downstream_count(n: int, samples:
         first = np.count_nonzero(x >= 0.0) if first is None else first
         last = np.count_nonzero(x >= 0.0)
     assert c.counts[-1] == last - first
+
+
+def test_a_section_outside_the_domain_box_is_refused_at_its_first_sample() -> None:
+    # A user audit: SectionFlux(x=100) was accepted and read 0 at every sample.
+    scene = wcmps.Scene(spacing=0.02)
+    scene.add_box(0.0, 0.0, 0.4, 0.4)
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.2, 0.2))
+    sim = wcmps.Simulation(scene, default_params(0.02, velocity_scale=2.0, threads=1))
+    with pytest.raises(ParameterError, match="outside the simulation's domain box"):
+        SectionFlux(x=100.0)(sim)
+    flux = SectionFlux(x=0.3)
+    flux(sim)  # inside the box: sampled
+    assert list(flux.counts) == [0]

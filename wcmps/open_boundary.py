@@ -54,7 +54,9 @@ VelocityProfile = Callable[[np.ndarray], np.ndarray]
 
 
 def _finite(name: str, v: object, *, positive: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+    if isinstance(v, np.ndarray) and v.ndim == 0:  # a 0-d array (np.array(0.08)) is a number
+        v = v[()]
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
         raise ParameterError(f"{name} must be a number, got {v!r}")
     f = float(v)
     if not math.isfinite(f):
@@ -62,6 +64,10 @@ def _finite(name: str, v: object, *, positive: bool = False) -> float:
     if positive and f <= 0:
         raise ParameterError(f"{name} must be positive, got {v!r}")
     return f
+
+
+def _set(obj: object, name: str, value: float) -> None:
+    object.__setattr__(obj, name, value)  # a frozen dataclass's field, in __post_init__
 
 
 @dataclass(frozen=True)
@@ -96,15 +102,16 @@ class Inlet:
     q: float | None = None
 
     def __post_init__(self) -> None:
-        _finite("Inlet.x", self.x)
-        _finite("Inlet.bed", self.bed)
-        _finite("Inlet.depth", self.depth, positive=True)
+        # stored as floats (a NumPy scalar or 0-d array is taken as its number)
+        _set(self, "x", _finite("Inlet.x", self.x))
+        _set(self, "bed", _finite("Inlet.bed", self.bed))
+        _set(self, "depth", _finite("Inlet.depth", self.depth, positive=True))
         if not callable(self.velocity):
-            _finite("Inlet.velocity", self.velocity, positive=True)
+            _set(self, "velocity", _finite("Inlet.velocity", self.velocity, positive=True))
         if self.buffer_length is not None:
-            _finite("Inlet.buffer_length", self.buffer_length, positive=True)
+            _set(self, "buffer_length", _finite("Inlet.buffer_length", self.buffer_length, positive=True))
         if self.q is not None:
-            _finite("Inlet.q", self.q, positive=True)
+            _set(self, "q", _finite("Inlet.q", self.q, positive=True))
             if callable(self.velocity):
                 raise ParameterError("Inlet.q delivers a uniform velocity: give a velocity profile or q, not both")
 
@@ -186,17 +193,17 @@ class Outlet:
     buffer_length: float | None = None
 
     def __post_init__(self) -> None:
-        _finite("Outlet.x", self.x)
+        _set(self, "x", _finite("Outlet.x", self.x))
         if self.y_min is not None:
-            _finite("Outlet.y_min", self.y_min)
+            _set(self, "y_min", _finite("Outlet.y_min", self.y_min))
         if self.y_min_from_x is not None:
-            _finite("Outlet.y_min_from_x", self.y_min_from_x)
+            _set(self, "y_min_from_x", _finite("Outlet.y_min_from_x", self.y_min_from_x))
             if self.y_min is None:
                 raise ParameterError("Outlet.y_min_from_x needs y_min")
         if self.level is not None:
-            _finite("Outlet.level", self.level)
+            _set(self, "level", _finite("Outlet.level", self.level))
         if self.buffer_length is not None:
-            _finite("Outlet.buffer_length", self.buffer_length, positive=True)
+            _set(self, "buffer_length", _finite("Outlet.buffer_length", self.buffer_length, positive=True))
             if self.level is None:
                 raise ParameterError("Outlet.buffer_length applies to an imposed-level outlet: give level too")
 
@@ -401,6 +408,18 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
                                 f" lies inside a solid ({int(inside.sum())} of its {inside.size} particles behind the"
                                 f" nearest wall surface, e.g. at x = {X.ravel()[i]:.6g}, y = {Y.ravel()[i]:.6g}):"
                                 " move the inlet or its bed elevation onto the water's side of the walls")
+        # a bed set above the real one: the wall just downstream of the section lies more than
+        # a spacing below the inlet's bed (its surface is l0/2 above its first layer)
+        below = (ps.kind == Kind.WALL) & (ps.x >= inl.x) & (ps.x < inl.x + l0) & (ps.y < inl.bed)
+        # only the lowest inlet at the section: the ones above it stand on its inflow
+        lowest = not any(o is not inl and abs(o.x - inl.x) <= tol and o.bed < inl.bed for o in inlets)
+        if np.any(below) and lowest:
+            surface = float(np.max(ps.y[below])) + 0.5 * l0
+            if inl.bed - surface > l0 * (1 + 1e-6):
+                warnings.warn(f"the inlet at x = {inl.x:g} has its bed at y = {inl.bed:g}, {inl.bed - surface:.4g} m above"
+                              f" the wall surface under its section (y = {surface:.6g}): the inflow enters as a jet"
+                              " above the bed; set bed to the bed's elevation unless that is meant",
+                              WcmpsWarning, stacklevel=2)
         U = np.broadcast_to(ru[:, None], X.shape)
         bx.append(X.ravel())
         by.append(Y.ravel())

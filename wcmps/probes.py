@@ -313,7 +313,8 @@ class ProbeSet:
     A ProbeSet is a callback: ``probes.attach(sim, Every(dt=0.01))`` (or
     ``sim.add_callback(Every(dt=0.01), probes)``); ``probes.sample(sim)`` records one row.
     Its rows are not part of a checkpoint. Every option is checked when the probe is
-    added (ParameterError), not at the first sample.
+    added (ParameterError), not at the first sample; that a probe lies inside the
+    simulation's domain box is checked when it is attached and at the first sample.
     """
 
     def __init__(self) -> None:
@@ -385,9 +386,24 @@ class ProbeSet:
         """The column names of :meth:`dataframe`, in order."""
         return ["time_s", "step", *self._columns]
 
+    def _check_in_box(self, sim: "Simulation") -> None:
+        """ParameterError for a probe outside the simulation's domain box: it would read NaN
+        forever (a typo, most likely; the box is known only once there is a simulation)."""
+        x0, y0, x1, y1 = sim.particles.bounds
+        for name, spec, _ in self._probes:
+            x = spec.get("x", spec.get("point", (None,))[0])
+            y = spec.get("point", (None, None))[1]
+            if (x is not None and not x0 <= x <= x1) or (y is not None and not y0 <= y <= y1):
+                where = f"x = {x:g}" if y is None else f"({x:g}, {y:g})"
+                raise ParameterError(f"probe {name!r} at {where} lies outside the simulation's domain box"
+                                     f" ({x0:g}, {y0:g}, {x1:g}, {y1:g}): it would read NaN at every sample")
+
     def sample(self, sim: "Simulation") -> dict[str, float]:
-        """Evaluate every probe now and append a row."""
+        """Evaluate every probe now and append a row (the first checks that every probe lies
+        in the simulation's domain box, ParameterError otherwise)."""
         sim = _check_sim(sim)
+        if not self.rows:
+            self._check_in_box(sim)
         row: dict[str, float] = {"time_s": sim.time, "step": sim.step}
         for _, _, func in self._probes:
             row.update(func(sim))
@@ -401,6 +417,7 @@ class ProbeSet:
         start of the next ``sim.run()``, then one row per scheduled step or time.
         Returns the ProbeSet."""
         sim = _check_sim(sim)
+        self._check_in_box(sim)
         sim.add_callback(every, self)
         return self
 

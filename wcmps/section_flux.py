@@ -83,6 +83,11 @@ class SectionFlux:
 
         if not isinstance(sim, Simulation):
             raise ParameterError(f"SectionFlux samples a wcmps.Simulation, got {type(sim).__name__}")
+        if not self._t:  # a section outside the domain box would read 0 forever (a typo, most likely)
+            x0, _, x1, _ = sim.particles.bounds
+            if not x0 <= self.x <= x1:
+                raise ParameterError(f"SectionFlux x = {self.x:g} lies outside the simulation's domain box x in"
+                                     f" [{x0:g}, {x1:g}]: no water can cross it")
         self.update(sim.time, sim.view("id"), sim.view("x"), sim.view("y"), sim.view("kind"), sim.params.spacing)
 
     def update(self, t: float, ids: np.ndarray, x: np.ndarray, y: np.ndarray, kind: np.ndarray,
