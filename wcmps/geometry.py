@@ -238,6 +238,11 @@ def _self_intersects(v: np.ndarray) -> bool:
     return False
 
 
+def _is_loop(v: np.ndarray) -> bool:
+    """A polyline whose last vertex is its first (at least three distinct vertices)."""
+    return len(v) >= 4 and bool(np.array_equal(v[0], v[-1]))
+
+
 def _segment_distances(P: np.ndarray, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For points P (M,2) and segments A->B (S,2): distance (M,S), param t (M,S), cross (M,S)."""
     d = B - A
@@ -263,18 +268,23 @@ def distance_to_polyline(points: np.ndarray, poly: np.ndarray, chunk: int = 4096
     return out
 
 
-def signed_distance_to_polyline(points: np.ndarray, poly: np.ndarray, chunk: int = 2048) -> np.ndarray:
+def signed_distance_to_polyline(points: np.ndarray, poly: np.ndarray, chunk: int = 2048, *,
+                                with_ends: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """Distance to a polyline, positive on the solid (right) side, negative on the fluid side.
 
     Points whose nearest polyline point is a vertex take the side from the pseudo-normal
     (the sum of the adjacent segments' unit normals). Beyond the ends the sign follows the
-    end segment.
+    end segment; a closed polyline (last vertex the first) has no ends, its first and last
+    segments meet at that vertex. With ``with_ends``, also whether each point's nearest
+    polyline point is an end of an open polyline (where its side is a guess).
     """
     A, B = poly[:-1], poly[1:]
     d = B - A
     L = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)
     nr = np.column_stack([d[:, 1] / L, -d[:, 0] / L])  # right (solid) normals of segments
+    closed = _is_loop(poly)
     out = np.empty(len(points))
+    end = np.zeros(len(points), dtype=bool)
     for s in range(0, len(points), chunk):
         P = points[s:s + chunk]
         dist, t, _ = _segment_distances(P, A, B)
@@ -286,11 +296,16 @@ def signed_distance_to_polyline(points: np.ndarray, poly: np.ndarray, chunk: int
         at_end = (tk >= 1 - 1e-12) & (k < len(A) - 1)
         n[at_start] += nr[k[at_start] - 1]
         n[at_end] += nr[k[at_end] + 1]
+        if closed:
+            n[(tk <= 1e-12) & (k == 0)] += nr[-1]
+            n[(tk >= 1 - 1e-12) & (k == len(A) - 1)] += nr[0]
         foot = A[k] + tk[:, None] * d[k]
         side = np.sum((P - foot) * n, axis=1)
         sign = np.where(side >= 0, 1.0, -1.0)
         out[s:s + chunk] = sign * dmin
-    return out
+        if not closed:
+            end[s:s + chunk] = ((tk <= 1e-12) & (k == 0)) | ((tk >= 1 - 1e-12) & (k == len(A) - 1))
+    return (out, end) if with_ends else out
 
 
 @dataclass(frozen=True, eq=False)
@@ -324,6 +339,19 @@ class Polyline:
             raise GeometryError(f"fluid_side must be 'left' or 'right', got {self.fluid_side!r}")
         if self.fluid_side == "right":
             v = v[::-1].copy()
+        extent = float(np.max(np.ptp(v, axis=0)))
+        if len(v) >= 4 and float(np.hypot(*(v[-1] - v[0]))) <= 1e-9 * extent:
+            v[-1] = v[0]  # a loop: its ends are one vertex
+        if len(v) >= 3:
+            seg = np.diff(v, axis=0)
+            ang = np.arctan2(seg[:, 1], seg[:, 0])
+            turn = np.abs(np.angle(np.exp(1j * np.diff(ang))))
+            if np.any(turn > math.pi - 1e-6):
+                i = int(np.argmax(turn > math.pi - 1e-6)) + 1
+                raise GeometryError(
+                    f"the wall polyline turns back on itself at ({v[i, 0]:.6g}, {v[i, 1]:.6g}) (its next segment"
+                    " runs back along the previous one): remove the back-and-forth vertices; a plate of zero"
+                    " thickness has no solid behind either face, draw its two faces at least one spacing apart")
         if self.layers is not None and (not isinstance(self.layers, (int, np.integer)) or isinstance(self.layers, bool)
                                         or not 1 <= self.layers <= MAX_WALL_LAYERS):
             raise GeometryError(
@@ -342,6 +370,12 @@ class Polyline:
         """Vertices ordered with the fluid on the left."""
         return self.vertices
 
+    @property
+    def closed(self) -> bool:
+        """Whether the last vertex is the first: a loop, whose closing vertex gets its
+        corner like any other (``Scene.add_box(closed_top=True)``)."""
+        return _is_loop(self.vertices)
+
     def solid_particles(self, l0: float, layers: int) -> tuple[np.ndarray, np.ndarray]:
         """Solid particle positions behind the surface and their layer index (0 = wall)."""
         v = self.vertices
@@ -352,24 +386,43 @@ class Polyline:
                 " increase the spacing or shorten the wall")
         pieces: list[np.ndarray] = []
         lay: list[np.ndarray] = []
+        closed = self.closed
         seg = np.diff(v, axis=0)
         ang = np.arctan2(seg[:, 1], seg[:, 0])
+        smooth_loop = False
+        if closed:
+            # the joint where the loop closes is a vertex like the others: start the loop at a
+            # sharp vertex (its last turn, back to the first segment, is then that vertex's),
+            # or, with none, offset it as one smooth run whose ends blend into each other
+            turns = np.angle(np.exp(1j * (np.roll(ang, -1) - ang)))  # at v[i+1], seg i -> seg i+1 (mod n)
+            sharp_at = np.nonzero(np.abs(turns) > math.radians(self.corner_angle))[0]
+            if len(sharp_at):
+                j = int(sharp_at[-1]) + 1  # that vertex's index
+                v = np.concatenate([v[j:-1], v[:j], v[j:j + 1]]) if j < len(v) - 1 else v
+                seg = np.diff(v, axis=0)
+                ang = np.arctan2(seg[:, 1], seg[:, 0])
+            else:
+                smooth_loop = True
         turn = np.angle(np.exp(1j * np.diff(ang)))  # >0 left turn (solid convex corner)
         sharp = np.abs(turn) > math.radians(self.corner_angle)
+        corners = [(i, turn[i], seg[i], seg[i + 1], v[i + 1]) for i in np.nonzero(sharp & (turn > 0))[0]]
+        if closed and not smooth_loop:
+            close_turn = float(np.angle(np.exp(1j * (ang[0] - ang[-1]))))
+            if close_turn > 0:
+                corners.append((-1, close_turn, seg[-1], seg[0], v[0]))
         # split into smooth runs at sharp vertices
         breaks = [0] + [i + 1 for i in np.nonzero(sharp)[0]] + [len(v) - 1]
         for a, b in zip(breaks[:-1], breaks[1:]):
             run = v[a:b + 1]
             for k in range(layers):
-                pts = _offset_and_sample(run, (k + 0.5) * l0, l0)
+                pts = _offset_and_sample(run, (k + 0.5) * l0, l0, closed=smooth_loop)
                 pieces.append(pts)
                 lay.append(np.full(len(pts), k))
         # fill the wedges at sharp left turns (the solid corner is convex there)
-        for i in np.nonzero(sharp & (turn > 0))[0]:
-            V = v[i + 1]
-            t1 = seg[i] / np.hypot(*seg[i])
-            t2 = seg[i + 1] / np.hypot(*seg[i + 1])
-            pts, kk = _corner_wedge(V, t1, t2, turn[i], l0, layers)
+        for _, tk, s1, s2, V in corners:
+            t1 = s1 / np.hypot(*s1)
+            t2 = s2 / np.hypot(*s2)
+            pts, kk = _corner_wedge(V, t1, t2, tk, l0, layers)
             pieces.append(pts)
             lay.append(kk)
         P = np.concatenate(pieces) if pieces else np.zeros((0, 2))
@@ -377,8 +430,17 @@ class Polyline:
         return P, K
 
 
-def _offset_and_sample(run: np.ndarray, d: float, l0: float) -> np.ndarray:
-    """Offset a smooth run of a polyline by d to its right and sample it every ~l0."""
+def _miter(n1: np.ndarray, n2: np.ndarray) -> np.ndarray:
+    """Offset directions at vertices between unit normals n1 and n2 (rows): the miter, limited."""
+    m = n1 + n2
+    m /= np.maximum(np.hypot(m[:, 0], m[:, 1]), 1e-300)[:, None]
+    cos_half = np.sum(m * n2, axis=1)
+    return m / np.maximum(cos_half, 0.5)[:, None]
+
+
+def _offset_and_sample(run: np.ndarray, d: float, l0: float, closed: bool = False) -> np.ndarray:
+    """Offset a smooth run of a polyline by d to its right and sample it every ~l0 (a
+    closed run, its last vertex its first, blends its ends into each other)."""
     seg = np.diff(run, axis=0)
     L = np.hypot(seg[:, 0], seg[:, 1])
     nr = np.column_stack([seg[:, 1] / L, -seg[:, 0] / L])
@@ -386,10 +448,9 @@ def _offset_and_sample(run: np.ndarray, d: float, l0: float) -> np.ndarray:
     vn[0] = nr[0]
     vn[-1] = nr[-1]
     if len(run) > 2:
-        m = nr[:-1] + nr[1:]
-        m /= np.maximum(np.hypot(m[:, 0], m[:, 1]), 1e-300)[:, None]
-        cos_half = np.sum(m * nr[1:], axis=1)
-        vn[1:-1] = m / np.maximum(cos_half, 0.5)[:, None]  # miter, limited
+        vn[1:-1] = _miter(nr[:-1], nr[1:])
+    if closed:
+        vn[0] = vn[-1] = _miter(nr[-1:], nr[:1])[0]
     off = run + d * vn
     oseg = np.diff(off, axis=0)
     oL = np.hypot(oseg[:, 0], oseg[:, 1])

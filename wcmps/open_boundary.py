@@ -43,9 +43,8 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .errors import GeometryError, ParameterError
-from .geometry import signed_distance_to_polyline
 from .params import SolverParams, WcmpsWarning
-from .scene import Kind, ParticleSet, Scene
+from .scene import Kind, ParticleSet, Scene, behind_nearest_wall
 from .simulation import Simulation
 
 __all__ = ["Inlet", "Outlet", "open_simulation"]
@@ -242,15 +241,9 @@ def _store_check(sim: Simulation, row_speeds: list[np.ndarray], l0: float) -> Ca
 
 
 def _behind_nearest_wall(scene: Scene, pts: np.ndarray, l0: float) -> np.ndarray:
-    """For each point, whether it lies on the solid side of the wall surface nearest to it
-    (more than 1e-6 l0 behind it). The nearest surface decides, so a point deep inside a
-    solid, farther than its particle layers from the surface, counts too; a point that a
-    far-away open polyline's extension would put "behind" does not."""
-    if not scene.walls or len(pts) == 0:
-        return np.zeros(len(pts), dtype=bool)
-    sd = np.stack([signed_distance_to_polyline(pts, w.oriented) for w in scene.walls])
-    nearest = sd[np.argmin(np.abs(sd), axis=0), np.arange(len(pts))]
-    return nearest > 1e-6 * l0
+    """For each point, whether it lies inside a solid: on the solid side of the wall
+    surface nearest to it (``scene.behind_nearest_wall``)."""
+    return behind_nearest_wall(scene.walls, pts, l0)
 
 
 def _warn_water_in_removal_zones(ps: ParticleSet, outlets: Sequence[Outlet], params: SolverParams) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -137,15 +138,25 @@ class Scene:
         self.fluids.append(shape)
         return self
 
-    def add_wall(self, wall: Polyline | np.ndarray, fluid_side: str = "left", layers: int | None = None) -> "Scene":
+    def add_wall(self, wall: Polyline | np.ndarray, fluid_side: str | None = None,
+                 layers: int | None = None) -> "Scene":
         """Add a wall on the solid surface given by a polyline and return the scene.
 
-        ``wall`` is a :class:`Polyline` or an (M, 2) vertex array; ``fluid_side`` and
-        ``layers`` apply only to an array (a Polyline keeps its own). Raises
-        InputArrayError / GeometryError for invalid vertices, side or layers.
+        ``wall`` is a :class:`Polyline` or an (M, 2) vertex array; ``fluid_side``
+        (default ``"left"``) and ``layers`` apply only to an array: a Polyline keeps its
+        own, and passing either with one raises GeometryError. Walls added as pieces
+        that join end to start (the last vertex of one the first of the next, within
+        1e-6 l0) are built as one polyline, their joints' corners filled like any other
+        vertex's. Raises InputArrayError / GeometryError for invalid vertices, side or
+        layers.
         """
-        if not isinstance(wall, Polyline):
-            wall = Polyline(wall, fluid_side=fluid_side, layers=layers)  # type: ignore[arg-type]
+        if isinstance(wall, Polyline):
+            if fluid_side is not None or layers is not None:
+                raise GeometryError("add_wall(Polyline, fluid_side=..., layers=...): a Polyline keeps its own"
+                                    " fluid_side and layers; give them to Polyline(...) instead")
+        else:
+            wall = Polyline(wall, fluid_side="left" if fluid_side is None else fluid_side,  # type: ignore[arg-type]
+                            layers=layers)
         self.walls.append(wall)
         return self
 
@@ -166,10 +177,13 @@ class Scene:
         """Generate particles.
 
         Walls get ``ceil(re/l0)`` layers (at least 2) unless a wall asks for more; a wall
-        asking for fewer than the kernel needs raises :class:`GeometryError`. Fluid
+        asking for fewer than the kernel needs raises :class:`GeometryError`. Walls that
+        join end to start are built as one polyline (:func:`join_walls`). Fluid
         particles within ``l0/2`` in front of a wall surface are removed (the solid
-        starts at the surface); fluid behind a wall surface is an overlap error unless
-        ``trim_fluid`` is set, which removes it.
+        starts at the surface); fluid behind a wall surface (within a wall's layers, or
+        deeper inside a solid: behind the surface nearest to it) or within ``l0/2`` of a
+        wall or ghost particle is an overlap error unless ``trim_fluid`` is set, which
+        removes it (``notes`` count each).
 
         Returns a :class:`ParticleSet` (wall, ghost, then fluid particles). Overlapping
         fluid regions are merged; a shared particle takes the velocity of the region
@@ -177,8 +191,9 @@ class Scene:
 
         Raises GeometryError: re_ratio not in [1, 8]; no fluid region, or no fluid
         particle at this spacing (or none left after trimming); a wall with fewer layers
-        than needed; fluid behind a wall (without trim_fluid) or within l0/2 of a wall
-        or ghost particle; a particle outside ``Scene(domain=...)``; a fluid region or
+        than needed; a wall face with no particle behind it (a solid thinner than about
+        one spacing); fluid behind a wall or within l0/2 of a wall or ghost particle
+        (without trim_fluid); a particle outside ``Scene(domain=...)``; a fluid region or
         wall too large (more than 5e7 lattice points or particles), or a scene of more
         than 5e7 particles in all (:data:`MAX_SCENE_PARTICLES`).
         """
@@ -193,9 +208,10 @@ class Scene:
         if not self.fluids:
             raise GeometryError("the scene has no fluid: add a fluid region with add_fluid()")
         notes: list[str] = []
+        walls = join_walls(self.walls, l0)
         solid_pts, solid_layer = [], []
         built = 0  # wall and ghost particles generated so far, against MAX_SCENE_PARTICLES
-        for w in self.walls:
+        for w in walls:
             layers = need if w.layers is None else w.layers
             if layers < need:
                 raise GeometryError(
@@ -214,8 +230,8 @@ class Scene:
         # under a gate hung a few spacings above it stay (their nearest surface is the bed,
         # which they lie behind). With one wall this is the band rule of that wall alone.
         if len(S):
-            sd = np.stack([signed_distance_to_polyline(S, w.oriented) for w in self.walls])
-            band = np.array([(w.layers or need) * l0 + 1e-9 for w in self.walls])[:, None]
+            sd = np.stack([signed_distance_to_polyline(S, w.oriented) for w in walls])
+            band = np.array([(w.layers or need) * l0 + 1e-9 for w in walls])[:, None]
             inband = np.abs(sd) < band
             front = inband & (sd < 0.5 * l0 * (1 - 1e-6))
             dist = np.where(inband, np.abs(sd), np.inf)
@@ -223,6 +239,7 @@ class Scene:
             keep = ~(np.any(nearest & front, axis=0) & ~np.any(nearest & ~front, axis=0))
             S, SK = S[keep], SK[keep]
             S, SK = _dedupe(S, SK, 0.5 * l0)
+        _check_walls_have_particles(walls, S, l0)
         # fluid
         F, FV = [], []
         fluid_built = 0
@@ -242,12 +259,21 @@ class Scene:
             raise GeometryError("the fluid regions hold no particle at this spacing: refine the spacing")
         keep = np.ones(len(Fp), dtype=bool)
         behind = np.zeros(len(Fp), dtype=bool)
-        for w in self.walls:
-            sd = signed_distance_to_polyline(Fp, w.oriented)
+        sds, ends = [], []
+        for w in walls:
+            sd, end = signed_distance_to_polyline(Fp, w.oriented, with_ends=True)
+            sds.append(sd)
+            ends.append(end)
             band = (w.layers or need) * l0
             inband = np.abs(sd) < band
             behind |= inband & (sd > 1e-6 * l0)
             keep &= ~(inband & (sd > -0.5 * l0 * (1 - 1e-6)))
+        if sds:
+            # deeper inside a solid than its particle layers reach: behind the nearest surface
+            # (not where that is an open polyline's end: beyond it the side is a guess)
+            deep = _behind_nearest(np.stack(sds), l0, np.stack(ends)) & ~behind
+            behind |= deep
+            keep &= ~deep
         if np.any(behind) and not trim_fluid:
             i = int(np.nonzero(behind)[0][0])
             raise GeometryError(
@@ -256,19 +282,30 @@ class Scene:
                 " the wall may face the wrong way (a Polyline has the fluid on the left of its vertex order:"
                 " reverse the vertices or pass fluid_side='right'); or drop the overlap with"
                 " Scene.build(re_ratio, trim_fluid=True) or open_simulation(..., trim_fluid=True)")
-        ntrim = int((~keep).sum())
-        if ntrim:
-            notes.append(f"{ntrim} fluid particles closer than l0/2 to a wall surface were removed")
+        n_behind = int(behind.sum())
+        n_front = int((~keep & ~behind).sum())
+        if n_behind:
+            notes.append(f"{n_behind} fluid particles behind a wall surface (inside a solid) were removed (trim_fluid)")
+        if n_front:
+            notes.append(f"{n_front} fluid particles less than l0/2 in front of a wall surface were removed")
         Fp, Fv = Fp[keep], Fv[keep]
         if len(Fp) == 0:
             raise GeometryError("no fluid particle is left after removing those overlapping walls")
         if len(S):
             d, _ = cKDTree(S).query(Fp, k=1)
-            if np.any(d < 0.5 * l0 * (1 - 1e-6)):
+            close = d < 0.5 * l0 * (1 - 1e-6)
+            if np.any(close) and trim_fluid:
+                notes.append(f"{int(close.sum())} fluid particles closer than l0/2 to a wall particle were removed"
+                             " (trim_fluid)")
+                Fp, Fv = Fp[~close], Fv[~close]
+                if len(Fp) == 0:
+                    raise GeometryError("no fluid particle is left after removing those overlapping walls")
+            elif np.any(close):
                 i = int(np.argmin(d))
                 raise GeometryError(
                     f"fluid particle at ({Fp[i, 0]:.6g}, {Fp[i, 1]:.6g}) is {d[i]:.3g} m from a wall particle"
-                    f" (< l0/2): the fluid overlaps a wall")
+                    f" (< l0/2): the fluid overlaps a wall; drop the overlap with"
+                    " Scene.build(re_ratio, trim_fluid=True)")
         # order: walls, ghosts, fluid; ghosts point to their nearest wall particle
         is_wall = SK == 0
         W = S[is_wall]
@@ -341,3 +378,113 @@ def _dedupe(P: np.ndarray, K: np.ndarray, tol: float) -> tuple[np.ndarray, np.nd
             if not drop[i]:
                 drop[j] = True
     return P[~drop], K[~drop]
+
+
+def join_walls(walls: Sequence[Polyline], l0: float) -> list[Polyline]:
+    """The walls with pieces that join end to start (the last vertex of one within 1e-6 l0
+    of the first of another, the same ``layers`` and ``corner_angle``) joined into one
+    polyline, a loop where a chain closes, so that the corner at each joint is filled like
+    a vertex's of one polyline (separate pieces leave a hole there that water leaks
+    through). Pieces that meet but differ in layers or corner angle stay apart, with a
+    WcmpsWarning."""
+    from .params import WcmpsWarning
+
+    tol = 1e-6 * l0
+
+    def meet(p: np.ndarray, q: np.ndarray) -> bool:
+        return float(np.hypot(*(p - q))) <= tol
+
+    rest = list(walls)
+    out: list[Polyline] = []
+    apart: list[np.ndarray] = []  # joints left unfilled (warned once each)
+    while rest:
+        chain = [rest.pop(0)]
+        while not meet(chain[-1].vertices[-1], chain[0].vertices[0]):
+            found = None
+            for i, w in enumerate(rest):
+                for at_end in (True, False):
+                    p = chain[-1].vertices[-1] if at_end else chain[0].vertices[0]
+                    if not meet(p, w.vertices[0] if at_end else w.vertices[-1]):
+                        continue
+                    if w.layers == chain[0].layers and w.corner_angle == chain[0].corner_angle:
+                        found = (i, at_end)
+                        break
+                    if not any(meet(p, q) for q in apart):
+                        apart.append(p)
+                        warnings.warn(
+                            f"two walls meet at ({p[0]:.6g}, {p[1]:.6g}) with different layers or corner_angle:"
+                            " they are built apart and the corner between them is not filled (water can leak"
+                            " there); give them the same layers and corner_angle, or draw one polyline",
+                            WcmpsWarning, stacklevel=4)
+                if found:
+                    break
+            if found is None:
+                break
+            w = rest.pop(found[0])
+            if found[1]:
+                chain.append(w)
+            else:
+                chain.insert(0, w)
+        if len(chain) == 1:
+            out.append(chain[0])
+            continue
+        v = np.concatenate([chain[0].vertices] + [c.vertices[1:] for c in chain[1:]])
+        if meet(v[-1], v[0]):
+            v[-1] = v[0]
+        out.append(Polyline(v, layers=chain[0].layers, corner_angle=chain[0].corner_angle))
+    return out
+
+
+def _behind_nearest(sd: np.ndarray, l0: float, end: np.ndarray | None = None) -> np.ndarray:
+    """For signed distances ``sd`` (walls x points; > 0 behind a surface), whether each
+    point lies more than 1e-6 l0 behind the wall surface nearest to it. The nearest
+    surface decides, so a point deep inside a solid, farther than its particle layers
+    from the surface, counts; a point that a far-away open polyline's extension would put
+    "behind" does not. ``end`` (same shape): where the nearest point is an open
+    polyline's end; such a point never counts."""
+    k = np.argmin(np.abs(sd), axis=0)
+    cols = np.arange(sd.shape[1])
+    out = sd[k, cols] > 1e-6 * l0
+    if end is not None:
+        out &= ~end[k, cols]
+    return out
+
+
+def behind_nearest_wall(walls: Sequence[Polyline], pts: np.ndarray, l0: float) -> np.ndarray:
+    """For each point (M, 2), whether it lies on the solid side of the nearest surface of
+    ``walls`` (joined as :meth:`Scene.build` joins them; beyond an open polyline's end its
+    end segment's side)."""
+    if not walls or len(pts) == 0:
+        return np.zeros(len(pts), dtype=bool)
+    joined = join_walls(walls, l0)
+    return _behind_nearest(np.stack([signed_distance_to_polyline(pts, w.oriented) for w in joined]), l0)
+
+
+def _check_walls_have_particles(walls: Sequence[Polyline], S: np.ndarray, l0: float) -> None:
+    """Every wall face must keep solid particles behind it: where a solid is thinner than
+    about one spacing, the layers of each face lie in front of the other face and are all
+    dropped, and water then runs through the solid without a word. Each segment is sampled
+    every l0/2 (away from its vertices) at its first layer's depth, l0/2 behind it; a sample
+    with no kept solid particle within l0 raises GeometryError."""
+    tree = cKDTree(S) if len(S) else None
+    for w in walls:
+        v = w.oriented
+        for a, b in zip(v[:-1], v[1:]):
+            d = b - a
+            L = float(np.hypot(*d))
+            if L < 2 * l0:
+                continue  # a short segment (a plate's top, a corner's chamfer): its neighbours decide
+            t = np.arange(l0, L - l0 + 1e-12, 0.5 * l0) / L
+            nr = np.array([d[1], -d[0]]) / L
+            q = a[None, :] + t[:, None] * d[None, :] + 0.5 * l0 * nr[None, :]
+            dist = np.full(len(q), np.inf) if tree is None else tree.query(q, k=1)[0]
+            bad = dist > l0
+            if np.any(bad):
+                i = int(np.argmax(bad))
+                p = a + t[i] * d
+                raise GeometryError(
+                    f"the wall face from ({a[0]:.6g}, {a[1]:.6g}) to ({b[0]:.6g}, {b[1]:.6g}) has no wall particles"
+                    f" behind it near ({p[0]:.6g}, {p[1]:.6g}): the solid there is thinner than about one spacing"
+                    f" ({l0:g} m), so each face's particle layers lie in front of the other face and are dropped;"
+                    " draw the solid at least one spacing thick (a few, for the kernel's full support), or refine"
+                    " the spacing")
