@@ -88,6 +88,9 @@ def main(rung: str, level: str, results: Path, old_sources: Path, old_code_hash:
             self.enabled = True
             self._code = old_code_hash
 
+        def clear(self) -> int:  # validate(force=True) discards a rung's runs: these are what is reassembled
+            return 0
+
         def run(self, spec: dict[str, Any], fn: Callable[[], dict[str, Any]]) -> dict[str, Any]:
             rec = self.get(spec)
             if rec is None:

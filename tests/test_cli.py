@@ -436,11 +436,11 @@ def test_validate_table_and_report_evaluate_targets_alike() -> None:
     runs = [{"label": "a", "resolution": None, "x": 1.0}, {"label": "b", "resolution": None, "x": float("-inf")}]
     data = {"runs": runs, "targets": [
         {"metric": "x", "op": "!=", "value": 2.0, "where": "finest"},  # no resolution: the first run
-        {"metric": "x", "op": "<=", "value": 0.5, "where": "all"},     # -inf in one run: n/a, not PASS
+        {"metric": "x", "op": "<=", "value": 0.5, "where": "all"},     # -inf in one run, the other misses: MISS
         {"metric": "x", "op": "<=", "value": 0.5, "where": "a"},
         {"metric": "x", "op": "<=", "value": 0.5, "where": "nowhere"}]}
     ev = validation.evaluate_targets(data)
-    assert [t["passed"] for t in ev] == [True, None, False, None]
+    assert [t["passed"] for t in ev] == [True, False, False, None]
     assert ev[0]["measured"] == 1.0 and ev[2]["measured"] == 1.0
 
 

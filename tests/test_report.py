@@ -286,7 +286,8 @@ def test_notes_and_appendix(built):
     assert "Pareto figure not drawn" in ogee and "fewer than 2 runs" in ogee
     app = _section(md, "## Appendix")
     assert "`future.json`" in app and "schema 2" in app
-    assert "Regenerate: `wcmps report --results results --out reports`" in app
+    # the closing command names the folders this report was built from (not the committed ones)
+    assert f"Regenerate: `wcmps report --results {res} --out {res.parent / 'reports'}`" in app
     # each rung's command rewrites its file where the report read it (not results/<level>/)
     validation = pytest.importorskip("wcmps.validation")
     regenerate_command = validation.regenerate_command
@@ -465,7 +466,10 @@ def test_notes_file_becomes_a_section_after_the_summary(tmp_path):
     assert "First paragraph, with `code` and **bold**. Its second line." in sec
     assert "- bullet one continued here" in sec and "- bullet two" in sec
     assert "see *Notes on these results*" in md.split("## Summary")[0]  # the title page points there
-    assert "Regenerate: `wcmps report --results results --out reports --notes-file reports/notes.md`" in md
+    assert f"Regenerate: `wcmps report --results {res} --out {tmp_path / 'out'} --notes-file NOTES`" in md
+    with_file = build_report(res, tmp_path / "out3", pdf=False, notes=notes, notes_file="reports/notes.md")
+    assert (f"Regenerate: `wcmps report --results {res} --out {tmp_path / 'out3'} --notes-file reports/notes.md`"
+            in with_file.markdown.read_text(encoding="utf-8"))
     # no notes: no section, no pointer
     md2 = build_report(res, tmp_path / "out2", pdf=False).markdown.read_text(encoding="utf-8")
     assert "Notes on these results" not in md2

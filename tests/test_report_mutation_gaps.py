@@ -317,3 +317,78 @@ def test_a_label_shared_by_several_runs_is_read_on_the_worst_of_them() -> None:
     assert (r.status, r.measured) == ("MISS", 5.0) and "2 runs labelled" in r.note
     assert evaluate_target(t, runs[1:]).status == "PASS"  # one run with the label: that run
     assert evaluate_target(t | {"where": "c"}, runs).status == "n/a"
+
+
+# --------------------------------------------------------------- a researcher's audit (2026-12-24)
+
+
+def test_a_missing_value_in_one_run_does_not_hide_another_runs_miss() -> None:
+    # before: n/a on the first unreadable run, so --strict exited 0 over a clear MISS
+    runs = [{"label": "a", "resolution": 1, "x": None}, {"label": "b", "resolution": 2, "x": 7.0}]
+    r = _ev(runs, op="<=", value=0.0, where="all")
+    assert r.status == "MISS" and r.measured == 7.0 and r.run_label == "b"
+    assert "missing or not finite in 1 run(s) (a)" in r.note
+    ok = [{"label": "a", "resolution": 1, "x": None}, {"label": "b", "resolution": 2, "x": 0.0}]
+    assert _ev(ok, op="<=", value=0.0, where="all").status == "n/a"  # the unreadable run may miss
+
+
+def test_a_numeric_label_and_markup_in_a_title_still_give_a_report(tmp_path: Path) -> None:
+    # before: a target label 5 was an AttributeError (exit 3) and "<b>x & y" broke the PDF contents
+    res = tmp_path / "results"
+    res.mkdir()
+    prov = {"wcmps_version": "0", "git_revision": "x", "timestamp": "2026-12-24T00:00:00+00:00", "threads": 1}
+    data = {"schema": 1, "rung": "odd", "title": "<b>x & y", "level": "quick", "provenance": prov,
+            "targets": [{"metric": "x", "op": "<=", "value": 1.0, "label": 5, "where": "all"}],
+            "runs": [{"label": "a", "resolution": 1, "x": 0.5, "wall_time_s": 1.0, "particles": 10, "steps": 1}]}
+    (res / "odd.json").write_text(json.dumps(data))
+    paths = build_report(res, tmp_path / "out", pdf=True)
+    assert paths.pdf is not None and paths.pdf.read_bytes().rstrip().endswith(b"%%EOF")
+    assert "| 5 |" in paths.markdown.read_text(encoding="utf-8").replace("|  5 |", "| 5 |")
+
+
+@pytest.mark.parametrize("content, words", [(None, "cannot be read"), ("[1, 2]", "JSON object"),
+                                            ("{\"a\": 1}", "JSON object")])
+def test_a_bad_hashes_file_is_a_clear_error(tmp_path: Path, capsys, content, words) -> None:
+    from wcmps.report import main
+
+    res = tmp_path / "results"
+    res.mkdir()
+    h = tmp_path / "hashes.json"
+    if content is not None:
+        h.write_text(content)
+    assert main(["--results", str(res), "--out", str(tmp_path / "out"), "--no-pdf", "--hashes", str(h)]) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_validate_takes_a_string_as_one_rung_and_an_empty_list_as_none(tmp_path: Path) -> None:
+    assert validation.validate([], results_dir=tmp_path / "r") == []
+    with pytest.raises(validation.ParameterError, match="rung names"):
+        validation.validate([1], results_dir=tmp_path / "r")  # type: ignore[list-item]
+    with pytest.raises(Exception) as e:
+        validation.validate("no_such_rung", results_dir=tmp_path / "r")
+    assert "no_such_rung" in str(e.value) and "'n'" not in str(e.value)
+
+
+def test_force_deletes_a_rungs_stored_runs(tmp_path: Path) -> None:
+    cache = validation.RunCache("hydrostatic", tmp_path)
+    cache.put({"a": 1}, {"x": 1.0})
+    cache.put({"a": 2}, {"x": 2.0})
+    assert cache.get({"a": 1}) == {"x": 1.0}
+    assert cache.clear() == 2
+    assert cache.get({"a": 1}) is None and cache.clear() == 0
+
+
+def test_the_git_revision_is_unknown_outside_a_wcmps_checkout(tmp_path: Path, monkeypatch) -> None:
+    import subprocess
+
+    other = tmp_path / "other"
+    other.mkdir()
+    subprocess.run(["git", "init", "-q"], cwd=other, check=True)
+    (other / "pyproject.toml").write_text('[project]\nname = "something-else"\n')
+    subprocess.run(["git", "-c", "user.email=a@b", "-c", "user.name=a", "commit", "-q", "--allow-empty", "-m", "x"],
+                   cwd=other, check=True)
+    monkeypatch.chdir(other)
+    assert validation._git_revision() == "unknown"
+    monkeypatch.chdir(REPO)
+    rev = validation._git_revision()
+    assert rev != "unknown" or not (REPO / ".git").exists()

@@ -199,6 +199,9 @@ def test_sweep_rejects_bad_input(tmp_path: Path) -> None:
     for bad in (-1, 1.5, True):
         with pytest.raises(ParameterError, match="max_steps"):
             sweep("hydrostatic", {"courant": [0.2]}, t_end=0.1, max_steps=bad, out_dir=out)  # type: ignore[arg-type]
+    for bad in (0, -2, 1.5, True):  # a local cluster of no (or -2) workers: before, accepted without a word
+        with pytest.raises(ParameterError, match="n_workers"):
+            sweep("hydrostatic", {"courant": [0.2]}, t_end=0.1, n_workers=bad, out_dir=out)  # type: ignore[arg-type]
     assert not out.exists()
 
 

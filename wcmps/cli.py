@@ -194,12 +194,12 @@ def current_hashes(results_dir: Path) -> dict[str, str]:
 
 
 def _build_report(results: Path, out: Path, *, pdf: bool, note: str | None = None,
-                  notes: str | None = None) -> Any:
+                  notes: str | None = None, notes_file: str | None = None) -> Any:
     from .report import ReportError, build_report
 
     try:
         paths = build_report(results, out, pdf=pdf, current_hashes=current_hashes(results), machine_note=note,
-                             notes=notes)
+                             notes=notes, notes_file=notes_file)
         for name, why in paths.skipped:  # listed in the report too (Skipped files), but said here as well
             print(f"wcmps: warning: skipped {results / name}: {why}", file=sys.stderr)
         return paths
@@ -320,7 +320,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         print(f"wcmps: warning: {results} holds no results (*.json): the report will say there is nothing to"
               " report", file=sys.stderr)
     t0 = time.perf_counter()
-    paths = _build_report(results, Path(args.out), pdf=not args.no_pdf, note=args.note, notes=notes)
+    paths = _build_report(results, Path(args.out), pdf=not args.no_pdf, note=args.note, notes=notes,
+                          notes_file=args.notes_file)
     _info(f"report: {paths.markdown}" + (f" and {paths.pdf}" if paths.pdf else "")
           + f" ({len(paths.figures)} figures, {time.perf_counter() - t0:.1f} s)")
     return EXIT_OK

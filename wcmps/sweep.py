@@ -728,6 +728,9 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
     if not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or not 0 <= threads <= MAX_THREADS:
         raise ParameterError(f"threads per task must be an integer from 0 to {MAX_THREADS}, got {threads!r}")
     threads = int(threads)
+    if n_workers is not None and (not isinstance(n_workers, (int, np.integer)) or isinstance(n_workers, bool)
+                                  or n_workers < 1):
+        raise ParameterError(f"n_workers must be an integer >= 1 or None (the CPU count), got {n_workers!r}")
     for c in todo:  # in the caller, before a cluster starts: a bad name or value fails every task alike
         if "threads" in c:
             raise ParameterError("threads is set by the thread count per task (--threads), not swept")

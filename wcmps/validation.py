@@ -18,6 +18,7 @@ import json
 import math
 import os
 import pickle
+import re
 import platform
 import subprocess
 import time
@@ -319,7 +320,9 @@ class RunCache:
     made on 1 thread is reused by an invocation on 2 (each run records its own ``threads``;
     results are deterministic for a fixed thread count, so a bitwise rerun needs the same
     count and ``--force``). ``enabled=False`` (``validate --force``) runs every run again
-    and overwrites its entry. Entries are pickles written by this machine's
+    and overwrites its entry; ``validate(force=True)`` first deletes the rung's entries
+    (:meth:`clear`), so that a forced run stopped by its time budget leaves no old point
+    for the next invocation to take. Entries are pickles written by this machine's
     runs: do not put files from elsewhere there. A truncated or unreadable entry is treated
     as missing. ``rm -r results/runs`` clears the cache.
 
@@ -389,6 +392,17 @@ class RunCache:
             os.fsync(fh.fileno())
         os.replace(tmp, p)
 
+    def clear(self) -> int:
+        """Delete every stored entry of this rung (all levels and code versions); returns
+        how many were deleted."""
+        n = 0
+        if self.folder.is_dir():
+            for f in self.folder.iterdir():
+                if f.is_file() and f.suffix in (".json", ".pkl", ".tmp", ".part"):
+                    f.unlink()
+                    n += 1
+        return n
+
     def run(self, spec: dict[str, Any], fn: Callable[[], dict[str, Any]]) -> dict[str, Any]:
         """The stored record for ``spec`` if there is one, else ``fn()``, stored."""
         rec = self.get(spec)
@@ -402,16 +416,32 @@ class RunCache:
 
 
 def _git_revision() -> str:
+    """The short git revision (``-dirty`` with uncommitted changes) of the wcmps checkout the
+    command runs in, or "unknown": outside a git checkout of wcmps (its top level's
+    ``pyproject.toml`` naming the project ``wcmps``) the revision of whatever repository
+    the working directory is in says nothing about the code that ran."""
     try:
+        top = subprocess.run(["git", "rev-parse", "--show-toplevel"], capture_output=True, text=True, timeout=5,
+                             cwd=os.getcwd())
+        if top.returncode != 0 or not _is_wcmps_checkout(Path(top.stdout.strip())):
+            return "unknown"
         out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5,
                              cwd=os.getcwd())
         if out.returncode == 0:
             dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                                   text=True, timeout=5).stdout.strip()
+                                   text=True, timeout=5, cwd=os.getcwd()).stdout.strip()
             return out.stdout.strip() + ("-dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         pass
     return "unknown"
+
+
+def _is_wcmps_checkout(top: Path) -> bool:
+    try:
+        text = (top / "pyproject.toml").read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return False
+    return re.search(r'(?m)^\s*name\s*=\s*"wcmps"\s*$', text) is not None
 
 
 def cpu_model() -> str:
@@ -541,7 +571,8 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
              results_dir: str | Path = "results", *, force: bool = False, threads: int = 0,
              progress: bool | None = None, log: Callable[[str], None] | None = None,
              time_budget: float | None = None) -> list[RungResult]:
-    """Run rungs (all available by default) and write ``results_dir/<rung>.json``.
+    """Run rungs (all available by default; a string is one rung's name, an empty list none)
+    and write ``results_dir/<rung>.json``.
 
     A rung whose stored result has the same input hash and level is not rerun unless
     ``force``. A rung whose ``run`` takes a ``cache`` gets a :class:`RunCache` and takes
@@ -556,7 +587,14 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
                                         and time_budget >= 0):
         raise ParameterError(f"time_budget must be a number of seconds >= 0, got {time_budget!r}")
     lv = Level(level)
-    names = list(rungs) if rungs else available_rungs()
+    if rungs is None:
+        names = available_rungs()
+    elif isinstance(rungs, str):  # one rung's name, not its letters
+        names = [rungs]
+    else:
+        names = list(rungs)
+        if not all(isinstance(n, str) for n in names):
+            raise ParameterError(f"rungs must be rung names (strings) or None (all), got {rungs!r}")
     out_dir = Path(results_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "snapshots").mkdir(exist_ok=True)
@@ -585,6 +623,10 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
         if "cache" in inspect.signature(mod.run).parameters:  # a rung that keeps its runs between invocations
             kwargs["cache"] = RunCache(name, out_dir, enabled=not force, code_of=getattr(mod, "CACHE_CODE_OF", None),
                                        portable=bool(getattr(mod, "CACHE_PORTABLE", False)))
+            if force:  # discard, not only skip: a budgeted forced run must not leave old points to reuse
+                gone = kwargs["cache"].clear()
+                if gone and log:
+                    log(f"{name}: --force: {gone} stored run(s) deleted from {kwargs['cache'].folder}")
         params = inspect.signature(mod.run).parameters
         if "budget_s" in params:
             kwargs["budget_s"] = time_budget

@@ -13,6 +13,7 @@ from __future__ import annotations
 import datetime as _dt
 import os
 import re
+import shlex
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -127,9 +128,22 @@ def read_notes_file(path: str | Path) -> str:
         raise ReportError(f"the notes file {path} cannot be read: {exc}") from None
 
 
+def regenerate_command(results_dir: str | Path, out_dir: str | Path, notes_file: str | Path | None = None,
+                       has_notes: bool = False) -> str:
+    """The ``wcmps report`` command that rebuilds a report from these folders (a
+    placeholder NOTES where notes were given without their file)."""
+    cmd = f"wcmps report --results {shlex.quote(str(results_dir))} --out {shlex.quote(str(out_dir))}"
+    if notes_file is not None:
+        cmd += f" --notes-file {shlex.quote(str(notes_file))}"
+    elif has_notes:
+        cmd += " --notes-file NOTES"
+    return cmd
+
+
 def build_report(results_dir: str | Path = "results", out_dir: str | Path = "reports", *,
                  pdf: bool = True, current_hashes: Mapping[str, str] | None = None,
-                 machine_note: str | None = None, notes: str | None = None) -> ReportPaths:
+                 machine_note: str | None = None, notes: str | None = None,
+                 notes_file: str | Path | None = None) -> ReportPaths:
     """Build ``out_dir/validation.md``, ``out_dir/validation.pdf`` and
     ``out_dir/figures/*.png`` from the schema-1 JSON files in ``results_dir``.
 
@@ -138,7 +152,8 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
     ``out_dir/studies/*.json`` (see :class:`Study`) are listed in their own section.
     ``machine_note`` is one line for the title page; ``notes`` (paragraphs separated by blank
     lines, ``- `` bullets, ``## `` sub-headings) becomes a *Notes on these results* section
-    after the summary (``wcmps report --notes-file reports/notes.md``).  Raises
+    after the summary (``wcmps report --notes-file reports/notes.md``); ``notes_file``, the
+    file they came from, only completes the report's closing *Regenerate* command.  Raises
     :class:`ReportError` for a missing results directory or a malformed file.
     """
     from ._doc import FigureOutcome, build_blocks
@@ -167,7 +182,9 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
     studies, studies_skipped = load_studies(out / "studies")
     blocks = build_blocks(loaded, figures, pareto, hashes_given=current_hashes is not None,
                           machine_note=machine_note, generated=generated, studies=studies,
-                          studies_skipped=studies_skipped, notes=notes)
+                          studies_skipped=studies_skipped, notes=notes,
+                          regenerate=regenerate_command(results_dir, out_dir, notes_file if notes else None,
+                                                        bool(notes and notes.strip())))
     md_path = out / "validation.md"
     tmp = md_path.with_name(md_path.name + ".part")
     tmp.write_text(render_markdown(blocks), encoding="utf-8")
@@ -199,11 +216,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     a = ap.parse_args(argv)
     hashes = None
     if a.hashes:
-        hashes = json.loads(Path(a.hashes).read_text(encoding="utf-8"))
+        try:
+            hashes = json.loads(Path(a.hashes).read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+            print(f"wcmps report: error: --hashes {a.hashes} cannot be read as JSON: {e}", file=sys.stderr)
+            return 2
+        if not isinstance(hashes, dict) or not all(isinstance(k, str) and isinstance(v, str)
+                                                   for k, v in hashes.items()):
+            print(f"wcmps report: error: --hashes {a.hashes} must hold a JSON object mapping rung -> input hash"
+                  " (strings)", file=sys.stderr)
+            return 2
     try:
         notes = read_notes_file(a.notes_file) if a.notes_file else None
         p = build_report(a.results, a.out, pdf=not a.no_pdf, current_hashes=hashes,
-                         machine_note=a.note, notes=notes)
+                         machine_note=a.note, notes=notes, notes_file=a.notes_file)
     except ReportError as e:
         print(f"wcmps report: error: {e}", file=sys.stderr)
         return 2

@@ -96,8 +96,9 @@ class FigureOutcome:
 # ---------------------------------------------------------------------- helpers
 
 
-def md_escape_cell(s: str) -> str:
-    return s.replace("|", "\\|").replace("\n", " ")
+def md_escape_cell(s: Any) -> str:
+    """A table cell's text (any value a results file holds, as its str) with ``|`` escaped."""
+    return str(s).replace("|", "\\|").replace("\n", " ")
 
 
 def code(s: Any) -> str:
@@ -197,7 +198,7 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
                  hashes_given: bool, machine_note: str | None,
                  generated: _dt.datetime, studies: Sequence[Study] = (),
                  studies_skipped: Sequence[tuple[str, str]] = (),
-                 notes: str | None = None) -> list[Block]:
+                 notes: str | None = None, regenerate: str | None = None) -> list[Block]:
     rungs = loaded.rungs
     blocks: list[Block] = []
     has_notes = bool(notes and notes.strip())
@@ -315,7 +316,7 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
         blocks.append(Para("None: every `*.json` file in the results directory was read.",
                            "note"))
     # with the notes this report was built with (their file, by convention reports/notes.md)
-    regen = REGENERATE + (" --notes-file reports/notes.md" if has_notes else "")
+    regen = regenerate or (REGENERATE + (" --notes-file reports/notes.md" if has_notes else ""))
     blocks.append(Para(f"Regenerate: `{regen}`"))
     return blocks
 

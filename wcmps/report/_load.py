@@ -423,18 +423,25 @@ def evaluate_target(t: Mapping[str, Any], runs: list[dict[str, Any]]) -> TargetR
         if not pool_runs:
             return na("no runs")
         vals: list[tuple[float, dict[str, Any]]] = []
+        missing: list[str] = []
         for r in pool_runs:
             x = as_float(r.get(metric))
             if x is None or not math.isfinite(x):
-                return na(f"{metric} missing or not finite in run {r.get('label', '?')}")
-            vals.append((x, r))
+                missing.append(str(r.get("label", "?")))
+            else:
+                vals.append((x, r))
         failing = [(x, r) for x, r in vals if not _compare(x, op, v)]
+        if missing and not failing:  # a run that cannot be read may be the one that misses
+            return na(f"{metric} missing or not finite in run {missing[0]}"
+                      + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""))
         pool = failing or vals
         worst, worst_run = pool[0]
         for x, r in pool[1:]:
             if _worse(x, worst, op, v):
                 worst, worst_run = x, r
         note = "worst of all runs" if where == "all" else f"worst of the {len(pool_runs)} runs labelled {where!r}"
+        if missing:  # a MISS stands whatever the unreadable runs hold
+            note += f"; {metric} missing or not finite in {len(missing)} run(s) ({', '.join(missing[:3])})"
         return TargetResult(label, metric, op, value, where, "MISS" if failing else "PASS",
                             worst, str(worst_run.get("label", "")), note)
     if where == "finest":

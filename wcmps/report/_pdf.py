@@ -5,6 +5,7 @@ import html
 import io
 import os
 import re
+from xml.sax.saxutils import escape as xml_escape
 from pathlib import Path
 from typing import Any
 
@@ -468,7 +469,7 @@ class _Doc(BaseDocTemplate):
         self.canv.bookmarkPage(key)
         self.canv.addOutlineEntry(text, key, level=level - 1, closed=level > 1)
         if level <= 1:
-            self.notify("TOCEntry", (level - 1, text, self.page, key))
+            self.notify("TOCEntry", (level - 1, xml_escape(text), self.page, key))  # the TOC parses markup
 
 
 def _heading(level: int, text: str, key: str, st: dict[str, ParagraphStyle], n: int) -> Paragraph:
