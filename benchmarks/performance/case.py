@@ -26,7 +26,9 @@ Measurements (per configuration: fluid particle target N, re/l0, threads)
     pass_ns                 the core's own per-pass timers, ns per active particle-step
     identical_1_vs_2        the 2-thread state equals the 1-thread state bitwise after the
                             timed steps (the loops are deterministic and thread-count
-                            independent by construction: this checks it)
+                            independent by construction: this checks it); NaN (its
+                            target n/a) on a machine with one processor, where only one
+                            thread count runs
     developed               ns per particle-step at T = 0.5 (column collapsed, surge running)
                             for 5k to 80k, against the same size just released
     Also: the 2-thread speedup per size and re/l0; the variation of the cost per
@@ -257,8 +259,8 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
             if len(states) > 1:
                 a, b = states[thread_set[0]], states[thread_set[-1]]
                 same = int(all(np.array_equal(u, v) for u, v in zip(a, b)))
-            else:
-                same = 1
+            else:  # one thread count (a machine with one processor): nothing compared, the target reads n/a
+                same = math.nan
             for th in thread_set:
                 by_key[(n, re, th)]["identical_1_vs_2"] = same
     # speedup and cost growth
