@@ -337,6 +337,7 @@ def test_number_format():
             f(123456.7), f(2.0), f(True), f(None)] == \
         ["0.031", "12.3", "1234", "5.1e6", "3.2e-7", "0", "NaN", "1.235e5", "2", "yes", "–"]
     assert f(1.23456) == "1.235" and f(98765.4) == "98765" and f(-0.5) == "-0.5"
+    assert f(9999.96) == "10000" and f(-9999.96) == "-10000"  # not "1e+04"
 
 
 def test_stopped_runs_are_listed_with_the_solvers_message(tmp_path):
@@ -367,6 +368,7 @@ def test_an_incomplete_study_is_marked(tmp_path):
     section = _section(md, "## 2. Ogee crest discharge")
     assert "**INCOMPLETE**: 2 of 60 runs" in section and "3 missing run(s)" in section
     assert "INCOMPLETE" not in _section(md, "## 1. Dam break")
+    assert "; 1 INCOMPLETE rung(s)" in md.split("## Summary")[0]  # the headline says so too
 
 
 def test_pdf_column_widths_stay_positive_with_one_long_cell() -> None:

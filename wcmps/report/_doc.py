@@ -223,6 +223,9 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
         n_unchecked = sum(r.stale is None for r in rungs)
         if n_unchecked:  # a rung this wcmps does not have, or one whose inputs it could not hash
             verdict += f"; {n_unchecked} rung(s) not checked for staleness"
+    n_incomplete = sum(r.data.get("complete") is False for r in rungs)
+    if n_incomplete:  # a study stopped by its time budget: its targets read only the runs it has
+        verdict += f"; {n_incomplete} INCOMPLETE rung(s)"
     n_bare = sum(not r.targets for r in rungs)
     if n_bare:
         verdict += f"; {n_bare} rung(s) without targets"

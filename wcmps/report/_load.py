@@ -244,8 +244,8 @@ def fmt_num(v: Any, sig: int = 4) -> str:
         if a >= 10**sig:          # 12345.6 -> "12346" rather than "1.235e4"
             return f"{v:.0f}"
         s = f"{v:.{sig}g}"
-        if "e" in s:              # cannot happen in this range, but be safe
-            return s
+        if "e" in s:              # 9999.96 rounds up to "1e+04": the integer instead
+            return f"{v:.0f}"
         return s
     return str(v)
 
