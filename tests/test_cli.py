@@ -465,6 +465,25 @@ def test_a_restart_keeps_the_schedules_of_the_run_it_continues(tmp_path: Path,
         np.testing.assert_array_equal(a["arrays"][k], b["arrays"][k], err_msg=k)
 
 
+def test_legs_ending_where_the_schedule_overshoots_the_end_time_are_still_one_run(tmp_path: Path) -> None:
+    """An audit: ten outputs of 0.001 s end at 0.010000000000000002, where one run to 0.02
+    stops; a leg run to --t-end 0.01 stopped 2e-18 s earlier and its restart differed from
+    the uninterrupted run in the last bits (x by 1e-11). The leg now ends on the grid."""
+    from wcmps import io
+
+    base = ["run", SILL, "--param", "resolution=5", "--threads", "1", "--no-progress", "--output-every", "0.001",
+            "--checkpoint-every", "0.02"]
+    assert main([*base, "--t-end", "0.01", "--out", str(tmp_path / "legs")]) == 0
+    first = io.read_snapshot(tmp_path / "legs" / "checkpoint.h5")
+    assert first["time"] == 0.010000000000000002
+    assert main([*base, "--t-end", "0.02", "--out", str(tmp_path / "legs"), "--restart"]) == 0
+    assert main([*base, "--t-end", "0.02", "--out", str(tmp_path / "one")]) == 0
+    a, b = (io.read_snapshot(tmp_path / d / "checkpoint.h5") for d in ("legs", "one"))
+    assert a["step"] == b["step"] and a["time"] == b["time"]
+    for k in a["arrays"]:
+        np.testing.assert_array_equal(a["arrays"][k], b["arrays"][k], err_msg=k)
+
+
 def test_a_restart_from_the_previous_checkpoint_says_which_file(tmp_path: Path,
                                                                 capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "ck"
@@ -529,3 +548,24 @@ def test_the_end_state_is_the_last_frame_and_the_previous_checkpoint_is_an_earli
                  "--out", str(out), "--restart"]) == 0
     times = [float(t) for t in re.findall(r'timestep="([^"]+)"', (out / "particles.pvd").read_text())]
     assert times == pytest.approx([0.0, 0.003, 0.006, 0.009, 0.01, 0.012, 0.015])
+
+
+def test_a_rung_folder_a_user_adds_is_found_without_registration(tmp_path: Path, monkeypatch) -> None:
+    """An audit: benchmarks/sloped_tank/case.py, installed, was "unknown rung" everywhere
+    until its name was added to wcmps.validation.RUNGS. Folders with a case.py are found."""
+    import importlib.util
+    import types
+
+    root = tmp_path / "benchmarks"
+    for name in ("sloped_tank", "hydrostatic", "weirs", "not-a-name", "no_case"):
+        (root / name).mkdir(parents=True)
+    for name in ("sloped_tank", "hydrostatic", "not-a-name"):
+        (root / name / "case.py").write_text("")
+    real = importlib.util.find_spec
+    spec = types.SimpleNamespace(submodule_search_locations=[str(root)])
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda n, *a: spec if n == "wcmps.benchmarks" else real(n, *a))
+    mods = validation.rung_modules()
+    assert list(mods)[:len(validation.RUNGS)] == list(validation.RUNGS)  # the ladder first, in its order
+    assert mods["sloped_tank"] == "wcmps.benchmarks.sloped_tank.case"
+    assert set(mods) - set(validation.RUNGS) == {"sloped_tank"}

@@ -314,3 +314,17 @@ def test_the_ogee_rung_reads_the_weir_relations_not_the_broad_crested_rung() -> 
     bc = validation.rung_module("broad_crested")  # its own folder: every file of it
     assert ("weirs", "broad_crested.py") in {(d.name, f.name) for d, fs in
                                              validation._rung_sources(Path(bc.__file__)) for f in fs}
+
+
+def test_an_absolute_import_of_a_sibling_rung_counts_as_the_relative_one(shared_bench: Path) -> None:
+    """An audit: `from wcmps.benchmarks.hydrostatic.case import _row_profile` in a new rung
+    left its input hash unchanged by edits to hydrostatic/case.py (only `from ..` counted)."""
+    f = shared_bench / "fake_user" / "abs_case.py"
+    f.write_text("from wcmps.benchmarks.fake_shared.steady import WINDOW\n"
+                 "import wcmps.benchmarks.fake_shared.helper\n"
+                 "from wcmps.benchmarks import fake_shared\n"
+                 "from wcmps import Scene\n")
+    got = sorted({(p.parent.name, p.name) for p in validation._imported_files(f, shared_bench)})
+    assert got == [("fake_shared", n) for n in ("__init__.py", "helper.py", "other.py", "ref.py", "steady.py")]
+    f.write_text("from wcmps.benchmarks.fake_shared.steady import WINDOW\n")
+    assert sorted(p.name for p in validation._imported_files(f, shared_bench)) == ["__init__.py", "steady.py"]

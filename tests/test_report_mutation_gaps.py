@@ -392,3 +392,18 @@ def test_the_git_revision_is_unknown_outside_a_wcmps_checkout(tmp_path: Path, mo
     monkeypatch.chdir(REPO)
     rev = validation._git_revision()
     assert rev != "unknown" or not (REPO / ".git").exists()
+    # a wcmps checkout: an untracked file where the code lives makes it dirty, one elsewhere not
+    mine = tmp_path / "mine"
+    (mine / "benchmarks").mkdir(parents=True)
+    subprocess.run(["git", "init", "-q"], cwd=mine, check=True)
+    (mine / "pyproject.toml").write_text('[project]\nname = "wcmps"\n')
+    subprocess.run(["git", "add", "pyproject.toml"], cwd=mine, check=True)
+    subprocess.run(["git", "-c", "user.email=a@b", "-c", "user.name=a", "commit", "-q", "-m", "x"], cwd=mine, check=True)
+    monkeypatch.chdir(mine)
+    clean = validation._git_revision()
+    assert clean != "unknown" and not clean.endswith("-dirty")
+    (mine / "notes.txt").write_text("scratch")
+    assert validation._git_revision() == clean
+    (mine / "benchmarks" / "new_rung").mkdir()
+    (mine / "benchmarks" / "new_rung" / "case.py").write_text("")
+    assert validation._git_revision() == clean + "-dirty"

@@ -186,6 +186,31 @@ def test_a_stored_task_is_reused_only_under_the_same_code(tmp_path: Path) -> Non
     assert not _same_task({k: v for k, v in res.items() if k != "code"}, task)  # a file from before: rerun
 
 
+def test_an_extended_grid_reuses_the_tasks_it_already_has(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An audit: courant=0.2,0.3 then 0.1,0.2,0.3 reran all three (reuse looked only at the
+    file of the task's new index) and left 000_courant=0.2 beside 001_courant=0.2. A done
+    task is now found under any index and renumbered."""
+    from wcmps import sweep as S
+
+    ran: list[dict] = []
+
+    def local(pending, rows, keys, **_kw):  # the tasks in this process instead of a cluster
+        for t in pending:
+            ran.append(t["params"])
+            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
+
+    monkeypatch.setattr(S, "_run_on_cluster", local)
+    out = tmp_path / "s"
+    kw = dict(t_end=0.002, out_dir=out, progress=False)
+    S.sweep("hydrostatic", {"resolution": [8], "courant": [0.2, 0.3]}, **kw)
+    assert len(ran) == 2
+    table = S.sweep("hydrostatic", {"resolution": [8], "courant": [0.1, 0.2, 0.3]}, **kw)
+    assert ran[2:] == [{"resolution": 8, "courant": 0.1}]  # only the new value ran
+    assert sorted(p.name for p in out.glob("*.json")) == [
+        "000_resolution=8_courant=0.1.json", "001_resolution=8_courant=0.2.json", "002_resolution=8_courant=0.3.json"]
+    assert list(table["courant"]) == [0.1, 0.2, 0.3]
+
+
 def test_sweep_rejects_bad_input(tmp_path: Path) -> None:
     with pytest.raises(ParameterError, match="empty"):
         sweep("hydrostatic", {}, t_end=0.1, out_dir=tmp_path)

@@ -225,7 +225,7 @@ def _summary_rows(name: str, data: dict[str, Any]) -> tuple[list[list[Any]], dic
 
 def cmd_validate(args: argparse.Namespace) -> int:
     from .errors import SimulationDiverged, WcmpsError
-    from .validation import RUNGS, Level, available_rungs, validate
+    from .validation import Level, available_rungs, rung_modules, validate
 
     level = _level(args)
     from .validation import default_dirs
@@ -236,8 +236,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
     avail = available_rungs()
     names = list(dict.fromkeys(args.rungs)) if args.rungs else avail
     for n in names:
-        if n not in RUNGS:
-            raise CliError(f"unknown rung {n!r}; known rungs: {', '.join(RUNGS)} (see `wcmps list`)", EXIT_USAGE)
+        if n not in rung_modules():
+            raise CliError(f"unknown rung {n!r}; known rungs: {', '.join(rung_modules())} (see `wcmps list`)",
+                           EXIT_USAGE)
         if n not in avail:
             raise CliError(f"rung {n!r} is not available in this installation; available: {', '.join(avail)}",
                            EXIT_USAGE)
@@ -405,6 +406,32 @@ def _write_png(sim: Any, out: Path, field: str) -> Path | None:
     return path
 
 
+def _on_schedule(sim: Any, t_end: float) -> float:
+    """The time a run to ``t_end`` should end at: the first point of a ``dt`` schedule's grid
+    within the schedule tolerance of ``t_end``, where there is one, else ``t_end``.
+
+    A schedule's grid is made by repeated addition, so 10 outputs of 0.001 s end at
+    0.010000000000000002, not 0.01. A run to a later time stops on that grid point; a leg
+    run to ``--t-end 0.01`` would stop 2e-18 s earlier, its last step a hair shorter, and a
+    restart from its checkpoint would then differ from the uninterrupted run in the last
+    bits. Ending on the grid point keeps the legs bitwise one run (the user guide's restart
+    recipe). Reads the simulation's schedules (the CLI's own output and checkpoint ones,
+    and any the case attached)."""
+    eps = sim._schedule_tolerance(t_end)
+    ends = []
+    for s in sim._scheduled:
+        if s.every.dt is None:
+            continue
+        every, t = float(s.every.dt), float(s.next_time)
+        for _ in range(10_000_000):  # the same additions as the run's (a case's 1 ms probes over hours: fine)
+            if t >= t_end - eps:
+                break
+            t += every
+        if abs(t - t_end) <= eps:
+            ends.append(t)
+    return min(ends) if ends else t_end
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from . import io
     from .errors import SimulationDiverged, WcmpsError
@@ -484,6 +511,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     status, message = "ok", None
     code = EXIT_OK
     png: Path | None = None
+    t_end = _on_schedule(sim, t_end)
     try:
         sim.run(t_end, max_steps=args.max_steps, progress=_progress(args))
         stopped = stopped_early(sim, t_end, args.max_steps)
@@ -549,11 +577,11 @@ def _runtime_text(v: Any) -> str:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from .validation import RUNGS, available_rungs, rung_module
+    from .validation import available_rungs, rung_module, rung_modules
 
     avail = set(available_rungs())
     rows = []
-    for name in RUNGS:
+    for name in rung_modules():
         if name not in avail:
             if args.all:
                 rows.append([name, "(not installed)", "-", "-", "-"])
@@ -739,7 +767,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="output folder (default runs/<case>)")
     p.add_argument("--output-every", type=_positive_float, metavar="SECONDS",
                    help="VTU output interval [s] (default t_end/20)")
-    p.add_argument("--no-output", action="store_true", help="write no VTU/PVD output nor run.json")
+    p.add_argument("--no-output", action="store_true", help="write no VTU/PVD output, and no run.json unless --checkpoint-every is given (a restart reads it)")
     p.add_argument("--fluid-only", action="store_true", help="write only fluid particles to the VTU files")
     p.add_argument("--png", metavar="FIELD", choices=PNG_FIELDS,
                    help="also write OUT/particles_FIELD.png: the last state's particles, the water coloured by"

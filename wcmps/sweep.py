@@ -166,8 +166,9 @@ def load_case(case: str | os.PathLike[str]) -> CaseSpec:
     ``T_END`` (default end time [s]) and ``measure(sim) -> dict`` (metrics for sweeps).
     Raises :class:`ParameterError` for an unknown rung or a file that defines neither.
     """
-    from .validation import RUNGS, rung_module
+    from .validation import rung_module, rung_modules
 
+    RUNGS = rung_modules()
     s = os.fspath(case)
     if s in RUNGS:
         mod = rung_module(s)
@@ -283,11 +284,14 @@ def check_overrides(case: CaseSpec, overrides: Mapping[str, Any]) -> None:
         rest = set(overrides)
     unknown = sorted(rest - _param_fields())
     if unknown:
-        acc = ", ".join(sorted(_accepts(setup)[0] - {"threads"})) if setup is not None else "(no setup)"
         hint = ("; spacing sets the scene's lattice, so only a setup() argument can change it (give the case"
                 " a setup(spacing=...) or resolution argument)") if "spacing" in unknown else ""
-        raise ParameterError(f"unknown parameter(s) {', '.join(unknown)} for case {case.name!r}: use"
-                             f" setup() arguments ({acc}) or SolverParams fields{hint}")
+        if setup is not None:
+            acc = ", ".join(sorted(_accepts(setup)[0] - {"threads"}))
+            use = f"use setup() arguments ({acc}) or SolverParams fields"
+        else:
+            use = "the case defines scene and params (no setup()), so only SolverParams fields can be set"
+        raise ParameterError(f"unknown parameter(s) {', '.join(unknown)} for case {case.name!r}: {use}{hint}")
     _check_value_types(case.name, overrides, setup)
 
 
@@ -503,12 +507,21 @@ def _jsonable(o: Any) -> Any:
     return str(o)
 
 
+def _chmod_as_created(path: str | os.PathLike[str]) -> None:
+    """Give a mkstemp file (mode 0600) the mode a plain open() would (0666 less the umask),
+    so results on a shared folder are readable by others as the VTU and HDF5 files are."""
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(path, 0o666 & ~mask)
+
+
 def write_json_atomic(path: str | os.PathLike[str], data: Mapping[str, Any]) -> Path:
     """Write JSON to a temporary file next to ``path``, fsync it, then rename it over ``path``."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     try:
+        _chmod_as_created(tmp)
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             json.dump(_jsonable(data), fh, indent=1, allow_nan=False)
             fh.flush()
@@ -660,6 +673,19 @@ def case_code(spec: CaseSpec) -> str:
     return h.hexdigest()
 
 
+def _task_files(out: Path) -> dict[Path, dict[str, Any]]:
+    """The sweep task files in ``out`` (``NNN_<params>.json`` of format wcmps-sweep-task)."""
+    found: dict[Path, dict[str, Any]] = {}
+    for q in sorted(out.glob("[0-9][0-9][0-9]_*.json")):
+        try:
+            old = json.loads(q.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if isinstance(old, dict) and old.get("format") == "wcmps-sweep-task":
+            found[q] = old
+    return found
+
+
 def _same_task(old: Mapping[str, Any], task: Mapping[str, Any]) -> bool:
     return (old.get("format") == "wcmps-sweep-task" and old.get("status") in (STATUS_OK, STATUS_MAX_STEPS)
             and old.get("case") == task["case"] and old.get("params") == _jsonable(task["params"])
@@ -717,6 +743,9 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
     if not todo:
         raise ParameterError("the sweep is empty: give a grid (--param NAME=V1,V2) or combinations")
     if t_end is None:
+        if spec.t_end is None:
+            raise ParameterError(f"case {spec.name!r} defines no T_END: give the sweep an end time (t_end=, --t-end,"
+                                 f" at least {MIN_END_TIME:g} s)")
         t_end = spec.t_end
     t = t_end if _is_number(t_end) else math.nan
     if not math.isfinite(float(t)) or float(t) < MIN_END_TIME:
@@ -754,16 +783,20 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
 
     rows: dict[int, dict[str, Any]] = {}
     pending = []
+    done = {} if force else _task_files(out)  # finished task files, whatever index they were written under
     for t in tasks:
         p = Path(t["path"])
-        if not force and p.exists():
-            try:
-                old = json.loads(p.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                old = {}
-            if _same_task(old, t):
-                rows[t["index"]] = _row(old, keys, p)
-                continue
+        found = None
+        if p in done and _same_task(done[p], t):
+            found = p
+        else:  # a grid extended or reordered: the same task under another index
+            found = next((q for q, old in done.items() if _same_task(old, t)), None)
+        if found is not None:
+            old = done.pop(found)
+            if found != p:
+                os.replace(found, p)  # renumbered with this sweep's order
+            rows[t["index"]] = _row(old, keys, p)
+            continue
         pending.append(t)
     if log and len(pending) < len(tasks):
         log(f"{len(tasks) - len(pending)} of {len(tasks)} tasks already done in {out}, not rerun (force=True, or --force on the command line, reruns them)")
@@ -775,6 +808,7 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
     for col in ("steps", "particles"):
         table[col] = table[col].astype("Int64")
     tmp_fd, tmp = tempfile.mkstemp(prefix=".sweep.csv.", suffix=".tmp", dir=out)
+    _chmod_as_created(tmp)
     os.close(tmp_fd)
     table.to_csv(tmp, index=False)
     os.replace(tmp, out / "sweep.csv")

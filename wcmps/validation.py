@@ -2,7 +2,8 @@
 
 Each rung lives in ``benchmarks/<rung>/case.py`` (installed as ``wcmps.benchmarks``) and
 exposes ``NAME``, ``TITLE``, ``DESCRIPTION``, ``TARGETS``, ``inputs(level) -> dict`` (the
-parameters that define its results) and ``run(level, progress) -> dict`` (the rung's
+parameters that define its results) and ``run(level, *, results_dir, threads, progress)
+-> dict`` (optionally taking ``cache``, ``budget_s`` and ``log`` too; the rung's
 ``runs``, ``tables``, ``plots`` and ``pareto`` entries, see ``docs/architecture.md``).
 """
 
@@ -31,7 +32,7 @@ import numpy as np
 
 from .errors import CheckpointError, ParameterError
 
-__all__ = ["Level", "default_dirs", "regenerate_command", "RUNGS", "rung_module", "input_hash", "validate", "load_results", "RungResult", "RunCache"]
+__all__ = ["Level", "default_dirs", "regenerate_command", "RUNGS", "rung_modules", "rung_module", "input_hash", "validate", "load_results", "RungResult", "RunCache"]
 
 
 class Level(str, enum.Enum):
@@ -84,10 +85,29 @@ RUNGS: dict[str, str] = {
 }
 
 
+def rung_modules() -> dict[str, str]:
+    """Rung name -> case module: :data:`RUNGS` (the ladder, in its order) and then, by name,
+    every other folder of the installed ``wcmps.benchmarks`` package that has a
+    ``case.py`` (a rung a user adds as ``benchmarks/<name>/case.py`` is found without being
+    registered here)."""
+    out = dict(RUNGS)
+    known = {m.rsplit(".", 2)[-2] for m in RUNGS.values() if m.endswith(".case")}
+    try:
+        spec = importlib.util.find_spec("wcmps.benchmarks")  # type: ignore[attr-defined]
+    except ModuleNotFoundError:
+        spec = None
+    for root in (spec.submodule_search_locations or []) if spec is not None else []:
+        for case in sorted(Path(root).glob("*/case.py")):
+            name = case.parent.name
+            if name.isidentifier() and name not in out and name not in known:
+                out[name] = f"wcmps.benchmarks.{name}.case"
+    return out
+
+
 def available_rungs() -> list[str]:
     """Rungs whose case module is installed."""
     out = []
-    for name, mod in RUNGS.items():
+    for name, mod in rung_modules().items():
         try:
             importlib.util.find_spec(mod)  # type: ignore[attr-defined]
         except ModuleNotFoundError:
@@ -99,10 +119,12 @@ def available_rungs() -> list[str]:
 
 def rung_module(name: str) -> ModuleType:
     """Import a rung's case module by rung name."""
-    if name not in RUNGS:
-        raise ParameterError(f"unknown rung {name!r}; known: {', '.join(RUNGS)}")
+    mods = rung_modules()
+    if name not in mods:
+        raise ParameterError(f"unknown rung {name!r}; known: {', '.join(mods)} (a rung is a folder"
+                             " benchmarks/<name>/ with a case.py, installed with the package)")
     try:
-        return importlib.import_module(RUNGS[name])
+        return importlib.import_module(mods[name])
     except ModuleNotFoundError as exc:
         raise ParameterError(f"rung {name!r} is not available in this installation ({exc})") from None
 
@@ -202,9 +224,22 @@ def _imported_files(f: Path, root: Path) -> list[Path]:
     """The benchmark source files ``f`` imports by relative import: ``from ..weirs import
     reference`` (a module of a sibling folder, or a name of its ``__init__``), ``from
     ..weirs.steady import x``, ``from . import geometry`` and ``from .geometry import x``; a
-    sibling folder's ``__init__.py`` too (importing it runs it)."""
+    sibling folder's ``__init__.py`` too (importing it runs it). The absolute forms
+    ``from wcmps.benchmarks.weirs import reference`` and ``import
+    wcmps.benchmarks.weirs.steady`` count as the relative ones."""
     out: list[Path] = []
+    prefix = "wcmps.benchmarks"
     for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):  # import wcmps.benchmarks.<folder>[.<module>]
+            for alias in node.names:
+                if alias.name.startswith(prefix + "."):
+                    node = ast.ImportFrom(module=alias.name[len(prefix) + 1:], names=[], level=2)
+                    break
+            else:
+                continue
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module is not None and (
+                node.module == prefix or node.module.startswith(prefix + ".")):
+            node = ast.ImportFrom(module=node.module[len(prefix) + 1:] or None, names=node.names, level=2)
         if not isinstance(node, ast.ImportFrom) or node.level not in (1, 2):
             continue
         if node.level == 2:
@@ -428,12 +463,21 @@ def _git_revision() -> str:
         out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5,
                              cwd=os.getcwd())
         if out.returncode == 0:
+            # dirty: a change to a tracked file anywhere, or an untracked file where the code
+            # lives (a new rung folder or module is part of what ran; notes and scratch are not)
             dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
                                    text=True, timeout=5, cwd=os.getcwd()).stdout.strip()
+            dirty = dirty or subprocess.run(
+                ["git", "status", "--porcelain", "--untracked-files=all", "--", *_CODE_PATHS], capture_output=True,
+                text=True, timeout=5, cwd=top.stdout.strip()).stdout.strip()
             return out.stdout.strip() + ("-dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         pass
     return "unknown"
+
+
+_CODE_PATHS = ("wcmps", "benchmarks", "csrc", "CMakeLists.txt", "pyproject.toml")
+"""Where an untracked file makes a checkout's revision "-dirty" (what the package is built from)."""
 
 
 def _is_wcmps_checkout(top: Path) -> bool:
