@@ -192,3 +192,75 @@ def test_add_wall_refuses_arguments_a_polyline_would_ignore() -> None:
         warnings.simplefilter("error")
         s.add_wall(np.array(TANK[::-1]), fluid_side="right", layers=5)
     assert s.walls[0].layers == 5 and np.array_equal(s.walls[0].oriented, np.array(TANK, dtype=float))
+
+
+# --------------------------------------------------------------- a property audit (2026-12-24), second round
+
+
+def test_a_thin_plate_drawn_with_short_segments_is_refused_too() -> None:
+    # before: the thin-solid check skipped segments under 2 l0, so the same 0.5 l0 plate
+    # resampled every l0 was accepted with no particle at all
+    from wcmps import builders
+
+    th = 0.5 * L0
+    wall = np.array([[0, 0.3], [0, 0], [0.3, 0], [0.3, 0.15], [0.3 + th, 0.15], [0.3 + th, 0], [0.6, 0]])
+    s = Scene(L0)
+    s.add_wall(builders.resample(wall, L0))
+    s.add_fluid(Rectangle(0.0, 0.0, 0.3, 0.2))
+    with pytest.raises(GeometryError, match="thinner than about one spacing"):
+        s.build(3.1)
+
+
+@pytest.mark.parametrize("sunk", [0.3, 0.5, 0.9, 2.0])
+def test_a_block_sunk_into_the_floor_builds_and_holds_no_water(sunk: float) -> None:
+    # before: sunk 0.1-0.9 l0 it was refused as "thinner than a spacing" (the floor's layers
+    # under it dropped), and sunk 2 l0 it kept 4 fluid particles inside it with trim_fluid
+    y0 = -sunk * L0
+    block = np.array([[0.4, y0], [0.4, 0.2], [0.6, 0.2], [0.6, y0], [0.4, y0]])  # clockwise: solid inside
+    s = Scene(L0)
+    s.add_box(0, 0, 1, 1)
+    s.add_wall(block)
+    s.add_fluid(Rectangle(0.0, 0.0, 1.0, 0.5))
+    ps = s.build(3.1, trim_fluid=True)
+    f = ps.kind == Kind.FLUID
+    assert not np.any(f & (ps.x > 0.4) & (ps.x < 0.6) & (ps.y < 0.2))
+    # the floor stays whole under the block: every floor particle of the tank without it has
+    # a solid particle within l0/2
+    bare = Scene(L0).add_box(0, 0, 1, 1).add_fluid(Rectangle(0.0, 0.0, 1.0, 0.5)).build(3.1)
+    fl = ((bare.kind == Kind.WALL) | (bare.kind == Kind.GHOST)) & (bare.x > 0.3) & (bare.x < 0.7) & (bare.y < 0)
+    solid = (ps.kind == Kind.WALL) | (ps.kind == Kind.GHOST)
+    d, _ = cKDTree(np.column_stack([ps.x[solid], ps.y[solid]])).query(np.column_stack([bare.x[fl], bare.y[fl]]))
+    assert np.count_nonzero(fl) == 20 * 4 and d.max() < 0.5 * L0
+
+
+def test_water_beyond_an_open_beds_end_is_neither_inside_nor_trimmed() -> None:
+    # before: 13 particles beyond the end of a bed (1 l0 or more from any solid particle)
+    # were "inside a wall", and trim_fluid cut a quarter disc of radius 4 l0 out of the water
+    s = Scene(L0)
+    s.add_wall(np.array([[0.0, 0.0], [1.0, 0.0]]))
+    s.add_fluid(Rectangle(1.0, -0.1, 1.2, 0.1))
+    ps = s.build(3.1)
+    assert ps.n_fluid == 100
+
+
+def test_a_polyline_closed_to_within_the_joint_tolerance_is_a_loop() -> None:
+    # before: a box whose last vertex missed the first by 2e-7 l0 was built open, its
+    # closing corner block missing (368 static particles against 384)
+    box = np.array([[0, 0.3], [0, 0], [0.4, 0], [0.4, 0.3], [0, 0.3 + 2e-7 * L0]])
+    exact = box.copy()
+    exact[-1] = exact[0]
+    built = []
+    for v in (box, exact):
+        s = Scene(L0)
+        s.add_wall(v)
+        s.add_fluid(Rectangle(0.0, 0.0, 0.4, 0.2))
+        built.append(_solid_set(s.build(3.1)))
+    assert built[0] == built[1]
+
+
+def test_a_corner_angle_the_offsets_cannot_blend_is_refused() -> None:
+    # before: corner_angle up to 180 was accepted and above 120 the blended vertices' first
+    # layer fell in front of its l0/2 depth and was dropped
+    Polyline(np.array(TANK), corner_angle=120.0)
+    with pytest.raises(GeometryError, match="corner_angle"):
+        Polyline(np.array(TANK), corner_angle=121.0)

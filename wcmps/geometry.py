@@ -320,7 +320,7 @@ class Polyline:
     are stored reversed (``vertices`` and ``oriented`` both have the fluid on the left).
     Raises InputArrayError (bad vertex array) or GeometryError (fewer than 2 distinct
     vertices, bad fluid_side, layers not an integer in 1..16 or None, corner_angle not in
-    (0, 180)).
+    (0, 120]).
     """
 
     vertices: np.ndarray
@@ -360,8 +360,11 @@ class Polyline:
         if self.layers is not None:
             object.__setattr__(self, "layers", int(self.layers))
         ca = _real(self.corner_angle, "corner_angle")
-        if not (0.0 < ca < 180.0):
-            raise GeometryError(f"corner_angle must be in (0, 180) degrees (25 usual), got {self.corner_angle!r}")
+        if not (0.0 < ca <= 120.0):
+            # above 120 degrees the limited miter would pull a blended vertex's offsets in front
+            # of the l0/2 depth the wall layers keep, and the first layer would be dropped
+            raise GeometryError(f"corner_angle must be in (0, 120] degrees (25 usual; a sharper turn is always"
+                                f" a corner), got {self.corner_angle!r}")
         object.__setattr__(self, "corner_angle", ca)
         object.__setattr__(self, "vertices", v)
 

@@ -13,7 +13,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .errors import GeometryError
-from .geometry import FluidShape, Polygon, Polyline, Rectangle, as_points, signed_distance_to_polyline
+from .geometry import FluidShape, Polygon, Polyline, Rectangle, _points_in_polygon, as_points, signed_distance_to_polyline
 
 __all__ = ["Kind", "Scene", "ParticleSet"]
 
@@ -224,19 +224,18 @@ class Scene:
             _check_total(built, l0)
         S = np.concatenate(solid_pts) if solid_pts else np.zeros((0, 2))
         SK = np.concatenate(solid_layer) if solid_layer else np.zeros(0, dtype=int)
-        # keep solid points on the solid side of the nearest wall surface (among the walls
-        # whose layer band reaches them) and at least l0/2 behind it: the layers of one face
-        # of a thin plate that stick out in front of the other face go, while the bed's layers
-        # under a gate hung a few spacings above it stay (their nearest surface is the bed,
-        # which they lie behind). With one wall this is the band rule of that wall alone.
+        # keep a solid point unless it lies in the water: in front of (less than l0/2 behind)
+        # every wall whose layer band reaches it. The layers of one face of a thin plate (one
+        # polyline) that stick out in front of its other face go; the bed's layers under a
+        # gate hung a few spacings above it stay (they lie behind the bed), and so do a
+        # floor's layers under a block sunk into it (behind the floor, although the block's
+        # buried bottom face is nearer). With one wall this is the band rule of that wall.
         if len(S):
             sd = np.stack([signed_distance_to_polyline(S, w.oriented) for w in walls])
             band = np.array([(w.layers or need) * l0 + 1e-9 for w in walls])[:, None]
             inband = np.abs(sd) < band
             front = inband & (sd < 0.5 * l0 * (1 - 1e-6))
-            dist = np.where(inband, np.abs(sd), np.inf)
-            nearest = inband & (dist <= dist.min(axis=0) + 1e-6 * l0)  # ties: every wall as near
-            keep = ~(np.any(nearest & front, axis=0) & ~np.any(nearest & ~front, axis=0))
+            keep = ~(np.any(inband, axis=0) & ~np.any(inband & ~front, axis=0))
             S, SK = S[keep], SK[keep]
             S, SK = _dedupe(S, SK, 0.5 * l0)
         _check_walls_have_particles(walls, S, l0)
@@ -266,8 +265,15 @@ class Scene:
             ends.append(end)
             band = (w.layers or need) * l0
             inband = np.abs(sd) < band
-            behind |= inband & (sd > 1e-6 * l0)
-            keep &= ~(inband & (sd > -0.5 * l0 * (1 - 1e-6)))
+            # beyond an open polyline's end the side is a guess: never "behind" there, and
+            # removed only within l0/2 of the end itself
+            behind |= inband & (sd > 1e-6 * l0) & ~end
+            keep &= ~(inband & ~end & (sd > -0.5 * l0 * (1 - 1e-6)))
+            keep &= ~(end & (np.abs(sd) < 0.5 * l0 * (1 - 1e-6)))
+            if w.closed:  # a loop bounds its solid exactly, however deep (a block on a floor)
+                inside = _in_loop_solid(Fp, w.oriented) & ~behind
+                behind |= inside
+                keep &= ~inside
         if sds:
             # deeper inside a solid than its particle layers reach: behind the nearest surface
             # (not where that is an open polyline's end: beyond it the side is a guess)
@@ -426,7 +432,13 @@ def join_walls(walls: Sequence[Polyline], l0: float) -> list[Polyline]:
             else:
                 chain.insert(0, w)
         if len(chain) == 1:
-            out.append(chain[0])
+            w = chain[0]
+            v = w.vertices
+            if len(v) >= 4 and not w.closed and meet(v[-1], v[0]):  # closed within the joint tolerance
+                v = v.copy()
+                v[-1] = v[0]
+                w = Polyline(v, layers=w.layers, corner_angle=w.corner_angle)
+            out.append(w)
             continue
         v = np.concatenate([chain[0].vertices] + [c.vertices[1:] for c in chain[1:]])
         if meet(v[-1], v[0]):
@@ -451,40 +463,74 @@ def _behind_nearest(sd: np.ndarray, l0: float, end: np.ndarray | None = None) ->
 
 
 def behind_nearest_wall(walls: Sequence[Polyline], pts: np.ndarray, l0: float) -> np.ndarray:
-    """For each point (M, 2), whether it lies on the solid side of the nearest surface of
-    ``walls`` (joined as :meth:`Scene.build` joins them; beyond an open polyline's end its
-    end segment's side)."""
+    """For each point (M, 2), whether it lies inside a solid as :meth:`Scene.build` judges
+    fluid: behind the nearest surface of ``walls`` (joined as the build joins them), not
+    where that nearest point is an open polyline's end, or inside a closed polyline's solid."""
     if not walls or len(pts) == 0:
         return np.zeros(len(pts), dtype=bool)
     joined = join_walls(walls, l0)
-    return _behind_nearest(np.stack([signed_distance_to_polyline(pts, w.oriented) for w in joined]), l0)
+    pairs = [signed_distance_to_polyline(pts, w.oriented, with_ends=True) for w in joined]
+    out = _behind_nearest(np.stack([p[0] for p in pairs]), l0, np.stack([p[1] for p in pairs]))
+    for w in joined:
+        if w.closed:
+            out |= _in_loop_solid(pts, w.oriented)
+    return out
+
+
+def _in_loop_solid(pts: np.ndarray, loop: np.ndarray) -> np.ndarray:
+    """Whether each point lies in the solid a closed polyline (fluid on its left) bounds:
+    inside it when it runs clockwise (a pier, a block), outside it when anticlockwise (a
+    closed tank)."""
+    v = loop[:-1]
+    area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+    inside = _points_in_polygon(pts[:, 0], pts[:, 1], v)
+    return inside if area2 < 0 else ~inside
 
 
 def _check_walls_have_particles(walls: Sequence[Polyline], S: np.ndarray, l0: float) -> None:
     """Every wall face must keep solid particles behind it: where a solid is thinner than
     about one spacing, the layers of each face lie in front of the other face and are all
-    dropped, and water then runs through the solid without a word. Each segment is sampled
-    every l0/2 (away from its vertices) at its first layer's depth, l0/2 behind it; a sample
-    with no kept solid particle within l0 raises GeometryError."""
+    dropped, and water then runs through the solid without a word. Each polyline is sampled
+    every l0/2 of its length (not within l0 of its open ends and sharp vertices) at its
+    first layer's depth, l0/2 behind it; a sample with no kept solid particle within 1.5 l0
+    (gaps of about 1.3 l0 occur at tight curves) raises GeometryError."""
     tree = cKDTree(S) if len(S) else None
     for w in walls:
         v = w.oriented
-        for a, b in zip(v[:-1], v[1:]):
-            d = b - a
-            L = float(np.hypot(*d))
-            if L < 2 * l0:
-                continue  # a short segment (a plate's top, a corner's chamfer): its neighbours decide
-            t = np.arange(l0, L - l0 + 1e-12, 0.5 * l0) / L
-            nr = np.array([d[1], -d[0]]) / L
-            q = a[None, :] + t[:, None] * d[None, :] + 0.5 * l0 * nr[None, :]
-            dist = np.full(len(q), np.inf) if tree is None else tree.query(q, k=1)[0]
-            bad = dist > l0
-            if np.any(bad):
-                i = int(np.argmax(bad))
-                p = a + t[i] * d
-                raise GeometryError(
-                    f"the wall face from ({a[0]:.6g}, {a[1]:.6g}) to ({b[0]:.6g}, {b[1]:.6g}) has no wall particles"
-                    f" behind it near ({p[0]:.6g}, {p[1]:.6g}): the solid there is thinner than about one spacing"
-                    f" ({l0:g} m), so each face's particle layers lie in front of the other face and are dropped;"
-                    " draw the solid at least one spacing thick (a few, for the kernel's full support), or refine"
-                    " the spacing")
+        seg = np.diff(v, axis=0)
+        L = np.hypot(seg[:, 0], seg[:, 1])
+        s = np.concatenate([[0.0], np.cumsum(L)])
+        total = float(s[-1])
+        ang = np.arctan2(seg[:, 1], seg[:, 0])
+        turn = np.abs(np.angle(np.exp(1j * np.diff(ang))))
+        avoid = list(s[1:-1][turn > math.radians(w.corner_angle)])
+        if w.closed:
+            avoid.append(0.0)
+            avoid.append(total)
+            lo, hi = 0.0, total
+        else:
+            lo, hi = l0, total - l0
+        if hi <= lo:
+            continue
+        t = np.arange(lo, hi + 1e-12 * max(total, 1.0), 0.5 * l0)
+        if avoid:
+            t = t[np.min(np.abs(t[:, None] - np.array(avoid)[None, :]), axis=1) >= l0]
+        if len(t) == 0:
+            continue
+        k = np.clip(np.searchsorted(s, t, side="right") - 1, 0, len(seg) - 1)
+        frac = (t - s[k]) / np.maximum(L[k], 1e-300)
+        nr = np.column_stack([seg[k, 1], -seg[k, 0]]) / np.maximum(L[k], 1e-300)[:, None]
+        foot = v[k] + frac[:, None] * seg[k]
+        q = foot + 0.5 * l0 * nr
+        dist = np.full(len(q), np.inf) if tree is None else tree.query(q, k=1)[0]
+        bad = dist > 1.5 * l0
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            a, b = v[k[i]], v[k[i] + 1]
+            p = foot[i]
+            raise GeometryError(
+                f"the wall face from ({a[0]:.6g}, {a[1]:.6g}) to ({b[0]:.6g}, {b[1]:.6g}) has no wall particles"
+                f" behind it near ({p[0]:.6g}, {p[1]:.6g}): the solid there is thinner than about one spacing"
+                f" ({l0:g} m), so each face's particle layers lie in front of the other face and are dropped;"
+                " draw the solid at least one spacing thick (a few, for the kernel's full support), or refine"
+                " the spacing")
