@@ -109,24 +109,27 @@ def test_a_loop_that_closes_on_a_smooth_vertex_has_no_gap_there() -> None:
     assert d[:, 1].min() > 0.7 * L0
 
 
+def _plate(th: float, resample: float | None = None) -> Scene:
+    """A bed with a plate ``th`` thick standing on it, water upstream."""
+    from wcmps import builders
+
+    wall = np.array([[0, 0.3], [0, 0], [0.3, 0], [0.3, 0.15], [0.3 + th, 0.15], [0.3 + th, 0], [0.6, 0]])
+    s = Scene(L0)
+    s.add_wall(wall if resample is None else builders.resample(wall, resample))
+    return s.add_fluid(Rectangle(0.0, 0.0, 0.3, 0.2))
+
+
 @pytest.mark.parametrize("thickness", [0.2, 0.5, 0.9])
 def test_a_solid_thinner_than_a_spacing_is_refused(thickness: float) -> None:
     # before: a plate 0.2-0.8 l0 thick got no particle at all and the water ran through it
-    th = thickness * L0
-    s = Scene(L0)
-    s.add_wall(np.array([[0, 0.3], [0, 0], [0.3, 0], [0.3, 0.15], [0.3 + th, 0.15], [0.3 + th, 0], [0.6, 0]]))
-    s.add_fluid(Rectangle(0.0, 0.0, 0.3, 0.2))
     with pytest.raises(GeometryError, match="thinner than about one spacing"):
-        s.build(3.1)
+        _plate(thickness * L0).build(3.1)
 
 
 @pytest.mark.parametrize("thickness", [1.0, 2.0, 4.0])
 def test_a_solid_a_spacing_thick_or_more_builds(thickness: float) -> None:
     th = thickness * L0
-    s = Scene(L0)
-    s.add_wall(np.array([[0, 0.3], [0, 0], [0.3, 0], [0.3, 0.15], [0.3 + th, 0.15], [0.3 + th, 0], [0.6, 0]]))
-    s.add_fluid(Rectangle(0.0, 0.0, 0.3, 0.2))
-    ps = s.build(3.1)
+    ps = _plate(th).build(3.1)
     plate = (ps.kind == Kind.WALL) & (ps.x > 0.3) & (ps.x < 0.3 + th) & (ps.y > 0.01)
     assert np.count_nonzero(plate) >= 7  # a column of wall particles up the plate at least
 
@@ -200,15 +203,8 @@ def test_add_wall_refuses_arguments_a_polyline_would_ignore() -> None:
 def test_a_thin_plate_drawn_with_short_segments_is_refused_too() -> None:
     # before: the thin-solid check skipped segments under 2 l0, so the same 0.5 l0 plate
     # resampled every l0 was accepted with no particle at all
-    from wcmps import builders
-
-    th = 0.5 * L0
-    wall = np.array([[0, 0.3], [0, 0], [0.3, 0], [0.3, 0.15], [0.3 + th, 0.15], [0.3 + th, 0], [0.6, 0]])
-    s = Scene(L0)
-    s.add_wall(builders.resample(wall, L0))
-    s.add_fluid(Rectangle(0.0, 0.0, 0.3, 0.2))
     with pytest.raises(GeometryError, match="thinner than about one spacing"):
-        s.build(3.1)
+        _plate(0.5 * L0, resample=L0).build(3.1)
 
 
 @pytest.mark.parametrize("sunk", [0.3, 0.5, 0.9, 2.0])
