@@ -369,6 +369,9 @@ def test_an_incomplete_study_is_marked(tmp_path):
     assert "**INCOMPLETE**: 2 of 60 runs" in section and "3 missing run(s)" in section
     assert "INCOMPLETE" not in _section(md, "## 1. Dam break")
     assert "; 1 INCOMPLETE rung(s)" in md.split("## Summary")[0]  # the headline says so too
+    md = build_report(res, tmp_path / "out2", pdf=False, expected_rungs=["dam_break", "ogee", "hydrostatic"]
+                      ).markdown.read_text(encoding="utf-8")
+    assert "; 1 installed rung(s) without results (hydrostatic)" in md.split("## Summary")[0]
 
 
 def test_pdf_column_widths_stay_positive_with_one_long_cell() -> None:

@@ -198,8 +198,10 @@ def _build_report(results: Path, out: Path, *, pdf: bool, note: str | None = Non
     from .report import ReportError, build_report
 
     try:
+        from .validation import available_rungs
+
         paths = build_report(results, out, pdf=pdf, current_hashes=current_hashes(results), machine_note=note,
-                             notes=notes, notes_file=notes_file)
+                             notes=notes, notes_file=notes_file, expected_rungs=available_rungs())
         for name, why in paths.skipped:  # listed in the report too (Skipped files), but said here as well
             print(f"wcmps: warning: skipped {results / name}: {why}", file=sys.stderr)
         return paths

@@ -143,7 +143,8 @@ def regenerate_command(results_dir: str | Path, out_dir: str | Path, notes_file:
 def build_report(results_dir: str | Path = "results", out_dir: str | Path = "reports", *,
                  pdf: bool = True, current_hashes: Mapping[str, str] | None = None,
                  machine_note: str | None = None, notes: str | None = None,
-                 notes_file: str | Path | None = None) -> ReportPaths:
+                 notes_file: str | Path | None = None,
+                 expected_rungs: Sequence[str] | None = None) -> ReportPaths:
     """Build ``out_dir/validation.md``, ``out_dir/validation.pdf`` and
     ``out_dir/figures/*.png`` from the schema-1 JSON files in ``results_dir``.
 
@@ -153,7 +154,9 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
     ``machine_note`` is one line for the title page; ``notes`` (paragraphs separated by blank
     lines, ``- `` bullets, ``## `` sub-headings) becomes a *Notes on these results* section
     after the summary (``wcmps report --notes-file reports/notes.md``); ``notes_file``, the
-    file they came from, only completes the report's closing *Regenerate* command.  Raises
+    file they came from, only completes the report's closing *Regenerate* command;
+    ``expected_rungs`` (the rungs installed) lets the headline name those with no results
+    in ``results_dir``.  Raises
     :class:`ReportError` for a missing results directory or a malformed file.
     """
     from ._doc import FigureOutcome, build_blocks
@@ -182,7 +185,7 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
     studies, studies_skipped = load_studies(out / "studies")
     blocks = build_blocks(loaded, figures, pareto, hashes_given=current_hashes is not None,
                           machine_note=machine_note, generated=generated, studies=studies,
-                          studies_skipped=studies_skipped, notes=notes,
+                          studies_skipped=studies_skipped, notes=notes, expected_rungs=expected_rungs,
                           regenerate=regenerate_command(results_dir, out_dir, notes_file if notes else None,
                                                         bool(notes and notes.strip())))
     md_path = out / "validation.md"

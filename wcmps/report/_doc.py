@@ -198,7 +198,8 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
                  hashes_given: bool, machine_note: str | None,
                  generated: _dt.datetime, studies: Sequence[Study] = (),
                  studies_skipped: Sequence[tuple[str, str]] = (),
-                 notes: str | None = None, regenerate: str | None = None) -> list[Block]:
+                 notes: str | None = None, regenerate: str | None = None,
+                 expected_rungs: Sequence[str] | None = None) -> list[Block]:
     rungs = loaded.rungs
     blocks: list[Block] = []
     has_notes = bool(notes and notes.strip())
@@ -231,6 +232,9 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
         verdict += f"; {n_bare} rung(s) without targets"
     if loaded.skipped:
         verdict += f"; {len(loaded.skipped)} results file(s) skipped (see *Skipped files*)"
+    missing = [n for n in (expected_rungs or ()) if n not in {r.rung for r in rungs}]
+    if missing:  # a partial results folder: say what it does not hold
+        verdict += f"; {len(missing)} installed rung(s) without results ({', '.join(missing)})"
 
     meta = [
         ("Generated", generated.strftime("%Y-%m-%d %H:%M %Z").strip()),
