@@ -678,3 +678,36 @@ def test_an_inlet_bed_above_the_real_bed_is_warned_of_and_a_0d_array_is_a_number
         Inlet.from_discharge(x=0.0, bed=0.0, depth=0.05, discharge=np.array([0.015]))
     with pytest.raises(ParameterError, match="must be a number"):
         Inlet(x=0.0, bed=0.0, depth=0.05, velocity=np.bool_(True))
+
+
+def _step_channel(face: float) -> wcmps.Scene:
+    """A bed at 0 from x = -0.3 with a step up to 0.06 at x = ``face``, on to 1.6 m."""
+    scene = wcmps.Scene(spacing=L0)
+    scene.add_wall(np.array([[-0.3, 0.4], [-0.3, 0.0], [face, 0.0], [face, 0.06], [1.6, 0.06]]))
+    scene.add_fluid(wcmps.Rectangle(max(face, 0.0) + 0.1, 0.06, 0.9, 0.12))
+    return scene
+
+
+@pytest.mark.parametrize("face", [-0.005, 0.0])
+def test_a_wall_face_at_the_inlet_section_is_refused(face: float) -> None:
+    """An audit: a sill face at, or half a spacing upstream of, the inlet section was
+    accepted and the run diverged (left_domain at 0.29 s, velocity_bound at 0.025 s) with
+    advice about the domain box and the Courant number."""
+    params = default_params(L0, velocity_scale=2.0, threads=1)
+    with pytest.raises(GeometryError, match="a wall stands at the inlet section"):
+        open_simulation(_step_channel(face), params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.1, velocity=0.4)])
+    ok = open_simulation(_step_channel(0.1), params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.1, velocity=0.4)])
+    assert ok.n_fluid > 0
+
+
+def test_a_step_inside_an_imposed_level_outlet_buffer_is_refused() -> None:
+    """An audit: a step face inside the buffer was accepted and up to 10 OUTFLOW particles
+    ran through the solid."""
+    scene = wcmps.Scene(spacing=L0)
+    scene.add_wall(np.array([[-0.3, 0.4], [-0.3, 0.0], [1.38, 0.0], [1.38, 0.06], [1.8, 0.06]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 1.2, 0.1))
+    params = default_params(L0, velocity_scale=2.0, threads=1)
+    inlet = Inlet(x=0.0, bed=0.0, depth=0.1, velocity=0.4)
+    with pytest.raises(GeometryError, match="a wall stands inside the outlet buffer"):
+        open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=1.36, level=0.1)])
+    assert open_simulation(scene, params, inlets=[inlet], outlets=[Outlet(x=1.2, level=0.1)]).n_fluid > 0

@@ -260,3 +260,30 @@ def test_a_corner_angle_the_offsets_cannot_blend_is_refused() -> None:
     Polyline(np.array(TANK), corner_angle=120.0)
     with pytest.raises(GeometryError, match="corner_angle"):
         Polyline(np.array(TANK), corner_angle=121.0)
+
+
+def test_a_closed_block_is_never_chained_to_the_bed() -> None:
+    # an audit: a clockwise block starting at a bed piece's end was joined into the bed, which
+    # then "turned back on itself" (or, with no bed under the block, leaked)
+    bed1, bed2 = np.array([[0.0, 0.3], [0.0, 0.0], [0.8, 0.0]]), np.array([[0.8, 0.0], [1.6, 0.0], [1.6, 0.3]])
+    block = np.array([[0.8, 0.0], [0.8, 0.1], [1.0, 0.1], [1.0, 0.0], [0.8, 0.0]])
+    for order in ((bed1, bed2, block), (bed1, block, bed2), (block, bed1, bed2)):
+        s = Scene(L0)
+        for w in order:
+            s.add_wall(w)
+        s.add_fluid(Rectangle(0.0, 0.0, 0.7, 0.2))
+        ps = s.build(3.1)
+        f = ps.kind == Kind.FLUID
+        assert not np.any(f & (ps.x > 0.8) & (ps.x < 1.0) & (ps.y < 0.1))
+
+
+def test_pieces_meeting_end_to_end_warn() -> None:
+    s = Scene(L0)
+    s.add_wall(np.array(TANK[:2]))
+    s.add_wall(np.array(TANK[1:3])[::-1].copy())  # the floor drawn the other way
+    s.add_fluid(Rectangle(0.0, 0.1, 0.5, 0.3))
+    with pytest.warns(WcmpsWarning, match="both starting or both ending"):
+        try:
+            s.build(3.1, trim_fluid=True)
+        except GeometryError:
+            pass

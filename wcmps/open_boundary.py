@@ -385,7 +385,8 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         if np.any(solid):
             from scipy.spatial import cKDTree
 
-            d, _ = cKDTree(np.column_stack([ps.x[solid], ps.y[solid]])).query(np.column_stack([X.ravel(), Y.ravel()]))
+            tree = cKDTree(np.column_stack([ps.x[solid], ps.y[solid]]))
+            d, _ = tree.query(np.column_stack([X.ravel(), Y.ravel()]))
             if np.any(d < 0.5 * l0 * (1 - 1e-6)):
                 raise GeometryError(f"the inlet buffer at x in [{x_start:g}, {inl.x:g}], y in [{inl.bed:g}, {top:g}]"
                                     " crosses a wall: move the inlet or its bed elevation")
@@ -401,6 +402,18 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
                                 f" lies inside a solid ({int(inside.sum())} of its {inside.size} particles behind the"
                                 f" nearest wall surface, e.g. at x = {X.ravel()[i]:.6g}, y = {Y.ravel()[i]:.6g}):"
                                 " move the inlet or its bed elevation onto the water's side of the walls")
+        if np.any(solid):
+            # the column the water enters just downstream of the section must be water too: a
+            # wall face at (or half a spacing before) the section threw the inflow up and the
+            # run diverged within 0.03-0.3 s, its error pointing at the Courant number
+            first = np.column_stack([np.full(len(ry), cx[-1] + l0), ry])
+            d1, _ = tree.query(first)
+            blocked = (d1 < 0.75 * l0) | _behind_nearest_wall(scene, first, l0)
+            if np.any(blocked):
+                y_b = float(ry[int(np.argmax(blocked))])
+                raise GeometryError(f"a wall stands at the inlet section x = {inl.x:g} (the row at y = {y_b:.6g}"
+                                    " enters it): the water must enter open channel; move the inlet upstream of"
+                                    " the wall's face, or its bed onto the wall's top")
         # a bed set above the real one: the wall just downstream of the section lies more than
         # a spacing below the inlet's bed (its surface is l0/2 above its first layer)
         below = (ps.kind == Kind.WALL) & (ps.x >= inl.x) & (ps.x < inl.x + l0) & (ps.y < inl.bed)
@@ -457,7 +470,8 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
                 at = f" (none at x = {bare[0]:g})" if bare else ""
                 raise GeometryError(f"no wall lies under the outlet buffer x in [{o.x:g}, {end:g}] below its level"
                                     f" {o.level:g}{at}: the bed must continue under the whole buffer, below the level")
-            bed = max(float(np.max(wy[(np.abs(wx - c) <= 0.75 * l0) & (wy < o.level)])) for c in cols) + 0.5 * l0
+            beds = [float(np.max(wy[(np.abs(wx - c) <= 0.75 * l0) & (wy < o.level)])) + 0.5 * l0 for c in cols]
+            bed = max(beds)
             mid = np.column_stack([cols, np.full(cols.size, 0.5 * (bed + o.level))])
             inside = _behind_nearest_wall(scene, mid, l0)
             if np.any(inside):
@@ -465,6 +479,23 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
                 raise GeometryError(f"the outlet buffer x in [{o.x:g}, {end:g}] lies inside a solid (at x = {cols[i]:.6g},"
                                     f" half way from the bed to the level, it is behind the nearest wall surface):"
                                     " move the outlet onto the water's side of the walls")
+            # the buffer holds water from the lowest bed under it up to the level: no wall in it
+            # (a step or block face inside an imposed-level buffer let OUTFLOW particles run
+            # through the solid)
+            gy = np.arange(min(beds) + 0.5 * l0, o.level, l0)
+            if gy.size:
+                G = np.column_stack([np.repeat(cols, gy.size), np.tile(gy, cols.size)])
+                solid = (ps.kind == Kind.WALL) | (ps.kind == Kind.GHOST)
+                from scipy.spatial import cKDTree
+
+                dg, _ = cKDTree(np.column_stack([ps.x[solid], ps.y[solid]])).query(G)
+                inside_g = (dg < 0.75 * l0) | _behind_nearest_wall(scene, G, l0)
+                if np.any(inside_g):
+                    k = int(np.argmax(inside_g))
+                    raise GeometryError(f"a wall stands inside the outlet buffer x in [{o.x:g}, {end:g}] below its"
+                                        f" level {o.level:g} (at x = {G[k, 0]:.6g}, y = {G[k, 1]:.6g}): the bed must"
+                                        " run flat or sloping under the whole buffer with no step or solid in it;"
+                                        " move the outlet or shorten buffer_length")
             # the bed surface lies l0/2 above its first wall layer: a level within half a
             # spacing of it holds no row of water (an Inlet refuses such a depth too)
             if o.level < bed + 0.5 * l0 * (1 - 1e-9):

@@ -209,6 +209,7 @@ class Scene:
             raise GeometryError("the scene has no fluid: add a fluid region with add_fluid()")
         notes: list[str] = []
         walls = join_walls(self.walls, l0)
+        _warn_reversed_pieces(self.walls, l0)
         solid_pts, solid_layer = [], []
         built = 0  # wall and ghost particles generated so far, against MAX_SCENE_PARTICLES
         for w in walls:
@@ -400,14 +401,19 @@ def join_walls(walls: Sequence[Polyline], l0: float) -> list[Polyline]:
     def meet(p: np.ndarray, q: np.ndarray) -> bool:
         return float(np.hypot(*(p - q))) <= tol
 
+    def loop(w: Polyline) -> bool:  # closed, or closed within the joint tolerance: never chained
+        return len(w.vertices) >= 4 and meet(w.vertices[-1], w.vertices[0])
+
     rest = list(walls)
     out: list[Polyline] = []
     apart: list[np.ndarray] = []  # joints left unfilled (warned once each)
     while rest:
         chain = [rest.pop(0)]
-        while not meet(chain[-1].vertices[-1], chain[0].vertices[0]):
+        while not loop(chain[0]) and not meet(chain[-1].vertices[-1], chain[0].vertices[0]):
             found = None
             for i, w in enumerate(rest):
+                if loop(w):
+                    continue
                 for at_end in (True, False):
                     p = chain[-1].vertices[-1] if at_end else chain[0].vertices[0]
                     if not meet(p, w.vertices[0] if at_end else w.vertices[-1]):
@@ -445,6 +451,28 @@ def join_walls(walls: Sequence[Polyline], l0: float) -> list[Polyline]:
             v[-1] = v[0]
         out.append(Polyline(v, layers=chain[0].layers, corner_angle=chain[0].corner_angle))
     return out
+
+
+def _warn_reversed_pieces(walls: Sequence[Polyline], l0: float) -> None:
+    """A WcmpsWarning for two open walls that meet end to end or start to start: one of them
+    is drawn the other way round (its fluid side is the other's solid side), so they are
+    not joined and the solid between them is not what was meant."""
+    from .params import WcmpsWarning
+
+    def meet(p: np.ndarray, q: np.ndarray) -> bool:
+        return float(np.hypot(*(p - q))) <= 1e-6 * l0
+
+    ends = [(w.vertices[0], w.vertices[-1]) for w in walls if not (len(w.vertices) >= 4 and meet(w.vertices[-1], w.vertices[0]))]
+    for i in range(len(ends)):
+        for j in range(i + 1, len(ends)):
+            for a, b in ((ends[i][0], ends[j][0]), (ends[i][1], ends[j][1])):
+                if meet(a, b):
+                    warnings.warn(
+                        f"two walls meet at ({a[0]:.6g}, {a[1]:.6g}) both starting or both ending there: one of them"
+                        " runs the other way (a wall has the fluid on its left), so they are not joined and the"
+                        " solid between them is not the one drawn; reverse one (or pass fluid_side='right')",
+                        WcmpsWarning, stacklevel=3)
+                    return
 
 
 def _behind_nearest(sd: np.ndarray, l0: float, end: np.ndarray | None = None) -> np.ndarray:
