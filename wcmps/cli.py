@@ -237,10 +237,10 @@ def cmd_validate(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else d_out
     avail = available_rungs()
     names = list(dict.fromkeys(args.rungs)) if args.rungs else avail
+    known = rung_modules()  # one scan of the installed rung folders
     for n in names:
-        if n not in rung_modules():
-            raise CliError(f"unknown rung {n!r}; known rungs: {', '.join(rung_modules())} (see `wcmps list`)",
-                           EXIT_USAGE)
+        if n not in known:
+            raise CliError(f"unknown rung {n!r}; known rungs: {', '.join(known)} (see `wcmps list`)", EXIT_USAGE)
         if n not in avail:
             raise CliError(f"rung {n!r} is not available in this installation; available: {', '.join(avail)}",
                            EXIT_USAGE)

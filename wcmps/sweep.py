@@ -168,12 +168,12 @@ def load_case(case: str | os.PathLike[str]) -> CaseSpec:
     """
     from .validation import rung_module, rung_modules
 
-    RUNGS = rung_modules()
+    rungs = rung_modules()
     s = os.fspath(case)
-    if s in RUNGS:
+    if s in rungs:
         mod = rung_module(s)
         if not callable(getattr(mod, "setup", None)):
-            cases = sorted(r for r in RUNGS if callable(getattr(rung_module(r), "setup", None)))
+            cases = sorted(r for r in rungs if callable(getattr(rung_module(r), "setup", None)))
             raise ParameterError(f"rung {s!r} has no setup() function, so it is not a case to run or sweep (it"
                                  f" times or maps other runs: `wcmps validate {s}`); the rungs that are cases:"
                                  f" {', '.join(cases)}")
@@ -193,7 +193,7 @@ def load_case(case: str | os.PathLike[str]) -> CaseSpec:
             raise ParameterError(f"case file {s}: measure must be a function measure(sim) -> dict "
                                  "taking the finished simulation as its one argument")
         return CaseSpec(p.stem, mod, str(p.resolve()))
-    raise ParameterError(f"unknown case {s!r}: give a rung name ({', '.join(RUNGS)}) or a path to a .py file")
+    raise ParameterError(f"unknown case {s!r}: give a rung name ({', '.join(rungs)}) or a path to a .py file")
 
 
 def _param_fields() -> set[str]:
