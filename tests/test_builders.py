@@ -478,3 +478,36 @@ def test_wes_crest_elevation_refuses_non_finite_x(bad):
     with pytest.raises(ValueError, match="finite"):
         B.wes_crest_elevation(bad, 1.0)
     assert np.all(np.isfinite(B.wes_crest_elevation(np.linspace(-0.28, 2.0, 50), 1.0)))
+
+
+# ---------------------------------------------------------------------------
+# bad counts and runaway sizes get a plain ValueError naming the argument
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("call, name", [
+    (lambda: B.line((0, 0), (1, 0), n="a"), "n"),
+    (lambda: B.line((0, 0), (1, 0), n=2.5), "n"),
+    (lambda: B.line((0, 0), (1, 0), n=True), "n"),
+    (lambda: B.arc((0, 0), 1.0, 0.0, 1.0, n=None or "3"), "n"),
+    (lambda: B.function_graph(np.sin, 0.0, 1.0, 0.1, n=float("nan")), "n"),
+    (lambda: B.function_graph(np.sin, 0.0, 1.0, 0.1, oversample="many"), "oversample"),
+    (lambda: ogee(n="eight"), "n"),
+])
+def test_bad_counts_name_the_argument(call, name):
+    with pytest.raises(ValueError, match=rf"^{name} must be an integer"):
+        call()
+
+
+def test_integral_float_counts_still_accepted():
+    assert np.array_equal(B.line((0, 0), (1, 0), n=3.0), B.line((0, 0), (1, 0), n=3))
+
+
+@pytest.mark.parametrize("call", [
+    lambda: ogee(downstream_slope=1e6),  # a 1e6 H : 1 V face runs 1e5 m at Hd/50 vertices
+    lambda: B.line((0, 0), (1e9, 0), max_segment=1e-3),
+    lambda: B.resample([[0, 0], [1e9, 0]], 1e-3),
+    lambda: B.arc((0, 0), 1.0, 0.0, 1e9, max_segment=0.1),
+    lambda: B.arc((0, 0), 1.0, 0.0, 1.0, n=10 ** 9),
+])
+def test_runaway_sizes_are_refused_before_allocating(call):
+    with pytest.raises(ValueError, match="segments"):
+        call()

@@ -65,3 +65,9 @@ def test_water_under_a_low_gate_stays_above_the_bed() -> None:
     st = sim.state()
     assert np.count_nonzero(st.fluid() & (st.x > 0.80)) > 0  # water has passed under the gate
     assert not np.any(st.fluid() & (st.y < 0.0))
+
+
+@pytest.mark.parametrize("flag", ["no", 0, 1, None])
+def test_add_box_closed_top_must_be_a_bool(flag):
+    with pytest.raises(wcmps.GeometryError, match="closed_top must be True or False"):
+        Scene(spacing=0.01).add_box(0, 0, 0.1, 0.1, closed_top=flag)

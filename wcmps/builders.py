@@ -147,11 +147,34 @@ def _slope_ratio(slope, name: str) -> float:
     return m
 
 
+MAX_PIECES = 5_000_000
+"""The most segments one builder call makes: far more than a wall at any spacing a 2D run
+can afford, and it keeps an extreme argument (a slope of 1e6 H : 1 V) from filling memory."""
+
+
+def _count(value, name: str, minimum: int) -> int:
+    """An integer count >= ``minimum`` (an integral float is accepted)."""
+    ok = isinstance(value, (int, np.integer, float, np.floating)) and not isinstance(value, (bool, np.bool_))
+    if not ok or not float(value).is_integer() or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _check_pieces(pieces: int, what: str) -> int:
+    if pieces > MAX_PIECES:
+        raise ValueError(f"{what} would need {pieces:.3g} segments (more than {MAX_PIECES:.0e}): increase"
+                         " max_segment or check the lengths and slopes given")
+    return pieces
+
+
 def _n_pieces(length: float, max_segment: float | None, n_min: int = 1) -> int:
     n = max(int(n_min), 1)
     if max_segment is not None and length > 0.0:
-        n = max(n, int(math.ceil(length / max_segment * (1.0 - 1e-12))))
-    return n
+        need = length / max_segment * (1.0 - 1e-12)
+        if not need <= MAX_PIECES:
+            _check_pieces(int(min(need, 1e300)) + 1, f"a segment {length:.6g} m long at max_segment {max_segment:.6g} m")
+        n = max(n, int(math.ceil(need)))
+    return _check_pieces(n, "the polyline")
 
 
 # ---------------------------------------------------------------------------
@@ -167,11 +190,11 @@ def line(p0: _FloatPair, p1: _FloatPair, n: int | None = None, *,
     """
     a = _point(p0, "p0")
     b = _point(p1, "p1")
-    if n is not None and (int(n) != n or n < 2):
-        raise ValueError(f"n must be an integer >= 2, got {n!r}")
+    if n is not None:
+        n = _count(n, "n", 2)
     if max_segment is not None:
         max_segment = _positive(max_segment, "max_segment")
-    pieces = _n_pieces(float(np.hypot(*(b - a))), max_segment, (int(n) - 1) if n else 1)
+    pieces = _n_pieces(float(np.hypot(*(b - a))), max_segment, (n - 1) if n else 1)
     t = np.linspace(0.0, 1.0, pieces + 1)[:, None]
     out = a[None, :] + t * (b - a)[None, :]  # exact on axis-parallel segments
     out[0], out[-1] = a, b
@@ -194,17 +217,19 @@ def arc(center: _FloatPair, radius: float, theta0: float, theta1: float,
     t1 = _finite(theta1, "theta1")
     if max_segment is not None:
         max_segment = _positive(max_segment, "max_segment")
-    if n is not None and (int(n) != n or n < 1):
-        raise ValueError(f"n must be an integer >= 1, got {n!r}")
+    if n is not None:
+        n = _count(n, "n", 1)
     sweep = abs(t1 - t0)
-    pieces = max(int(n or 1), 1)
+    pieces = _check_pieces(max(n or 1, 1), "the arc")
     if max_segment is not None and sweep > 0.0:
         if max_segment >= 2.0 * r:
-            need = int(math.ceil(sweep / math.pi))
+            need = sweep / math.pi
         else:
             dt = 2.0 * math.asin(max_segment / (2.0 * r))
-            need = int(math.ceil(sweep / dt * (1.0 - 1e-12)))
-        pieces = max(pieces, need)
+            need = sweep / dt * (1.0 - 1e-12)
+        if not need <= MAX_PIECES:
+            _check_pieces(int(min(need, 1e300)) + 1, f"an arc of radius {r:.6g} m sweeping {sweep:.6g} rad")
+        pieces = max(pieces, int(math.ceil(need)))
     t = np.linspace(t0, t1, pieces + 1)
     return np.column_stack([c[0] + r * np.cos(t), c[1] + r * np.sin(t)])
 
@@ -223,7 +248,9 @@ def function_graph(f: Callable[[np.ndarray], np.ndarray], x0: float, x1: float,
     if a == b:
         raise ValueError("x0 and x1 must differ")
     ms = _positive(max_segment, "max_segment")
-    xs = np.linspace(a, b, max(int(oversample), 16) + 1)
+    n = _count(n, "n", 1)
+    oversample = _count(oversample, "oversample", 1)
+    xs = np.linspace(a, b, max(oversample, 16) + 1)
     ys = np.asarray(f(xs), dtype=float)
     if ys.shape != xs.shape or not np.all(np.isfinite(ys)):
         raise ValueError("f must be vectorised and finite on [x0, x1]")
@@ -653,9 +680,7 @@ def wes_ogee_crest(design_head: float, *, approach_height: float,
         design_head, approach_height, downstream_slope, upstream_length,
         downstream_length, crest_x, crest_y)
     ms = hd / 50.0 if max_segment is None else _positive(max_segment, "max_segment")
-    if int(n) != n or n < 1:
-        raise ValueError(f"n must be an integer >= 1, got {n!r}")
-    n = int(n)
+    n = _count(n, "n", 1)
     k = _wes_dimensionless(p / hd, m, up / hd, dn / hd)
     s = ms / hd  # dimensionless spacing
 

@@ -243,6 +243,23 @@ def _is_loop(v: np.ndarray) -> bool:
     return len(v) >= 4 and bool(np.array_equal(v[0], v[-1]))
 
 
+def _wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Angles (radians) wrapped into (-pi, pi]."""
+    return np.angle(np.exp(1j * a))
+
+
+def _segment_angles(v: np.ndarray) -> np.ndarray:
+    """Direction (radians) of each segment of a polyline's vertices (M, 2)."""
+    seg = np.diff(v, axis=0)
+    return np.arctan2(seg[:, 1], seg[:, 0])
+
+
+def _vertex_turns(v: np.ndarray) -> np.ndarray:
+    """Signed turn (radians, > 0 to the left) at each interior vertex of a polyline's
+    vertices (M, 2): M - 2 values, the one at ``v[i + 1]`` from segment i to segment i + 1."""
+    return _wrap_angle(np.diff(_segment_angles(v)))
+
+
 def _segment_distances(P: np.ndarray, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For points P (M,2) and segments A->B (S,2): distance (M,S), param t (M,S), cross (M,S)."""
     d = B - A
@@ -343,9 +360,7 @@ class Polyline:
         if len(v) >= 4 and float(np.hypot(*(v[-1] - v[0]))) <= 1e-9 * extent:
             v[-1] = v[0]  # a loop: its ends are one vertex
         if len(v) >= 3:
-            seg = np.diff(v, axis=0)
-            ang = np.arctan2(seg[:, 1], seg[:, 0])
-            turn = np.abs(np.angle(np.exp(1j * np.diff(ang))))
+            turn = np.abs(_vertex_turns(v))
             if np.any(turn > math.pi - 1e-6):
                 i = int(np.argmax(turn > math.pi - 1e-6)) + 1
                 raise GeometryError(
@@ -391,26 +406,26 @@ class Polyline:
         lay: list[np.ndarray] = []
         closed = self.closed
         seg = np.diff(v, axis=0)
-        ang = np.arctan2(seg[:, 1], seg[:, 0])
+        ang = _segment_angles(v)
         smooth_loop = False
         if closed:
             # the joint where the loop closes is a vertex like the others: start the loop at a
             # sharp vertex (its last turn, back to the first segment, is then that vertex's),
             # or, with none, offset it as one smooth run whose ends blend into each other
-            turns = np.angle(np.exp(1j * (np.roll(ang, -1) - ang)))  # at v[i+1], seg i -> seg i+1 (mod n)
+            turns = _wrap_angle(np.roll(ang, -1) - ang)  # at v[i+1], seg i -> seg i+1 (mod n)
             sharp_at = np.nonzero(np.abs(turns) > math.radians(self.corner_angle))[0]
             if len(sharp_at):
                 j = int(sharp_at[-1]) + 1  # that vertex's index
                 v = np.concatenate([v[j:-1], v[:j], v[j:j + 1]]) if j < len(v) - 1 else v
                 seg = np.diff(v, axis=0)
-                ang = np.arctan2(seg[:, 1], seg[:, 0])
+                ang = _segment_angles(v)
             else:
                 smooth_loop = True
-        turn = np.angle(np.exp(1j * np.diff(ang)))  # >0 left turn (solid convex corner)
+        turn = _wrap_angle(np.diff(ang))  # >0 left turn (solid convex corner)
         sharp = np.abs(turn) > math.radians(self.corner_angle)
         corners = [(i, turn[i], seg[i], seg[i + 1], v[i + 1]) for i in np.nonzero(sharp & (turn > 0))[0]]
         if closed and not smooth_loop:
-            close_turn = float(np.angle(np.exp(1j * (ang[0] - ang[-1]))))
+            close_turn = float(_wrap_angle(ang[0] - ang[-1]))
             if close_turn > 0:
                 corners.append((-1, close_turn, seg[-1], seg[0], v[0]))
         # split into smooth runs at sharp vertices

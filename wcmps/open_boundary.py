@@ -44,7 +44,7 @@ import numpy as np
 
 from .errors import GeometryError, ParameterError
 from .params import SolverParams, WcmpsWarning
-from .scene import Kind, ParticleSet, Scene, behind_nearest_wall
+from .scene import Kind, ParticleSet, Scene, behind_nearest_wall, join_walls
 from .simulation import Simulation
 
 __all__ = ["Inlet", "Outlet", "open_simulation"]
@@ -240,10 +240,36 @@ def _store_check(sim: Simulation, row_speeds: list[np.ndarray], l0: float) -> Ca
     return check
 
 
-def _behind_nearest_wall(scene: Scene, pts: np.ndarray, l0: float) -> np.ndarray:
-    """For each point, whether it lies inside a solid: on the solid side of the wall
-    surface nearest to it (``scene.behind_nearest_wall``)."""
-    return behind_nearest_wall(scene.walls, pts, l0)
+class _Solids:
+    """The built scene's wall and ghost particles and its walls, for the placement checks
+    of inlets and outlets: the particles' k-d tree and the joined walls are made once, on
+    first use, not once per inlet and outlet."""
+
+    def __init__(self, scene: Scene, ps: ParticleSet, l0: float) -> None:
+        solid = (ps.kind == Kind.WALL) | (ps.kind == Kind.GHOST)
+        self._points = np.column_stack([ps.x[solid], ps.y[solid]])
+        self._walls = join_walls(scene.walls, l0) if scene.walls else []
+        self._l0 = l0
+        self._tree: object | None = None
+
+    @property
+    def any(self) -> bool:
+        """Whether the scene has any wall or ghost particle."""
+        return len(self._points) > 0
+
+    def distance(self, pts: np.ndarray) -> np.ndarray:
+        """Distance from each point (M, 2) to the nearest wall or ghost particle."""
+        if self._tree is None:
+            from scipy.spatial import cKDTree
+
+            self._tree = cKDTree(self._points)
+        d, _ = self._tree.query(pts)  # type: ignore[attr-defined]
+        return np.asarray(d)
+
+    def behind(self, pts: np.ndarray) -> np.ndarray:
+        """For each point, whether it lies inside a solid: on the solid side of the wall
+        surface nearest to it (:func:`wcmps.scene.behind_nearest_wall`)."""
+        return behind_nearest_wall(self._walls, pts, self._l0, joined=True)
 
 
 def _warn_water_in_removal_zones(ps: ParticleSet, outlets: Sequence[Outlet], params: SolverParams) -> None:
@@ -330,6 +356,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         raise ParameterError(f"trim_fluid must be True or False, got {trim_fluid!r}")
     ps = scene.build(params.re_ratio, trim_fluid=bool(trim_fluid))
     xmin, ymin, xmax, ymax = box = ps.bounds
+    solids = _Solids(scene, ps, l0)
     bx, by, bu, specs = [], [], [], []
     fluid = ps.kind == Kind.FLUID
     laid: list[tuple[float, float, float, float]] = []  # the buffers so far: x_start, x, bed, top
@@ -381,12 +408,8 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             phase = (d + 0.5 * l0) % l0 - 0.5 * l0
         cx = x_start + (np.arange(ncol) + 0.5) * l0 + phase
         X, Y = np.meshgrid(cx, ry)
-        solid = (ps.kind == Kind.WALL) | (ps.kind == Kind.GHOST)
-        if np.any(solid):
-            from scipy.spatial import cKDTree
-
-            tree = cKDTree(np.column_stack([ps.x[solid], ps.y[solid]]))
-            d, _ = tree.query(np.column_stack([X.ravel(), Y.ravel()]))
+        if solids.any:
+            d = solids.distance(np.column_stack([X.ravel(), Y.ravel()]))
             if np.any(d < 0.5 * l0 * (1 - 1e-6)):
                 raise GeometryError(f"the inlet buffer at x in [{x_start:g}, {inl.x:g}], y in [{inl.bed:g}, {top:g}]"
                                     " crosses a wall: move the inlet or its bed elevation")
@@ -395,20 +418,19 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         if not (box[1] < inl.bed and top < box[3]):
             raise GeometryError(f"inlet section y in [{inl.bed:g}, {top:g}] lies outside the scene's domain box"
                                 f" y in ({box[1]:g}, {box[3]:g}): check its bed elevation and depth")
-        inside = _behind_nearest_wall(scene, np.column_stack([X.ravel(), Y.ravel()]), l0)
+        inside = solids.behind(np.column_stack([X.ravel(), Y.ravel()]))
         if np.any(inside):
             i = int(np.nonzero(inside)[0][0])
             raise GeometryError(f"the inlet buffer at x in [{x_start:g}, {inl.x:g}], y in [{inl.bed:g}, {top:g}]"
                                 f" lies inside a solid ({int(inside.sum())} of its {inside.size} particles behind the"
                                 f" nearest wall surface, e.g. at x = {X.ravel()[i]:.6g}, y = {Y.ravel()[i]:.6g}):"
                                 " move the inlet or its bed elevation onto the water's side of the walls")
-        if np.any(solid):
+        if solids.any:
             # the column the water enters just downstream of the section must be water too: a
             # wall face at (or half a spacing before) the section threw the inflow up and the
             # run diverged within 0.03-0.3 s, its error pointing at the Courant number
             first = np.column_stack([np.full(len(ry), cx[-1] + l0), ry])
-            d1, _ = tree.query(first)
-            blocked = (d1 < 0.75 * l0) | _behind_nearest_wall(scene, first, l0)
+            blocked = (solids.distance(first) < 0.75 * l0) | solids.behind(first)
             if np.any(blocked):
                 y_b = float(ry[int(np.argmax(blocked))])
                 raise GeometryError(f"a wall stands at the inlet section x = {inl.x:g} (the row at y = {y_b:.6g}"
@@ -473,7 +495,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             beds = [float(np.max(wy[(np.abs(wx - c) <= 0.75 * l0) & (wy < o.level)])) + 0.5 * l0 for c in cols]
             bed = max(beds)
             mid = np.column_stack([cols, np.full(cols.size, 0.5 * (bed + o.level))])
-            inside = _behind_nearest_wall(scene, mid, l0)
+            inside = solids.behind(mid)
             if np.any(inside):
                 i = int(np.nonzero(inside)[0][0])
                 raise GeometryError(f"the outlet buffer x in [{o.x:g}, {end:g}] lies inside a solid (at x = {cols[i]:.6g},"
@@ -485,11 +507,9 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             gy = np.arange(min(beds) + 0.5 * l0, o.level, l0)
             if gy.size:
                 G = np.column_stack([np.repeat(cols, gy.size), np.tile(gy, cols.size)])
-                solid = (ps.kind == Kind.WALL) | (ps.kind == Kind.GHOST)
-                from scipy.spatial import cKDTree
-
-                dg, _ = cKDTree(np.column_stack([ps.x[solid], ps.y[solid]])).query(G)
-                inside_g = (dg < 0.75 * l0) | _behind_nearest_wall(scene, G, l0)
+                inside_g = solids.behind(G)
+                if solids.any:
+                    inside_g |= solids.distance(G) < 0.75 * l0
                 if np.any(inside_g):
                     k = int(np.argmax(inside_g))
                     raise GeometryError(f"a wall stands inside the outlet buffer x in [{o.x:g}, {end:g}] below its"

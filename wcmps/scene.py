@@ -13,7 +13,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .errors import GeometryError
-from .geometry import FluidShape, Polygon, Polyline, Rectangle, _points_in_polygon, as_points, signed_distance_to_polyline
+from .geometry import (FluidShape, Polygon, Polyline, Rectangle, _points_in_polygon, as_points, signed_distance_to_polyline,
+                       _vertex_turns)
 
 __all__ = ["Kind", "Scene", "ParticleSet"]
 
@@ -166,6 +167,8 @@ class Scene:
         lid when ``closed_top``. Returns the scene; raises GeometryError unless the
         values are finite with x1 > x0 and y1 > y0."""
         Rectangle(x0, y0, x1, y1)  # validates
+        if not isinstance(closed_top, (bool, np.bool_)):
+            raise GeometryError(f"closed_top must be True or False, got {closed_top!r}")
         if closed_top:
             pts = [[x0, y1], [x0, y0], [x1, y0], [x1, y1], [x0, y1]]
         else:
@@ -387,6 +390,22 @@ def _dedupe(P: np.ndarray, K: np.ndarray, tol: float) -> tuple[np.ndarray, np.nd
     return P[~drop], K[~drop]
 
 
+def _joint_tolerance(l0: float) -> float:
+    """How close two wall vertices must be to count as one joint: 1e-6 l0."""
+    return 1e-6 * l0
+
+
+def _points_meet(p: np.ndarray, q: np.ndarray, tol: float) -> bool:
+    """Whether two points lie within ``tol`` of each other."""
+    return float(np.hypot(*(p - q))) <= tol
+
+
+def _nearly_closed(v: np.ndarray, tol: float) -> bool:
+    """Whether a polyline's vertices (M, 2) close a loop, its last vertex within ``tol`` of
+    its first (a loop needs at least three sides)."""
+    return len(v) >= 4 and _points_meet(v[-1], v[0], tol)
+
+
 def join_walls(walls: Sequence[Polyline], l0: float) -> list[Polyline]:
     """The walls with pieces that join end to start (the last vertex of one within 1e-6 l0
     of the first of another, the same ``layers`` and ``corner_angle``) joined into one
@@ -396,13 +415,13 @@ def join_walls(walls: Sequence[Polyline], l0: float) -> list[Polyline]:
     WcmpsWarning."""
     from .params import WcmpsWarning
 
-    tol = 1e-6 * l0
+    tol = _joint_tolerance(l0)
 
     def meet(p: np.ndarray, q: np.ndarray) -> bool:
-        return float(np.hypot(*(p - q))) <= tol
+        return _points_meet(p, q, tol)
 
     def loop(w: Polyline) -> bool:  # closed, or closed within the joint tolerance: never chained
-        return len(w.vertices) >= 4 and meet(w.vertices[-1], w.vertices[0])
+        return _nearly_closed(w.vertices, tol)
 
     rest = list(walls)
     out: list[Polyline] = []
@@ -440,7 +459,7 @@ def join_walls(walls: Sequence[Polyline], l0: float) -> list[Polyline]:
         if len(chain) == 1:
             w = chain[0]
             v = w.vertices
-            if len(v) >= 4 and not w.closed and meet(v[-1], v[0]):  # closed within the joint tolerance
+            if not w.closed and _nearly_closed(v, tol):
                 v = v.copy()
                 v[-1] = v[0]
                 w = Polyline(v, layers=w.layers, corner_angle=w.corner_angle)
@@ -459,14 +478,12 @@ def _warn_reversed_pieces(walls: Sequence[Polyline], l0: float) -> None:
     not joined and the solid between them is not what was meant."""
     from .params import WcmpsWarning
 
-    def meet(p: np.ndarray, q: np.ndarray) -> bool:
-        return float(np.hypot(*(p - q))) <= 1e-6 * l0
-
-    ends = [(w.vertices[0], w.vertices[-1]) for w in walls if not (len(w.vertices) >= 4 and meet(w.vertices[-1], w.vertices[0]))]
+    tol = _joint_tolerance(l0)
+    ends = [(w.vertices[0], w.vertices[-1]) for w in walls if not _nearly_closed(w.vertices, tol)]
     for i in range(len(ends)):
         for j in range(i + 1, len(ends)):
             for a, b in ((ends[i][0], ends[j][0]), (ends[i][1], ends[j][1])):
-                if meet(a, b):
+                if _points_meet(a, b, tol):
                     warnings.warn(
                         f"two walls meet at ({a[0]:.6g}, {a[1]:.6g}) both starting or both ending there: one of them"
                         " runs the other way (a wall has the fluid on its left), so they are not joined and the"
@@ -490,16 +507,19 @@ def _behind_nearest(sd: np.ndarray, l0: float, end: np.ndarray | None = None) ->
     return out
 
 
-def behind_nearest_wall(walls: Sequence[Polyline], pts: np.ndarray, l0: float) -> np.ndarray:
+def behind_nearest_wall(walls: Sequence[Polyline], pts: np.ndarray, l0: float, *,
+                        joined: bool = False) -> np.ndarray:
     """For each point (M, 2), whether it lies inside a solid as :meth:`Scene.build` judges
     fluid: behind the nearest surface of ``walls`` (joined as the build joins them), not
-    where that nearest point is an open polyline's end, or inside a closed polyline's solid."""
+    where that nearest point is an open polyline's end, or inside a closed polyline's solid.
+    ``joined``: the walls are already the output of :func:`join_walls` (a caller testing
+    many point sets joins them once)."""
     if not walls or len(pts) == 0:
         return np.zeros(len(pts), dtype=bool)
-    joined = join_walls(walls, l0)
-    pairs = [signed_distance_to_polyline(pts, w.oriented, with_ends=True) for w in joined]
+    joined_walls = list(walls) if joined else join_walls(walls, l0)
+    pairs = [signed_distance_to_polyline(pts, w.oriented, with_ends=True) for w in joined_walls]
     out = _behind_nearest(np.stack([p[0] for p in pairs]), l0, np.stack([p[1] for p in pairs]))
-    for w in joined:
+    for w in joined_walls:
         if w.closed:
             out |= _in_loop_solid(pts, w.oriented)
     return out
@@ -529,8 +549,7 @@ def _check_walls_have_particles(walls: Sequence[Polyline], S: np.ndarray, l0: fl
         L = np.hypot(seg[:, 0], seg[:, 1])
         s = np.concatenate([[0.0], np.cumsum(L)])
         total = float(s[-1])
-        ang = np.arctan2(seg[:, 1], seg[:, 0])
-        turn = np.abs(np.angle(np.exp(1j * np.diff(ang))))
+        turn = np.abs(_vertex_turns(v))
         avoid = list(s[1:-1][turn > math.radians(w.corner_angle)])
         if w.closed:
             avoid.append(0.0)
