@@ -108,3 +108,36 @@ def test_stop_at_n_continue_matches_2n_via_simulation_methods(tmp_path: Path) ->
     other = make_sim()
     other.load_checkpoint(tmp_path / "snap.h5")
     assert all(np.array_equal(internal(other)[f], b[f]) for f in FIELDS)
+
+
+def test_legs_ended_at_aligned_end_time_are_bitwise_one_run(tmp_path: Path) -> None:
+    """A schedule's grid is made by repeated addition (10 x 0.001 s = 0.010000000000000002):
+    a leg run to exactly 0.01 s ends a hair early and its continuation differs in the last
+    bits; a leg run to ``aligned_end_time(0.01)`` ends on the grid and continues bitwise."""
+    def with_schedule() -> Simulation:
+        sim = make_sim()
+        sim.add_callback(Every(dt=0.001), lambda s: None)
+        return sim
+
+    ref = with_schedule()
+    assert ref.aligned_end_time(0.01) == 0.010000000000000002
+    assert ref.aligned_end_time(0.0105) == 0.0105  # not near a grid point: unchanged
+    assert make_sim().aligned_end_time(0.01) == 0.01  # no dt schedule: unchanged
+    ref.run(ref.aligned_end_time(0.02))  # one run, ended on the grid as the legs are
+    leg = with_schedule()
+    leg.run(leg.aligned_end_time(0.01))
+    leg.save_checkpoint(tmp_path / "leg.h5")
+    cont = with_schedule()
+    cont.load_checkpoint(tmp_path / "leg.h5")
+    cont.run(cont.aligned_end_time(0.02))
+    assert cont.step == ref.step and cont.time == ref.time
+    a, b = internal(cont), internal(ref)
+    assert all(np.array_equal(a[f], b[f]) for f in FIELDS)
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), "soon"])
+def test_aligned_end_time_refuses_a_non_finite_time(bad: object) -> None:
+    from wcmps import ParameterError
+
+    with pytest.raises(ParameterError):
+        make_sim().aligned_end_time(bad)  # type: ignore[arg-type]

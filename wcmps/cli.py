@@ -408,32 +408,6 @@ def _write_png(sim: Any, out: Path, field: str) -> Path | None:
     return path
 
 
-def _on_schedule(sim: Any, t_end: float) -> float:
-    """The time a run to ``t_end`` should end at: the first point of a ``dt`` schedule's grid
-    within the schedule tolerance of ``t_end``, where there is one, else ``t_end``.
-
-    A schedule's grid is made by repeated addition, so 10 outputs of 0.001 s end at
-    0.010000000000000002, not 0.01. A run to a later time stops on that grid point; a leg
-    run to ``--t-end 0.01`` would stop 2e-18 s earlier, its last step a hair shorter, and a
-    restart from its checkpoint would then differ from the uninterrupted run in the last
-    bits. Ending on the grid point keeps the legs bitwise one run (the user guide's restart
-    recipe). Reads the simulation's schedules (the CLI's own output and checkpoint ones,
-    and any the case attached)."""
-    eps = sim._schedule_tolerance(t_end)
-    ends = []
-    for s in sim._scheduled:
-        if s.every.dt is None:
-            continue
-        every, t = float(s.every.dt), float(s.next_time)
-        for _ in range(10_000_000):  # the same additions as the run's (a case's 1 ms probes over hours: fine)
-            if t >= t_end - eps:
-                break
-            t += every
-        if abs(t - t_end) <= eps:
-            ends.append(t)
-    return min(ends) if ends else t_end
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     from . import io
     from .errors import SimulationDiverged, WcmpsError
@@ -513,7 +487,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     status, message = "ok", None
     code = EXIT_OK
     png: Path | None = None
-    t_end = _on_schedule(sim, t_end)
+    t_end = sim.aligned_end_time(t_end)  # legs that restart from a checkpoint stay bitwise one run
     try:
         sim.run(t_end, max_steps=args.max_steps, progress=_progress(args))
         stopped = stopped_early(sim, t_end, args.max_steps)

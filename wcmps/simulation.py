@@ -578,6 +578,34 @@ class Simulation:
                 bar.close()
         return self.stats
 
+    def aligned_end_time(self, t_end: float) -> float:
+        """The time a run meant to end at ``t_end`` should end at so that it can be continued
+        bitwise as one run: the first point of an ``Every(dt=...)`` schedule's grid within
+        a billionth of a step of ``t_end``, where there is one, else ``t_end``.
+
+        A schedule's grid is made by repeated addition, so 10 periods of 0.001 s end at
+        0.010000000000000002, not 0.01. A longer run stops on that grid point; a leg run to
+        exactly 0.01 stops 2e-18 s earlier, its last step a hair shorter, and a restart from
+        its checkpoint then differs from the uninterrupted run in the last bits. Run each
+        leg to ``sim.aligned_end_time(t)`` (``wcmps run`` does) to keep legs bitwise one run.
+        Reads every schedule attached, callbacks' and outputs' alike."""
+        t_end = _real_param("t_end", t_end)
+        if not math.isfinite(t_end):
+            raise ParameterError(f"t_end must be finite, got {t_end!r}")
+        eps = self._schedule_tolerance(t_end)
+        ends = []
+        for s in self._scheduled:
+            if s.every.dt is None:
+                continue
+            every, t = float(s.every.dt), float(s.next_time)
+            for _ in range(10_000_000):  # the same additions as the run's (1 ms callbacks over hours: fine)
+                if t >= t_end - eps:
+                    break
+                t += every
+            if abs(t - t_end) <= eps:
+                ends.append(t)
+        return min(ends) if ends else t_end
+
     # ------------------------------------------------------------------ divergence guard
     @property
     def _guard_interval(self) -> int:
