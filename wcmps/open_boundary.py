@@ -487,12 +487,13 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             wall = ps.kind == Kind.WALL
             wx, wy = ps.x[wall], ps.y[wall]
             cols = np.arange(o.x + 0.5 * l0, end, l0)
-            bare = [c for c in cols if not np.any((np.abs(wx - c) <= 0.75 * l0) & (wy < o.level))]
+            under = [(np.abs(wx - c) <= 0.75 * l0) & (wy < o.level) for c in cols]  # the walls below each column
+            bare = [c for c, m in zip(cols, under) if not np.any(m)]
             if cols.size == 0 or bare:
                 at = f" (none at x = {bare[0]:g})" if bare else ""
                 raise GeometryError(f"no wall lies under the outlet buffer x in [{o.x:g}, {end:g}] below its level"
                                     f" {o.level:g}{at}: the bed must continue under the whole buffer, below the level")
-            beds = [float(np.max(wy[(np.abs(wx - c) <= 0.75 * l0) & (wy < o.level)])) + 0.5 * l0 for c in cols]
+            beds = [float(np.max(wy[m])) + 0.5 * l0 for m in under]
             bed = max(beds)
             mid = np.column_stack([cols, np.full(cols.size, 0.5 * (bed + o.level))])
             inside = solids.behind(mid)
