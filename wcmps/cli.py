@@ -39,8 +39,8 @@ exit codes:
   3    a simulation failed (diverged, or a rung, case or sweep task raised while
        running; for sweep: at least one task did not finish, the others' results
        are kept)
-  4    the report or an output file could not be written (run and sweep check
-       their output folder first)
+  4    the report or an output file could not be written (run, sweep and
+       validate check their output folders first)
   130  interrupted (Ctrl-C)
 """
 
