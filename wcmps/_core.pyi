@@ -44,6 +44,7 @@ class Status:
     neighbor_overflow: Status
     store_empty: Status
     max_steps: Status
+    time_stalled: Status
     value: int
     name: str
 

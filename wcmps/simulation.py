@@ -497,7 +497,8 @@ class Simulation:
                 >= 0; a schedule the simulated time cannot step to (an ``Every(dt=...)``
                 period below about 2e-14 t), raised when reached, never an endless loop;
                 a pre-run check that fails (an open-boundary store too small for the
-                inflow up to ``t_end``).
+                inflow up to ``t_end``); a step too short to move the simulated time (its
+                float resolution: a state set at a huge time).
             SimulationDiverged: the divergence guard tripped; the simulation then holds
                 the last good state (``sim.step == exc.good_step``) and
                 ``sim.divergence`` the error.
@@ -556,6 +557,12 @@ class Simulation:
                 self.stats.wall_s += wall
                 self.stats.particle_steps += res.steps * 0.5 * (n_before + self.n_active)
                 budget -= res.steps
+                if res.status == _core.Status.time_stalled:
+                    # dt below the float resolution of t (a state set at a huge time): running
+                    # on would never end
+                    raise ParameterError(
+                        f"a step of dt = {self.dt:.3g} s no longer moves the simulated time t = {self.time:.9g} s"
+                        " (below its float resolution): start the time nearer 0")
                 if res.status not in (_core.Status.ok, _core.Status.max_steps):
                     self._diverged(SimulationDiverged(
                         res.message, step=int(res.bad_step), time=float(res.bad_time), particle_ids=list(res.ids),

@@ -98,6 +98,9 @@ void register_operators(py::module_& m) {
     }, py::arg("r"), py::arg("re"), "Kernel W(r) = (1 - r/re)^3 for r < re.");
 
     m.def("lattice_constants", [](double re, double l0) {
+        // the sums loop (2 re/l0 + 3)^2 times, holding the GIL: a sane ratio only
+        if (!(std::isfinite(l0) && l0 > 0.0 && std::isfinite(re) && re >= 0.0 && re / l0 <= 64.0))
+            throw std::invalid_argument("lattice_constants: l0 must be finite and > 0, re in [0, 64 l0]");
         const auto c = wcmps::lattice_constants(re, l0);
         return py::make_tuple(c.n0, c.lambda);
     }, py::arg("re"), py::arg("l0"), "(n0, lambda) of a full square lattice of spacing l0.");

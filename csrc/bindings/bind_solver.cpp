@@ -30,6 +30,14 @@ py::array_t<T> view(py::object owner, const std::vector<T>& v, std::size_t n) {
     return py::array_t<T>({static_cast<py::ssize_t>(n)}, {static_cast<py::ssize_t>(sizeof(T))}, v.data(), owner);
 }
 
+// The same view, not writeable: for arrays whose values the core trusts as indices or
+// codes (a ghost's kind sends it to its wall particle's arrays).
+template <class T>
+py::array_t<T> read_only(py::array_t<T> a) {
+    a.attr("setflags")(py::arg("write") = false);
+    return a;
+}
+
 }  // namespace
 
 void register_solver(py::module_& m) {
@@ -45,7 +53,8 @@ void register_solver(py::module_& m) {
         .value("left_domain", wcmps::Status::LeftDomain)
         .value("neighbor_overflow", wcmps::Status::NeighborOverflow)
         .value("store_empty", wcmps::Status::StoreEmpty)
-        .value("max_steps", wcmps::Status::MaxSteps);
+        .value("max_steps", wcmps::Status::MaxSteps)
+        .value("time_stalled", wcmps::Status::TimeStalled);
 
     py::class_<Config>(m, "Config")
         .def(py::init<>())
@@ -95,7 +104,10 @@ void register_solver(py::module_& m) {
     using ArrI8 = py::array_t<std::int8_t, py::array::c_style | py::array::forcecast>;
     using ArrI32 = py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>;
 
-    m.def("memory_bytes", &Solver::memory_bytes, py::arg("config"), py::arg("capacity"),
+    m.def("memory_bytes", [](const Config& cfg, std::size_t capacity) {
+              wcmps::check_config(cfg);  // the stride's cast needs a sane re/l0 and skin
+              return Solver::memory_bytes(cfg, capacity);
+          }, py::arg("config"), py::arg("capacity"),
           "Bytes a Solver with this configuration allocates for `capacity` particles.");
 
     py::class_<Solver>(m, "Solver")
@@ -209,15 +221,16 @@ void register_solver(py::module_& m) {
             if (name == "n") return view(self, P.n, n);
             if (name == "xb") return view(self, P.xb, n);
             if (name == "yb") return view(self, P.yb, n);
-            if (name == "kind") return view(self, P.kind, n);
+            if (name == "kind") return read_only(view(self, P.kind, n));  // the core indexes by kind: never written
             if (name == "surface") return view(self, P.surface, n);
-            if (name == "id") return view(self, P.id, n);
+            if (name == "id") return read_only(view(self, P.id, n));
             if (name == "nut") {
                 if (P.nut.empty()) return py::none();
                 return view(self, P.nut, n);
             }
             throw py::key_error("unknown particle field: " + name);
-        }, py::arg("name"), "Read-only-by-contract numpy view of an active particle array (internal order).")
+        }, py::arg("name"), "Numpy view of an active particle array (internal order): read-only for kind and id, writeable\n"
+           "but unchecked for the others (a hook for tests; Simulation.view returns read-only views).")
         .def_property_readonly("list_dirty", &Solver::list_dirty,
                                "Whether the next step rebuilds the neighbour list in full (part of the state)")
         .def("set_state", [](Solver& s, double t, double dt, long long step, ArrD x, ArrD y, ArrD u, ArrD v,

@@ -1,5 +1,9 @@
 // Solver configuration: plain data, validated at the Python boundary (wcmps.params).
 #pragma once
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
 #include "types.hpp"
 
 namespace wcmps {
@@ -35,5 +39,23 @@ struct Config {
     int guard_interval = 50;     // steps between last-good-state snapshots
     int reorder_interval = 1;    // reorder fluid by cell every k-th neighbour rebuild (restarts are bitwise only for 1: the rebuild counter is not checkpointed)
 };
+
+// The core's own floor under the checks of wcmps.params (which give the user's messages):
+// a Config set by hand through the raw bindings must not hang (a huge re/l0 makes the
+// lattice sums loop (2m+1)^2 times), divide by zero or run time backwards.
+inline void check_config(const Config& c) {
+    auto refuse = [](const std::string& what) { throw std::invalid_argument("Config: " + what); };
+    if (!(std::isfinite(c.l0) && c.l0 > 0.0)) refuse("l0 must be finite and > 0");
+    if (!(c.re_ratio > 1.0 && c.re_ratio <= 8.0)) refuse("re_ratio must be in (1, 8]");
+    if (!(c.skin_ratio >= 0.0 && c.skin_ratio <= 8.0)) refuse("skin_ratio must be in [0, 8]");
+    if (!(std::isfinite(c.c0) && c.c0 > 0.0)) refuse("c0 must be finite and > 0");
+    if (!(std::isfinite(c.fixed_dt) && c.fixed_dt >= 0.0)) refuse("fixed_dt must be finite and >= 0 (0: off)");
+    if (c.fixed_dt == 0.0 && !(c.courant > 0.0 && c.courant <= 1.0)) refuse("courant must be in (0, 1]");
+    if (!(c.dt_max > 0.0)) refuse("dt_max must be > 0");
+    const int g = static_cast<int>(c.gradient);
+    if (g < static_cast<int>(PressureGradient::Standard) || g > static_cast<int>(PressureGradient::Symmetric))
+        refuse("gradient is not a PressureGradient");
+    if (c.guard_interval < 0 || c.reorder_interval < 1) refuse("guard_interval must be >= 0, reorder_interval >= 1");
+}
 
 }  // namespace wcmps

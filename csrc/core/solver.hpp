@@ -52,6 +52,7 @@ class Solver {
            const std::vector<std::int8_t>& kind, const std::vector<std::int32_t>& wall_of,
            std::size_t capacity, int threads)
         : cfg_(cfg) {
+        check_config(cfg_);
         const std::size_t n = x.size();
         if (y.size() != n || u.size() != n || v.size() != n || kind.size() != n || wall_of.size() != n)
             throw std::invalid_argument("particle arrays must have equal length");
@@ -80,6 +81,8 @@ class Solver {
         std::size_t ns = 0;
         bool seen_dynamic = false;
         for (std::size_t i = 0; i < n; ++i) {
+            if (kind[i] < kind_code(Kind::Fluid) || kind[i] > kind_code(Kind::Outflow))
+                throw std::invalid_argument("unknown particle kind code " + std::to_string(kind[i]));
             const Kind k = static_cast<Kind>(kind[i]);
             const bool st = (k == Kind::Wall || k == Kind::Ghost);
             if (k == Kind::Stored) throw std::invalid_argument("stored particles cannot be given as input");
@@ -185,12 +188,19 @@ class Solver {
         while (t_ < t_end * (1.0 - 1e-14) - 1e-300 && res.steps < max_steps) {
             if (cfg_.guard_interval > 0 && (step_ % cfg_.guard_interval == 0 || !backup_.valid)) save_backup();
             const double dt = std::min(dt_, t_end - t_);
-            const Status s = step(dt, res);
+            if (!(t_ + dt > t_)) {  // the clock would not move (a state set at a huge time): never loop on
+                res.status = Status::TimeStalled;
+                res.message = "the time step is below the float resolution of the simulated time";
+                return res;
+            }
+            const long long step_before = step_;
+            const double t_before = t_;
+            const Status s = step(dt, res);  // a step that fails late (the open boundaries) has moved the clock
             ++res.steps;
             if (s != Status::Ok) {
                 res.status = s;
-                res.bad_step = step_ + 1;
-                res.bad_time = t_ + dt;
+                res.bad_step = step_before + 1;
+                res.bad_time = t_before + dt;
                 restore_backup();
                 return res;
             }
@@ -207,6 +217,8 @@ class Solver {
                    bool list_dirty = false) {
         if (n_active > P_.capacity || n_active < P_.n_static)
             throw std::invalid_argument("state size does not match the scene");
+        if (step < 0 || step > (1LL << 62))  // the step counter must not overflow while it runs on
+            throw std::invalid_argument("state step out of range (0 to 2^62)");
         // kinds first, nothing copied yet: the static particles keep theirs (a ghost reads
         // its wall particle's arrays), the others must be water
         for (std::size_t i = 0; i < n_active; ++i) {
@@ -492,6 +504,7 @@ class Solver {
         for (long long i = 0; i < nsl; ++i) {
             if (kind[i] != kind_code(Kind::Ghost)) continue;
             const std::int32_t w = wall_of[i];
+            if (w < 0) { p[i] = 0.0; continue; }  // never for a scene the constructor accepted
             const double pw = p[w];
             double pg = 0.0;
             if (pw > 0.0 || (wall_floor < 0.0 && pw < 0.0))
@@ -543,7 +556,9 @@ class Solver {
             else umax2 = std::max(umax2, u2);
         }
         umax_ = std::sqrt(umax2);
-        if (cfg_.wall_contact > 0.0) wall_contact_pass();
+        // a failing step is rolled back: classify it as the guard saw it (the contact would
+        // take the offending velocity away before classify_failure looks)
+        if (!bad && cfg_.wall_contact > 0.0) wall_contact_pass();
         timers_[TCorrect] += wtime() - t0;
         if (overflow_ > 0) {
             res.message = "neighbour list overflow in " + std::to_string(overflow_) +

@@ -32,6 +32,7 @@ enum class Status : int {
     NeighborOverflow = 4,  // too many neighbours: particles clustered (number density collapse)
     StoreEmpty = 5,        // open boundary ran out of stored particles
     MaxSteps = 6,          // stopped by the step budget (not an error)
+    TimeStalled = 7,       // dt below the float resolution of t: a step would not move the clock
 };
 
 }  // namespace wcmps
