@@ -129,3 +129,51 @@ def test_a_time_step_that_no_longer_moves_the_clock_is_an_error_not_an_endless_r
     with pytest.raises(ParameterError, match="float resolution"):
         sim.run(1e13 + 1.0)
     assert sim.step == 0
+
+
+def test_set_state_refuses_two_dimensional_arrays() -> None:
+    sim = _tank()
+    st = sim.core
+    args = [np.array(st.view(k)) for k in ("x", "y", "u", "v", "p", "n", "xb", "yb", "kind", "surface", "id")]
+    n = len(args[0])
+    if n % 2 == 0:
+        args = [a.reshape(2, n // 2) for a in args]
+    else:
+        args = [a.reshape(1, n) for a in args]
+    with pytest.raises(ValueError, match="1-D"):
+        st.set_state(0.0, sim.dt, 0, *args)
+
+
+def test_the_memory_estimate_counts_the_grid_cells() -> None:
+    """A wide domain box allocates its cells whatever the particle count."""
+    small, wide = _cfg(), _cfg()
+    wide.xmin, wide.xmax, wide.ymin, wide.ymax = -50.0, 50.0, -50.0, 50.0
+    h = (small.re_ratio + small.skin_ratio) * small.l0
+    cells = (np.ceil(100.0 / (h * (1 + 1e-9))) + 1) ** 2
+    extra = _core.memory_bytes(wide, 10) - _core.memory_bytes(small, 10)
+    assert extra == pytest.approx(4 * (cells + 1) - 4 * ((np.ceil(2.0 / (h * (1 + 1e-9))) + 1) ** 2 + 1))
+
+
+def test_a_view_is_refused_while_another_thread_advances() -> None:
+    import threading
+
+    sim = _tank()
+    core = sim.core
+    errors: list[str] = []
+    started = threading.Event()
+
+    def step() -> None:
+        started.set()
+        core.advance(10.0, 20000)
+
+    t = threading.Thread(target=step)
+    t.start()
+    started.wait()
+    while t.is_alive():
+        try:
+            core.view("x")
+        except RuntimeError as exc:
+            errors.append(str(exc))
+            break
+    t.join()
+    assert errors and "another thread" in errors[0]

@@ -210,7 +210,8 @@ void register_solver(py::module_& m) {
         })
         .def("gravity_factor", &Solver::gravity_factor)
         .def("view", [](py::object self, const std::string& name) -> py::object {
-            const Solver& s = self.cast<const Solver&>();
+            Solver& s = self.cast<Solver&>();
+            { auto busy = s.exclusive(); }  // not while another thread advances it: the arrays are changing
             const auto& P = s.particles();
             const std::size_t n = P.n_active;
             if (name == "x") return view(self, P.x, n);
@@ -237,6 +238,9 @@ void register_solver(py::module_& m) {
                              ArrD p, ArrD n, ArrD xb, ArrD yb, ArrI8 kind, ArrI8 surface, ArrI32 id,
                              bool list_dirty) {
             const auto na = static_cast<std::size_t>(x.size());
+            for (auto nd : {x.ndim(), y.ndim(), u.ndim(), v.ndim(), p.ndim(), n.ndim(), xb.ndim(), yb.ndim(), kind.ndim(),
+                            surface.ndim(), id.ndim()})
+                if (nd != 1) throw std::invalid_argument("state arrays must be 1-D");
             for (auto sz : {y.size(), u.size(), v.size(), p.size(), n.size(), xb.size(), yb.size(), kind.size(),
                             surface.size(), id.size()})
                 if (static_cast<std::size_t>(sz) != na) throw std::invalid_argument("state arrays differ in length");

@@ -37,8 +37,14 @@ class CellGrid {
         cell_of_.resize(capacity);
         sorted_.resize(capacity);
     }
-    // bytes reserve() takes per point (the cells themselves are counted by the grid's size)
+    // bytes reserve() takes per point (the cells themselves: cell_bytes)
     static constexpr std::size_t slot_bytes() noexcept { return sizeof(int) + sizeof(std::int32_t); }
+    // bytes configure() takes for the cells of a box with cell size h (0 for a box it refuses)
+    static double cell_bytes(double xmin, double ymin, double xmax, double ymax, double h) noexcept {
+        const double hh = h * (1.0 + 1e-9);
+        const double cells = (std::ceil((xmax - xmin) / hh) + 1.0) * (std::ceil((ymax - ymin) / hh) + 1.0);
+        return (cells >= 1.0 && cells <= 2.0e8) ? (cells + 1.0) * sizeof(std::int32_t) : 0.0;
+    }
 
     int nx() const noexcept { return nx_; }
     int ny() const noexcept { return ny_; }

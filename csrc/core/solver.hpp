@@ -171,8 +171,9 @@ class Solver {
             Particles::slot_bytes(cfg.smagorinsky_cs > 0.0, cfg.shifting > 0.0, cfg.bulk_viscosity > 0.0, dyn);
         const std::size_t list = NeighborList::slot_bytes(s) + sizeof(PairTerm) * static_cast<std::size_t>(s);
         return static_cast<double>(capacity) *
-               static_cast<double>(particles + StateBackup::slot_bytes() + CellGrid::slot_bytes() + list +
-                                   scratch_slot_bytes());
+                   static_cast<double>(particles + StateBackup::slot_bytes() + CellGrid::slot_bytes() + list +
+                                       scratch_slot_bytes()) +
+               CellGrid::cell_bytes(cfg.xmin, cfg.ymin, cfg.xmax, cfg.ymax, (cfg.re_ratio + cfg.skin_ratio) * cfg.l0);
     }
     const std::vector<double>& timers() const noexcept { return timers_; }
 
