@@ -851,3 +851,62 @@ def test_a_callback_that_runs_the_simulation_is_refused_and_the_run_can_go_on() 
     assert sim.step == ref.step
     for k in ("x", "y", "u", "v", "p"):
         np.testing.assert_array_equal(sim.view(k), ref.view(k), err_msg=k)
+
+
+def test_ctrl_c_stops_a_run_without_the_density_guard_within_seconds(tmp_path: Path) -> None:
+    """With density_bound=None and no dt schedule the core was handed up to 1e6 steps per
+    call, without the GIL: SIGINT was not seen for minutes. Calls now hold about 2e7
+    particle-steps."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    child = (
+        "import sys\n"
+        "from wcmps import Rectangle, Scene, Simulation\n"
+        "from wcmps.defaults import default_params\n"
+        "scene = Scene(spacing=0.01); scene.add_box(0.0, 0.0, 0.4, 0.3)\n"
+        "scene.add_fluid(Rectangle(0.0, 0.0, 0.4, 0.1))  # still water: it runs until stopped\n"
+        "params = default_params(0.01, velocity_scale=1.0, threads=1)\n"
+        "sim = Simulation(scene, params, density_bound=None)\n"
+        "print('ready', flush=True)\n"
+        "try:\n"
+        "    sim.run(100.0)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted at step', sim.step, flush=True)\n"
+        "    sys.exit(7)\n")
+    with subprocess.Popen([sys.executable, "-c", child], cwd=str(tmp_path), stdout=subprocess.PIPE,
+                          stderr=subprocess.PIPE, text=True) as proc:
+        try:
+            assert proc.stdout is not None and proc.stdout.readline().strip() == "ready"
+            time.sleep(2.0)
+            proc.send_signal(signal.SIGINT)
+            t0 = time.monotonic()
+            _, err = proc.communicate(timeout=60)
+            waited = time.monotonic() - t0
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+    assert proc.returncode == 7, err
+    assert waited < 20.0
+
+
+def test_a_run_split_into_calls_is_bitwise_one_call(monkeypatch: pytest.MonkeyPatch) -> None:
+    from wcmps import simulation as simmod
+
+    def make() -> Simulation:
+        scene = Scene(spacing=0.01)
+        scene.add_box(0.0, 0.0, 0.4, 0.3)
+        scene.add_fluid(Rectangle(0.0, 0.0, 0.1, 0.2))
+        return Simulation(scene, SolverParams(spacing=0.01, c0=15.0, threads=1), density_bound=None)
+
+    one = make()
+    one.run(0.05)
+    monkeypatch.setattr(simmod, "CHUNK_PARTICLE_STEPS", 7 * one.n_active)  # calls of 7 steps
+    split = make()
+    split.run(0.05)
+    assert split.step == one.step
+    for f in ("x", "y", "u", "v", "p"):
+        assert np.array_equal(split.view(f), one.view(f))

@@ -113,6 +113,11 @@ def _check_grid(ps: ParticleSet, params: SolverParams) -> None:
             f"the domain box {ps.bounds} holds {cells:.3g} neighbour cells of {h:.3g} m (limit"
             f" {MAX_GRID_CELLS:.0e}): shrink the domain or increase the spacing")
 
+CHUNK_PARTICLE_STEPS = 20_000_000
+"""The most particle-steps :meth:`Simulation.run` hands the core in one call (a few seconds):
+the core steps without the GIL, so Ctrl-C and progress are seen between calls. How a run is
+split into calls does not change its steps."""
+
 MEMORY_FRACTION = 0.8
 """A Simulation whose arrays would take more than this fraction of the machine's physical
 memory is refused (an allocation that large is killed by the operating system, not raised)."""
@@ -551,7 +556,10 @@ class Simulation:
                 t_before = self.time
                 n_before = self.n_active
                 w0 = _time.perf_counter()
-                res = self._core.advance(target, int(min(step_target, 1_000_000)))
+                # at most about 2e7 particle-steps (seconds) per call: the core runs without the
+                # GIL, and Ctrl-C and the progress bar are seen between calls (bitwise the same)
+                chunk = max(1, CHUNK_PARTICLE_STEPS // max(self.n_active, 1))
+                res = self._core.advance(target, int(min(step_target, chunk)))
                 wall = _time.perf_counter() - w0
                 self.stats.steps += res.steps
                 self.stats.wall_s += wall
