@@ -24,9 +24,6 @@ __all__ = ["Simulation", "Every", "State", "RunStats", "DENSITY_BOUND"]
 #: Default number-density collapse bound of the divergence guard (n/n0 of a fluid particle).
 DENSITY_BOUND = 1.5
 
-#: The state arrays of ``Solver.set_state`` in its argument order.
-_STATE_FIELDS = ("x", "y", "u", "v", "p", "n", "xb", "yb", "kind", "surface", "id")
-
 #: Most neighbour-grid cells the domain box may hold (the core allocates them).
 MAX_GRID_CELLS = 50_000_000
 
@@ -552,7 +549,6 @@ class Simulation:
                     # them (stepping in chunks gives bitwise the same steps)
                     gi = self._guard_interval
                     step_target = min(step_target, gi - self.step % gi)  # ends on the core's backup steps
-                    good = self._copy_state()
                 t_before = self.time
                 n_before = self.n_active
                 w0 = _time.perf_counter()
@@ -576,7 +572,7 @@ class Simulation:
                         res.message, step=int(res.bad_step), time=float(res.bad_time), particle_ids=list(res.ids),
                         good_step=self.step, good_time=self.time, status=res.status.name))
                 if self.density_bound is not None:
-                    self._check_density(good)
+                    self._check_density()
                 if bar is not None:
                     bar.update(self.time - t_before)
                 fired = self._fire()
@@ -626,24 +622,12 @@ class Simulation:
     def _guard_interval(self) -> int:
         return max(1, int(self._config.guard_interval))
 
-    def _copy_state(self) -> tuple:
-        """The state the density guard restores: time, arrays, the neighbour list's
-        rebuild flag and, with open boundaries, the inlets' travel and the next id."""
-        c = self._core
-        arrays = (c.time, c.dt, c.step) + tuple(np.array(c.view(k)) for k in _STATE_FIELDS) + (c.list_dirty,)
-        return arrays, (list(c.inlet_travel), int(c.next_id))
-
-    def _restore(self, saved: tuple) -> None:
-        arrays, (travel, next_id) = saved
-        self._core.set_state(*arrays)
-        if travel:
-            self._core.inlet_travel = travel
-        self._core.next_id = next_id
-
-    def _check_density(self, good: tuple) -> None:
+    def _check_density(self) -> None:
         """Number-density collapse: a fluid particle with n > density_bound * n0
         (particles piled on one another; the weakly compressible scheme keeps n within a
-        few per cent of n0). Restores the state before the chunk of steps."""
+        few per cent of n0). Restores the core's last good state: its backup, taken at the
+        start of each guard interval (the chunks end on them), with the open boundaries'
+        state and counters, as the core's own guard restores it (no copy per chunk)."""
         kind = self.view("kind")
         n = self.view("n")
         fl = kind == Kind.FLUID
@@ -656,7 +640,8 @@ class Simulation:
             return
         ids = self.view("id")[fl][~(nf <= lim)]
         step, t = self.step, self.time
-        self._restore(good)
+        if not self._core.restore_backup():  # advance saves one before any step: never expected
+            raise WcmpsError("internal error: the density guard found no backup to restore")
         self._diverged(SimulationDiverged(
             f"number-density collapse: n/n0 = {worst / self.n0:.3g} above the bound {self.density_bound:g}"
             " (particles piled up)", step=step, time=t, particle_ids=[int(i) for i in ids[:16]],

@@ -125,6 +125,12 @@ void register_solver(py::module_& m) {
              }, py::arg("t_end"), py::arg("max_steps"),
              "Step until time t_end or max_steps; returns an AdvanceResult. Raises RuntimeError while\n"
              "another thread is running this solver.")
+        .def("restore_backup", [](Solver& s) {
+                 auto busy = s.exclusive();
+                 return s.restore_last_good();
+             },
+             "Go back to the state saved at the start of the current guard interval (as the core's own\n"
+             "guard does on a failure); False, and nothing changed, when there is none.")
         .def("add_inlet", [](Solver& s, double x_start, double x_end, ArrD row_y, ArrD row_u, ArrD travel) {
                  wcmps::Inlet in;
                  in.x_start = x_start;

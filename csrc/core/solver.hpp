@@ -247,6 +247,10 @@ class Solver {
     // Whether the next step rebuilds the neighbour list in full (part of the state).
     bool list_dirty() const noexcept { return list_dirty_; }
 
+    // Back to the state saved at the start of the current guard interval, open boundaries
+    // and counters included (what a failing step does); false when none is saved.
+    bool restore_last_good() { return restore_backup(); }
+
   private:
     // bytes per capacity slot of the solver's scratch arrays (constructor)
     static constexpr std::size_t scratch_slot_bytes() noexcept {
@@ -679,14 +683,15 @@ class Solver {
         ob_.save_backup();
     }
 
-    void restore_backup() {
-        if (!backup_.valid) return;
+    bool restore_backup() {
+        if (!backup_.valid) return false;
         ob_.restore_backup();
         contacts_ = backup_contacts_;
         set_state(backup_.t, backup_.dt, backup_.step, backup_.n_active, backup_.x.data(), backup_.y.data(),
                   backup_.u.data(), backup_.v.data(), backup_.p.data(), backup_.n.data(), backup_.xb.data(),
                   backup_.yb.data(), backup_.kind.data(), backup_.surface.data(), backup_.id.data(),
                   backup_.list_dirty);
+        return true;
     }
 
     static double wtime() noexcept {
