@@ -7,7 +7,9 @@ particles are generated behind it automatically. The walls are taller than the w
 needs because the scene's domain box is the walls' extent plus a margin and a particle
 leaving it stops the run: the splash off the sill and the run-up on the far wall reach
 0.6-0.8 m at COLUMN_H / l0 = 10-20 (with 0.5 m walls every one of those runs stopped
-between t = 0.45 and 0.8 s).
+between t = 0.45 and 0.8 s). At COLUMN_H / l0 = 30 the run-up on the far wall reaches the
+top of the 1.0 m walls (1.07 m at t = 0.7 s on two threads; on one thread a particle left
+the box at t = 0.545 s): for finer runs, raise the walls.
 
 This file is both a script and a *case file* for the command line:
 
