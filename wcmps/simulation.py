@@ -407,9 +407,10 @@ class Simulation:
     @property
     def core(self) -> "_core.Solver":
         """The compiled solver (advanced use, unchecked). Its ``view`` arrays are the
-        solver's own memory: writing into them bypasses every check (a ghost particle given
-        no wall particle, for one, makes the core read out of bounds); read the state with
-        :meth:`view` or :meth:`state` instead."""
+        solver's own memory: ``kind`` and ``id`` are read-only (the core indexes by them),
+        and writing into the others bypasses every check (the core takes positions and
+        velocities as they are); read the state with :meth:`view` or :meth:`state` instead.
+        It is not thread-safe: while one thread advances it, another's ``view`` is refused."""
         return self._core
 
     def view(self, name: str) -> np.ndarray:
