@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
+from typing import Callable
 
 import meshio
 import numpy as np
@@ -431,7 +433,6 @@ def test_report_input_errors_exit_2_and_validate_checks_its_folders_first(tmp_pa
     assert not (tmp_path / "r" / "hydrostatic.json").exists()
 
 
-
 def test_validate_table_and_report_evaluate_targets_alike() -> None:
     runs = [{"label": "a", "resolution": None, "x": 1.0}, {"label": "b", "resolution": None, "x": float("-inf")}]
     data = {"runs": runs, "targets": [
@@ -569,3 +570,69 @@ def test_a_rung_folder_a_user_adds_is_found_without_registration(tmp_path: Path,
     assert list(mods)[:len(validation.RUNGS)] == list(validation.RUNGS)  # the ladder first, in its order
     assert mods["sloped_tank"] == "wcmps.benchmarks.sloped_tank.case"
     assert set(mods) - set(validation.RUNGS) == {"sloped_tank"}
+
+
+# ============================================================================ failure handling (an audit)
+def _env() -> dict[str, str]:
+    return {k: v for k, v in os.environ.items() if not k.startswith("PYTEST")}
+
+
+def _wait_for(cond: Callable[[], bool], proc: subprocess.Popen, what: str, timeout: float = 120.0) -> None:
+    import time
+
+    deadline = time.monotonic() + timeout
+    while not cond():
+        if proc.poll() is not None:
+            pytest.fail(f"the run ended before {what}: {proc.stderr.read().decode()[-2000:]}")  # type: ignore[union-attr]
+        if time.monotonic() > deadline:  # pragma: no cover
+            pytest.fail(f"no {what} within {timeout:.0f} s")
+        time.sleep(0.02)
+
+
+def _run_json(out: Path) -> dict:
+    try:
+        return json.loads((out / "run.json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _snapshot_time(path: Path) -> float:
+    from wcmps import io
+    from wcmps.errors import CheckpointError
+
+    try:
+        return io.read_snapshot(path, verify=False)["time"] if path.exists() else -1.0
+    except CheckpointError:  # pragma: no cover - replaced atomically
+        return -1.0
+
+
+def _same_checkpoints(a: Path, b: Path) -> None:
+    from wcmps import io
+
+    sa, sb = io.read_snapshot(a), io.read_snapshot(b)
+    assert (sa["step"], sa["time"]) == (sb["step"], sb["time"])
+    for k in sa["arrays"]:
+        np.testing.assert_array_equal(sa["arrays"][k], sb["arrays"][k], err_msg=k)
+
+def test_a_full_disk_at_a_checkpoint_is_an_output_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """On a full disk h5py crashed the process while writing a checkpoint (rc 139). The
+    free space is checked first: exit 4, run.json status output-error, no temporary file."""
+    import shutil
+    from collections import namedtuple
+
+    usage = namedtuple("usage", "total used free")
+    calls = []
+
+    def disk_usage(path):
+        calls.append(path)
+        return usage(10**12, 10**12 - 1000, 1000 if len(calls) > 1 else 10**11)  # room for the first only
+
+    monkeypatch.setattr(shutil, "disk_usage", disk_usage)
+    out = tmp_path / "o"
+    assert main(["run", SILL, *TINY, "--out", str(out), "--checkpoint-every", "0.005"]) == 4
+    err = capsys.readouterr().err
+    assert "cannot write output to" in err and "No space left on device: checkpoint.h5 needs up to" in err
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "output-error" and "No space left" in info["error"]
+    assert not list(out.glob(".*.tmp")) and not (out / "last_good.vtu").exists()

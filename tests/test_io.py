@@ -522,3 +522,44 @@ def test_checkpoint_folder_without_a_slash_and_a_closed_vtu_output(tmp_path: Pat
     with pytest.raises(wcmps.ParameterError, match="needs a schedule"):
         io.CheckpointEvery(tmp_path / "ck2.h5").attach(sim)
     assert len(list((tmp_path / "vtu").glob("*.vtu"))) == n
+
+
+# ============================================================================ failures found by an audit
+def test_a_checkpoint_that_does_not_fit_is_refused_before_h5py_writes(tmp_path: Path,
+                                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    """A full disk during a checkpoint write crashed the process (h5py 3.16 / HDF5 2.0: a
+    segmentation fault, rc 139) and left a partial .checkpoint.h5.*.tmp. The free space is
+    now checked first: OSError(ENOSPC), nothing written, the last checkpoint intact."""
+    import errno
+    import shutil
+    from collections import namedtuple
+
+    sim, path, good = _checkpoint_at(tmp_path, 20)
+    sim.run(T_END, max_steps=10)
+    size = path.stat().st_size
+    usage = namedtuple("usage", "total used free")
+    written: list[Path] = []
+    monkeypatch.setattr(io, "_write_h5", lambda p, *a: written.append(p))  # h5py must not be reached
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: usage(10**9, 10**9 - size + 1, size - 1))
+    for write in (lambda: io.save_checkpoint(sim, path, keep_previous=True),
+                  lambda: io.write_snapshot(sim, tmp_path / "snap.h5")):
+        with pytest.raises(OSError) as e:
+            write()
+        assert e.value.errno == errno.ENOSPC and "MB are free in" in str(e.value)
+    assert written == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint.h5"]  # no temporary, no previous
+    monkeypatch.undo()
+    _assert_loads(path, 20, good)
+    # with room (the real disk) it writes; a failed HDF5 write is an OSError, not h5py's RuntimeError
+    assert io.save_checkpoint(sim, path, keep_previous=True) == path
+    _assert_loads(path, 30, internal(sim))
+
+    def failing(p, *a):
+        with h5py.File(p, "w") as f:
+            f.create_dataset("particles/x", data=np.zeros(3))
+        raise RuntimeError("Can't destroy cache (slist already enabled?)")
+
+    monkeypatch.setattr(io, "_write_h5", failing)
+    with pytest.raises(OSError, match="HDF5 could not write checkpoint.h5"):
+        io.save_checkpoint(sim, path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint.h5", "checkpoint.prev.h5"]

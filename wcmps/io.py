@@ -67,10 +67,12 @@ keeps the continuation bitwise identical (see :func:`load_checkpoint`).
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import math
 import os
+import shutil
 import tempfile
 import warnings
 import xml.etree.ElementTree as ET
@@ -496,6 +498,60 @@ _SCENE_FIELDS: dict[str, np.dtype] = {
     "kind": np.dtype(np.int8), "wall_of": np.dtype(np.int32),
 }
 
+#: Bytes added to a snapshot's array and attribute bytes for the HDF5 headers and the file
+#: system's blocks (a 1568-particle checkpoint of 168 kB of arrays is a 182 kB file).
+_H5_OVERHEAD_BYTES = 64 * 1024
+
+
+def _h5_size_estimate(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> int:
+    """An upper estimate of the bytes :func:`_write_h5` writes for ``arrays`` and ``meta``."""
+    n = sum(len(np.asarray(arrays[k])) * dt.itemsize for k, dt in STATE_FIELDS.items())
+    ps = meta.get("initial_particles")
+    if ps is not None:
+        n += len(ps.x) * sum(dt.itemsize for dt in _SCENE_FIELDS.values())
+    n += sum(len(str(meta.get(k) or "")) for k in ("params", "scene_fingerprint", "particles_fingerprint",
+                                                   "open_boundaries"))
+    return int(1.05 * n) + _H5_OVERHEAD_BYTES
+
+
+def _check_free_space(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], *,
+                      in_place: bool = False) -> None:
+    """Raise ``OSError(ENOSPC)`` when the folder of ``path`` has less free space than the
+    snapshot needs (the estimate, or the size of the file at ``path`` if larger: the last
+    checkpoint of the same run), before h5py writes anything: HDF5 2.0 / h5py 3.16 may crash
+    the process (a segmentation fault, leaving a partial file) when the disk fills up during
+    a write. ``in_place``: the file at ``path`` is overwritten (its space counts as free);
+    otherwise it stays while the new one is written (a checkpoint's temporary file). A
+    quota below the free space is not seen here (the write then fails as it would have)."""
+    need = _h5_size_estimate(arrays, meta)
+    try:
+        old = path.stat().st_size if path.is_file() else 0
+    except OSError:
+        old = 0
+    need = max(need, old)
+    try:
+        free = shutil.disk_usage(path.parent).free
+    except OSError:  # no figure to check against: the write will tell
+        return
+    if in_place:
+        free += old
+    if free < need:
+        raise OSError(errno.ENOSPC, f"No space left on device: {path.name} needs up to {need / 1e6:.3g} MB,"
+                                    f" {free / 1e6:.3g} MB are free in {path.parent} (free some space or write"
+                                    " to another folder)", str(path))
+
+
+def _write_h5_checked(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], checksum: str, *,
+                      dest: Path | None = None) -> None:
+    """:func:`_write_h5`, with a failed HDF5 write or flush (h5py's RuntimeError, as on a
+    full disk) raised as an OSError naming the file (``dest``, the file a temporary
+    ``path`` is for)."""
+    try:
+        _write_h5(path, arrays, meta, checksum)
+    except RuntimeError as exc:
+        target = dest if dest is not None else path
+        raise OSError(errno.EIO, f"HDF5 could not write {target.name}: {exc}", str(target)) from exc
+
 
 def _read_scene_group(f: Any, path: Path) -> "ParticleSet | None":
     from .scene import ParticleSet
@@ -522,12 +578,15 @@ def write_snapshot(sim: Simulation, path: PathLike) -> Path:
 
     Holds the arrays in internal order, time, step, dt, the parameters, the scene
     fingerprint, the wcmps and format versions and a SHA-256 checksum. Not included:
-    ``sim.stats``, ``sim.energy_log`` and the callbacks. Returns the path.
+    ``sim.stats``, ``sim.energy_log`` and the callbacks. Returns the path. Raises
+    ``OSError`` (``errno.ENOSPC``) before writing when the folder has too little free space
+    for the file, and ``OSError`` when HDF5 fails to write it.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays, meta = _state_of(sim)
-    _write_h5(path, arrays, meta, _checksum(arrays, meta))
+    _check_free_space(path, arrays, meta, in_place=True)  # before h5py writes: a full disk can crash it
+    _write_h5_checked(path, arrays, meta, _checksum(arrays, meta))
     return path
 
 
@@ -682,17 +741,21 @@ def save_checkpoint(sim: Simulation, path: PathLike, *, keep_previous: bool = Fa
     kept as ``<stem>.prev.h5`` (hard link, so ``path`` never goes missing).
 
     Not saved: ``sim.stats``, ``sim.energy_log``, callbacks and their schedules.
-    Returns the path.
+    Returns the path. Raises ``OSError`` (``errno.ENOSPC``) before writing anything when the
+    folder has less free space than the new file needs (about the size of the previous
+    checkpoint: HDF5 can crash the process when the disk fills up during a write), and
+    ``OSError`` for a write that fails; no temporary file is left behind either way.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays, meta = _state_of(sim)
     checksum = _checksum(arrays, meta)
+    _check_free_space(path, arrays, meta)  # before h5py writes: a full disk can crash it
     fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     tmp = Path(tmp_name)
     try:
-        _write_h5(tmp, arrays, meta, checksum)
+        _write_h5_checked(tmp, arrays, meta, checksum, dest=path)
         _fsync_file(tmp)
         if verify:
             back = read_snapshot(tmp)
