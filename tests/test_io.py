@@ -563,3 +563,49 @@ def test_a_checkpoint_that_does_not_fit_is_refused_before_h5py_writes(tmp_path: 
     with pytest.raises(OSError, match="HDF5 could not write checkpoint.h5"):
         io.save_checkpoint(sim, path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint.h5", "checkpoint.prev.h5"]
+
+
+def _flip_in_params(path: Path) -> None:
+    """Flip bit 0x80 of a byte of the params attribute (JSON text): no longer UTF-8."""
+    raw = bytearray(path.read_bytes())
+    at = raw.find(b'"artificial_viscosity"')
+    assert at > 0
+    raw[at + 2] ^= 0x80
+    path.write_bytes(bytes(raw))
+
+
+def test_a_flipped_bit_in_a_text_attribute_is_a_checkpoint_error_and_resume_falls_back(tmp_path: Path) -> None:
+    """A flipped bit in a string attribute escaped read_snapshot as UnicodeEncodeError (from
+    the checksum), so CheckpointEvery.resume never tried checkpoint.prev.h5; when both files
+    were damaged the error named only the latest."""
+    sim = make_sim()
+    ck = io.CheckpointEvery(tmp_path, Every(steps=10), keep_previous=True).attach(sim)
+    sim.run(T_END, max_steps=20)
+    prev_state = io.read_snapshot(ck.previous)
+    assert prev_state["step"] == 10 and io.read_snapshot(ck.path)["step"] == 20
+    _flip_in_params(ck.path)
+    with pytest.raises(CheckpointError, match=r"cannot verify snapshot .*checkpoint\.h5: the file is corrupt"):
+        io.read_snapshot(ck.path)
+    fresh = make_sim()
+    rc = io.CheckpointEvery(tmp_path, Every(steps=10), keep_previous=True).attach(fresh)
+    with pytest.warns(io.CheckpointFallbackWarning, match="loaded the previous checkpoint"):
+        rc.resume(fresh)
+    assert rc.loaded_from == ck.previous and fresh.step == 10
+    _flip_in_params(ck.previous)
+    other = make_sim()
+    with pytest.raises(CheckpointError) as e:
+        io.CheckpointEvery(tmp_path, Every(steps=10), keep_previous=True).attach(other).resume(other)
+    msg = str(e.value)
+    assert str(ck.path) in msg and f"the previous checkpoint {ck.previous} cannot be loaded either" in msg
+    assert other.step == 0
+
+def test_a_missing_latest_checkpoint_falls_back_to_the_previous_one(tmp_path: Path) -> None:
+    sim = make_sim()
+    ck = io.CheckpointEvery(tmp_path, Every(steps=10), keep_previous=True).attach(sim)
+    sim.run(T_END, max_steps=20)
+    ck.path.unlink()
+    fresh = make_sim()
+    rc = io.CheckpointEvery(tmp_path, Every(steps=10), keep_previous=True).attach(fresh)
+    with pytest.warns(io.CheckpointFallbackWarning, match="does not exist; loaded the previous checkpoint"):
+        rc.resume(fresh)
+    assert fresh.step == 10 and rc.loaded_from == ck.previous

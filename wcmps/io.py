@@ -606,7 +606,8 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
     :func:`snapshot_state` for an id-sorted :class:`State`).
 
     Raises :class:`CheckpointError` (naming the file) when it is missing, not HDF5,
-    truncated, of another format or a newer format version, or when ``verify`` and the
+    truncated, of another format or a newer format version, damaged in a way that stops it
+    being read or verified (an attribute that is not text), or, with ``verify``, when the
     checksum does not match the content.
     """
     import h5py
@@ -662,27 +663,41 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
         raise CheckpointError(f"cannot read snapshot {path}: the file is truncated or corrupt ({exc})") from exc
     if algo != "sha256":
         raise CheckpointError(f"{path}: unknown checksum algorithm {algo!r}")
-    if verify:
-        actual = _checksum(arrays, meta)
-        if actual != stored:
-            raise CheckpointError(
-                f"{path} fails its SHA-256 checksum (stored {stored[:16]}..., content {actual[:16]}...):"
-                " the file is corrupt; use an older checkpoint")
-        if initial is not None and _particles_fingerprint(initial) != meta["particles_fingerprint"]:
-            raise CheckpointError(f"{path}: the stored scene particles fail their fingerprint: the file is"
-                                  " corrupt; use an older checkpoint")
     try:
-        params = json.loads(meta["params"])
-    except ValueError as exc:
-        raise CheckpointError(f"{path}: the params attribute is not valid JSON ({exc})") from exc
-    try:
-        ob = None if meta["open_boundaries"] is None else json.loads(meta["open_boundaries"])
-    except ValueError as exc:
-        raise CheckpointError(f"{path}: the open_boundaries attribute is not valid JSON ({exc})") from exc
+        if verify:
+            _verify(path, arrays, meta, stored, initial)
+        params = _json_attr(path, meta, "params")
+        ob = None if meta["open_boundaries"] is None else _json_attr(path, meta, "open_boundaries")
+    except CheckpointError:
+        raise
+    except Exception as exc:  # a damaged attribute (a flipped bit: text that is not UTF-8, ...)
+        raise CheckpointError(f"cannot verify snapshot {path}: the file is corrupt ({type(exc).__name__}: {exc});"
+                              " use an older checkpoint") from exc
     return {**meta, "open_boundaries": ob, "initial_particles": initial, "params_json": meta["params"],
             "params": params,
             "wcmps_version": wversion,
             "format_version": version, "checksum": stored, "arrays": arrays, "path": str(path)}
+
+
+def _verify(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], stored: str,
+            initial: "ParticleSet | None") -> None:
+    """The checks of :func:`read_snapshot` with ``verify``: the checksum and the scene
+    particles' fingerprint."""
+    actual = _checksum(arrays, meta)
+    if actual != stored:
+        raise CheckpointError(
+            f"{path} fails its SHA-256 checksum (stored {stored[:16]}..., content {actual[:16]}...):"
+            " the file is corrupt; use an older checkpoint")
+    if initial is not None and _particles_fingerprint(initial) != meta["particles_fingerprint"]:
+        raise CheckpointError(f"{path}: the stored scene particles fail their fingerprint: the file is"
+                              " corrupt; use an older checkpoint")
+
+
+def _json_attr(path: Path, meta: Mapping[str, Any], key: str) -> Any:
+    try:
+        return json.loads(meta[key])
+    except ValueError as exc:
+        raise CheckpointError(f"{path}: the {key} attribute is not valid JSON ({exc})") from exc
 
 
 def snapshot_state(snapshot: Mapping[str, Any]) -> State:
@@ -1007,9 +1022,10 @@ class CheckpointEvery:
         self.written += 1
 
     def resume(self, sim: Simulation) -> dict[str, Any]:
-        """Load the latest checkpoint into ``sim``; if it is damaged and a previous one
-        is kept, load that one (with a :class:`CheckpointFallbackWarning`; ``loaded_from``
-        names the file loaded). Mismatch errors are not retried."""
+        """Load the latest checkpoint into ``sim``; if it is damaged or missing and a
+        previous one is kept, load that one (with a :class:`CheckpointFallbackWarning`;
+        ``loaded_from`` names the file loaded). Mismatch errors are not retried. When both
+        fail, the :class:`CheckpointError` names both files and what is wrong with each."""
         try:
             snap = load_checkpoint(sim, self.path)
             loaded = self.path
@@ -1019,8 +1035,9 @@ class CheckpointEvery:
                 raise
             try:
                 snap = load_checkpoint(sim, prev)
-            except CheckpointError:
-                raise first from None
+            except CheckpointError as second:
+                raise CheckpointError(f"{first}; the previous checkpoint {prev} cannot be loaded either:"
+                                      f" {second}") from None
             loaded = prev
             warnings.warn(f"{first}; loaded the previous checkpoint {prev} instead", CheckpointFallbackWarning,
                           stacklevel=2)
