@@ -599,6 +599,32 @@ def test_a_flipped_bit_in_a_text_attribute_is_a_checkpoint_error_and_resume_fall
     assert str(ck.path) in msg and f"the previous checkpoint {ck.previous} cannot be loaded either" in msg
     assert other.step == 0
 
+
+def test_a_checkpoint_with_nan_particles_and_a_valid_checksum_is_refused(tmp_path: Path) -> None:
+    """A crafted (or miswritten) checkpoint with NaN in the particle arrays and a checksum
+    that matches loaded; the next step tripped the non-finite guard, which "restored" the
+    NaN state. Reading now refuses non-finite x, y, u, v, p, n."""
+    sim = make_sim()
+    ck = io.CheckpointEvery(tmp_path, Every(steps=10), keep_previous=True).attach(sim)
+    sim.run(T_END, max_steps=20)
+    for field in ("x", "u", "p", "n"):
+        arrays, meta = io._state_of(sim)
+        arrays[field][meta["n_static"] + 5] = np.nan if field != "n" else np.inf  # a fluid particle
+        bad = tmp_path / f"nan_{field}.h5"
+        io._write_h5(bad, arrays, meta, io._checksum(arrays, meta))  # a checksum that matches
+        assert io.read_snapshot(bad, verify=False)["step"] == 20  # unchecked: what is stored
+        fresh = make_sim()
+        with pytest.raises(CheckpointError, match=f"particles/{field} holds 1 non-finite value"):
+            io.load_checkpoint(fresh, bad)
+        assert fresh.step == 0
+    io._write_h5(ck.path, arrays, meta, io._checksum(arrays, meta))  # the latest one: resume falls back
+    fresh = make_sim()
+    rc = io.CheckpointEvery(tmp_path, Every(steps=10), keep_previous=True).attach(fresh)
+    with pytest.warns(io.CheckpointFallbackWarning, match="non-finite"):
+        rc.resume(fresh)
+    assert fresh.step == 10 and np.all(np.isfinite(fresh.view("n")))
+
+
 def test_a_missing_latest_checkpoint_falls_back_to_the_previous_one(tmp_path: Path) -> None:
     sim = make_sim()
     ck = io.CheckpointEvery(tmp_path, Every(steps=10), keep_previous=True).attach(sim)

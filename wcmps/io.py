@@ -608,7 +608,8 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
     Raises :class:`CheckpointError` (naming the file) when it is missing, not HDF5,
     truncated, of another format or a newer format version, damaged in a way that stops it
     being read or verified (an attribute that is not text), or, with ``verify``, when the
-    checksum does not match the content.
+    checksum does not match the content or the particles' ``x, y, u, v, p, n`` are not all
+    finite. ``verify=False`` returns what is stored, unchecked (to inspect a damaged file).
     """
     import h5py
 
@@ -679,10 +680,16 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
             "format_version": version, "checksum": stored, "arrays": arrays, "path": str(path)}
 
 
+#: The state arrays a snapshot must hold finite values in (a step from NaN gives NaN).
+_FINITE_FIELDS = ("x", "y", "u", "v", "p", "n")
+
+
 def _verify(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], stored: str,
             initial: "ParticleSet | None") -> None:
-    """The checks of :func:`read_snapshot` with ``verify``: the checksum and the scene
-    particles' fingerprint."""
+    """The checks of :func:`read_snapshot` with ``verify``: the checksum, the scene
+    particles' fingerprint and finite particle positions, velocities, pressures and number
+    densities (a crafted or miswritten file with a valid checksum must not load a NaN state
+    that the next step trips on)."""
     actual = _checksum(arrays, meta)
     if actual != stored:
         raise CheckpointError(
@@ -691,6 +698,11 @@ def _verify(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any
     if initial is not None and _particles_fingerprint(initial) != meta["particles_fingerprint"]:
         raise CheckpointError(f"{path}: the stored scene particles fail their fingerprint: the file is"
                               " corrupt; use an older checkpoint")
+    for name in _FINITE_FIELDS:
+        bad = int(np.count_nonzero(~np.isfinite(arrays[name])))
+        if bad:
+            raise CheckpointError(f"{path}: particles/{name} holds {bad} non-finite value(s) (NaN or inf): not a"
+                                  " state to continue from; use an older checkpoint")
 
 
 def _json_attr(path: Path, meta: Mapping[str, Any], key: str) -> Any:
