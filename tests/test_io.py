@@ -635,3 +635,24 @@ def test_a_missing_latest_checkpoint_falls_back_to_the_previous_one(tmp_path: Pa
     with pytest.warns(io.CheckpointFallbackWarning, match="does not exist; loaded the previous checkpoint"):
         rc.resume(fresh)
     assert fresh.step == 10 and rc.loaded_from == ck.previous
+
+def test_a_frame_that_cannot_be_listed_is_not_left_behind(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """On a full disk the frame's VTU file was written and the collection's rewrite failed,
+    leaving a file that no .pvd lists (and the space it holds, which the run's last
+    run.json then lacked). The frame is removed and the collection stays as on disk."""
+    import errno
+
+    sim = make_sim()
+    out = io.VtuOutput(tmp_path, Every(steps=5)).attach(sim)
+    sim.run(T_END, max_steps=10)  # frames 0, 1, 2
+    real = io._replace_text
+
+    def full(path, text):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(io, "_replace_text", full)
+    with pytest.raises(OSError, match="No space left"):
+        sim.run(T_END, max_steps=5)
+    monkeypatch.setattr(io, "_replace_text", real)
+    assert sorted(p.name for p in tmp_path.glob("*.vtu")) == [f"particles_0000{i}.vtu" for i in range(3)]
+    assert len(out.pvd.entries) == 3 and io.read_pvd(out.pvd.path) == out.pvd.entries

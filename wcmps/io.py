@@ -246,7 +246,11 @@ class PvdWriter:
             raise ParameterError(f"time must be finite, got {time!r}")
         rel = Path(os.path.relpath(Path(vtu_path).resolve(), self.path.parent.resolve())).as_posix()
         self.entries.append((t, rel))
-        self._write()
+        try:
+            self._write()
+        except BaseException:  # not written (a full disk): the collection stays the one on disk
+            self.entries.pop()
+            raise
 
     def drop_from(self, time: float) -> list[str]:
         """Remove the entries at or after ``time`` (files written after a checkpoint by a
@@ -342,8 +346,15 @@ class VtuOutput:
             self.index = len(self.pvd.entries)
             self._append = False
         path = self.directory / f"{self.name}_{self.index:05d}.vtu"
-        write_vtu(sim, path, fluid_only=self.fluid_only)
-        self.pvd.add(sim.time, path)
+        try:
+            write_vtu(sim, path, fluid_only=self.fluid_only)
+            self.pvd.add(sim.time, path)
+        except BaseException:  # a full disk, an interrupt: no (partial) file that the collection does not list
+            try:
+                os.unlink(path)
+            except OSError:
+                pass
+            raise
         self.files.append(path)
         self.index += 1
 
