@@ -614,6 +614,54 @@ def _same_checkpoints(a: Path, b: Path) -> None:
     for k in sa["arrays"]:
         np.testing.assert_array_equal(sa["arrays"][k], sb["arrays"][k], err_msg=k)
 
+
+def test_a_killed_leg_leaves_its_schedule_for_the_next_restart(tmp_path: Path,
+                                                                capsys: pytest.CaptureFixture[str]) -> None:
+    """run.json was written at the end only: a leg killed with SIGKILL left the previous
+    leg's run.json, and the next --restart took that leg's schedule (output every 0.015 s,
+    checkpoints every 0.1 s), not the killed leg's. It is now written when the run starts."""
+    import signal
+
+    out = tmp_path / "legs"
+    base = ["run", SILL, "--param", "resolution=5", "--threads", "1", "--no-progress", "--out", str(out)]
+    assert main([*base, "--t-end", "0.3", "--checkpoint-every", "0.1"]) == 0  # leg A
+    capsys.readouterr()
+    leg_b = [sys.executable, "-m", "wcmps", *base, "--restart", "--t-end", "400", "--output-every", "0.05",
+             "--checkpoint-every", "0.2"]
+    with subprocess.Popen(leg_b, cwd=tmp_path, env=_env(), stdout=subprocess.DEVNULL,
+                          stderr=subprocess.PIPE) as proc:
+        try:
+            _wait_for(lambda: _snapshot_time(out / "checkpoint.h5") >= 0.39, proc, "a checkpoint of leg B")
+            info = _run_json(out)
+            assert info["status"] == "running" and info["output_every"] == 0.05 and info["checkpoint_every"] == 0.2
+            assert info["t_end"] == 400 and info["params"]["spacing"] == pytest.approx(0.06)
+            os.kill(proc.pid, signal.SIGKILL)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    assert main([*base, "--restart", "--t-end", "0.8"]) == 0  # leg C
+    assert "restart: --output-every 0.05 and --checkpoint-every 0.2 s from" in capsys.readouterr().out
+
+
+def test_a_restart_without_run_json_warns_that_the_schedule_is_unknown(tmp_path: Path,
+                                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "o"
+    base = ["run", SILL, "--param", "resolution=5", "--threads", "1", "--no-progress", "--out", str(out)]
+    assert main([*base, "--t-end", "0.01", "--checkpoint-every", "0.005", "--output-every", "0.002"]) == 0
+    (out / "run.json").unlink()
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.02", "--restart"]) == 0
+    cap = capsys.readouterr()
+    assert "restarted from" in cap.out
+    assert (f"wcmps: warning: no readable {out / 'run.json'}: the schedule of the run this continues is unknown;"
+            " this run uses --output-every 0.001 and no checkpoints") in cap.err
+    assert "bitwise that run only with the same --output-every and --checkpoint-every" in cap.err
+    (out / "run.json").write_text("{trunc")  # unreadable: the same
+    assert main([*base, "--t-end", "0.03", "--restart", "--checkpoint-every", "0.005"]) == 0
+    assert "the schedule of the run this continues is unknown" in capsys.readouterr().err
+
 def test_a_full_disk_at_a_checkpoint_is_an_output_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                          capsys: pytest.CaptureFixture[str]) -> None:
     """On a full disk h5py crashed the process while writing a checkpoint (rc 139). The

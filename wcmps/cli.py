@@ -354,20 +354,19 @@ MAX_OUTPUTS = 100_000  #: the most VTU files one `wcmps run` may be asked to wri
 
 
 def _previous_schedule(out: Path, output_every: float | None,
-                       checkpoint_every: float | None) -> tuple[float | None, float | None]:
+                       checkpoint_every: float | None) -> tuple[float | None, float | None, bool]:
     """For ``--restart``: the output and checkpoint intervals of the run that wrote
-    ``out/run.json``, for those not given on the command line. Callbacks land the steps on
-    their times, so a continuation with other intervals takes other steps than the run it
-    continues (not bitwise one uninterrupted run)."""
+    ``out/run.json``, for those not given on the command line, and whether that file could
+    be read (a run writes it when it starts, so a run killed part-way leaves its schedule).
+    Callbacks land the steps on their times, so a continuation with other intervals takes
+    other steps than the run it continues (not bitwise one uninterrupted run)."""
     path = out / "run.json"
-    if (output_every and checkpoint_every) or not path.is_file():
-        return output_every, checkpoint_every
     try:
         prev = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
-        return output_every, checkpoint_every
-    if not isinstance(prev, dict):
-        return output_every, checkpoint_every
+        return output_every, checkpoint_every, False
+    if not isinstance(prev, dict) or not ({"output_every", "checkpoint_every"} & set(prev)):
+        return output_every, checkpoint_every, False
 
     def interval(key: str) -> float | None:
         v = prev.get(key)
@@ -381,7 +380,7 @@ def _previous_schedule(out: Path, output_every: float | None,
         taken.append(f"--checkpoint-every {checkpoint_every:g}")
     if taken:
         _info(f"restart: {' and '.join(taken)} s from {path} (the run it continues)")
-    return output_every, checkpoint_every
+    return output_every, checkpoint_every, True
 
 
 PNG_FIELDS = ("p", "speed", "u", "v", "n")
@@ -422,8 +421,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise CliError(f"case {spec.name!r} has no default end time (T_END): give --t-end SECONDS", EXIT_USAGE)
         out = Path(args.out) if args.out else Path("runs") / spec.name
         output_every, checkpoint_every = args.output_every, args.checkpoint_every
+        schedule_known = True
         if args.restart:  # the intervals not given are the previous run's: the same steps as one uninterrupted run
-            output_every, checkpoint_every = _previous_schedule(out, output_every, checkpoint_every)
+            output_every, checkpoint_every, schedule_known = _previous_schedule(out, output_every, checkpoint_every)
         every = None
         if not args.no_output:
             every = output_every if output_every else t_end / 20
@@ -478,6 +478,12 @@ def cmd_run(args: argparse.Namespace) -> int:
             if sim.time > t_end * (1 + 1e-12):
                 raise refuse_restart(f"the checkpoint {loaded} is at t = {sim.time:.6g} s, after the end time"
                                      f" {t_end:g} s: give a later --t-end to continue it")
+            if not schedule_known:
+                given = ([f"--output-every {every:g}"] if every is not None else ["no VTU output"]) \
+                    + [f"--checkpoint-every {checkpoint_every:g}" if checkpoint_every else "no checkpoints"]
+                print(f"wcmps: warning: no readable {out / 'run.json'}: the schedule of the run this continues is"
+                      f" unknown; this run uses {' and '.join(given)}, and the continuation is bitwise that run"
+                      " only with the same --output-every and --checkpoint-every as it had", file=sys.stderr)
             _info(f"restarted from {loaded} at t = {sim.time:.6g} s (step {sim.step})")
         else:
             _info(f"no checkpoint at {path}: starting from t = 0")
@@ -488,6 +494,21 @@ def cmd_run(args: argparse.Namespace) -> int:
     code = EXIT_OK
     png: Path | None = None
     t_end = sim.aligned_end_time(t_end)  # legs that restart from a checkpoint stay bitwise one run
+    writes_summary = not args.no_output or ck is not None
+
+    def summary(status: str, message: str | None) -> dict[str, Any]:
+        st = sim.stats
+        return {"case": spec.name, "status": status, "error": message, "time": sim.time, "step": sim.step,
+                "t_end": t_end, "output_every": every, "checkpoint_every": checkpoint_every,
+                "particles": sim.n_active, "threads": sim.threads, "steps_run": st.steps,
+                "wall_s": st.wall_s, "particle_steps_per_s": st.particle_steps_per_s,
+                "params": sim.params.to_dict(), "overrides": overrides}
+
+    if writes_summary:  # now, not only at the end: a restart after a kill reads this run's schedule
+        try:
+            write_json_atomic(out / "run.json", summary("running", None))
+        except OSError as exc:
+            raise CliError(f"cannot write output to {out}: {exc}", EXIT_OUTPUT) from None
     try:
         sim.run(t_end, max_steps=args.max_steps, progress=_progress(args))
         stopped = stopped_early(sim, t_end, args.max_steps)
@@ -509,14 +530,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             ck(sim)  # the end state, unless the schedule has just written it (checkpoint.prev.h5 stays the one before)
         if status not in ("ok", "max_steps", "output-error") and not args.no_output:
             io.write_vtu(sim, out / "last_good.vtu", fluid_only=args.fluid_only)
-        st = sim.stats
-        summary = {"case": spec.name, "status": status, "error": message, "time": sim.time, "step": sim.step,
-                   "t_end": t_end, "output_every": every, "checkpoint_every": checkpoint_every,
-                   "particles": sim.n_active, "threads": sim.threads, "steps_run": st.steps,
-                   "wall_s": st.wall_s, "particle_steps_per_s": st.particle_steps_per_s,
-                   "params": sim.params.to_dict(), "overrides": overrides}
-        if not args.no_output or ck is not None:
-            write_json_atomic(out / "run.json", summary)
+        if writes_summary:
+            write_json_atomic(out / "run.json", summary(status, message))
         png = _write_png(sim, out, args.png) if args.png and status != "output-error" else None
     except OSError as exc:
         raise CliError(f"cannot write output to {out}: {exc}", EXIT_OUTPUT) from None
