@@ -662,6 +662,50 @@ def test_a_restart_without_run_json_warns_that_the_schedule_is_unknown(tmp_path:
     assert main([*base, "--t-end", "0.03", "--restart", "--checkpoint-every", "0.005"]) == 0
     assert "the schedule of the run this continues is unknown" in capsys.readouterr().err
 
+
+def test_a_restart_refuses_to_write_over_frames_that_no_pvd_lists(tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    """With particles.pvd moved away (as the corrupt-pvd message said to), a restart wrote
+    its frames over the particles_*.vtu left in the folder, from index 0."""
+    out = tmp_path / "o"
+    base = ["run", SILL, "--param", "resolution=5", "--threads", "1", "--no-progress", "--out", str(out),
+            "--checkpoint-every", "0.005", "--output-every", "0.005"]
+    assert main([*base, "--t-end", "0.01"]) == 0
+    frames = {p.name: p.read_bytes() for p in out.glob("particles_*.vtu")}
+    assert len(frames) == 3
+    (out / "particles.pvd").rename(tmp_path / "moved.pvd")
+    before = sorted(p.name for p in out.iterdir())
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.02", "--restart"]) == 2
+    err = capsys.readouterr().err
+    assert f"{out} holds 3 VTU frame(s) (particles_*.vtu" in err and "no particles.pvd listing them" in err
+    assert "Traceback" not in err and err.count("\n") == 1
+    assert sorted(p.name for p in out.iterdir()) == before  # nothing written: no pvd, no run.json rewritten
+    assert {p.name: p.read_bytes() for p in out.glob("particles_*.vtu")} == frames
+    assert main([*base, "--t-end", "0.02", "--restart", "--no-output"]) == 0  # no frames written: allowed
+    # a corrupt pvd: the message says to move its frames away too
+    (out / "particles.pvd").write_text("<bad")
+    assert main([*base, "--t-end", "0.03", "--restart"]) == 2
+    assert "move it and the VTU files it lists (particles_*.vtu) away" in capsys.readouterr().err
+
+
+def test_a_restart_without_the_latest_checkpoint_resumes_from_the_previous_one(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """checkpoint.h5 missing beside a valid checkpoint.prev.h5: "no checkpoint: starting from
+    t = 0", and the run wrote over the frames and the previous checkpoint."""
+    out = tmp_path / "o"
+    base = ["run", SILL, "--param", "resolution=5", "--threads", "1", "--no-progress", "--output-every", "0.005",
+            "--checkpoint-every", "0.005"]
+    assert main([*base, "--t-end", "0.01", "--out", str(out)]) == 0
+    (out / "checkpoint.h5").unlink()
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.02", "--out", str(out), "--restart"]) == 0
+    cap = capsys.readouterr()
+    assert f"restarted from {out / 'checkpoint.prev.h5'} at t = 0.005 s" in cap.out
+    assert cap.err.startswith("wcmps: warning: snapshot file") and "does not exist; loaded the previous" in cap.err
+    assert main([*base, "--t-end", "0.02", "--out", str(tmp_path / "one")]) == 0
+    _same_checkpoints(out / "checkpoint.h5", tmp_path / "one" / "checkpoint.h5")
+
 def test_a_full_disk_at_a_checkpoint_is_an_output_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                          capsys: pytest.CaptureFixture[str]) -> None:
     """On a full disk h5py crashed the process while writing a checkpoint (rc 139). The

@@ -636,6 +636,15 @@ def test_a_missing_latest_checkpoint_falls_back_to_the_previous_one(tmp_path: Pa
         rc.resume(fresh)
     assert fresh.step == 10 and rc.loaded_from == ck.previous
 
+
+def test_a_pvd_that_cannot_be_appended_to_says_to_move_its_vtu_files_too(tmp_path: Path) -> None:
+    """The message said "move it away", and a restart with the PVD moved away wrote its
+    frames over the VTU files left behind: it now names them."""
+    (tmp_path / "particles.pvd").write_text("<bad")
+    with pytest.raises(wcmps.ParameterError, match=r"move it and the VTU files it lists \(particles_\*\.vtu\) away"):
+        io.VtuOutput(tmp_path, append=True)
+
+
 def test_a_frame_that_cannot_be_listed_is_not_left_behind(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """On a full disk the frame's VTU file was written and the collection's rewrite failed,
     leaving a file that no .pvd lists (and the space it holds, which the run's last

@@ -383,6 +383,20 @@ def _previous_schedule(out: Path, output_every: float | None,
     return output_every, checkpoint_every, True
 
 
+def _refuse_unlisted_frames(out: Path) -> None:
+    """A restart with VTU output into ``out`` whose ``particles_*.vtu`` frames no
+    ``particles.pvd`` lists (moved away, deleted): it would number its frames from 0 and
+    write over them. Refused (usage error) before anything is built or written."""
+    if (out / "particles.pvd").exists():
+        return
+    frames = sorted(out.glob("particles_*.vtu"))
+    if frames:
+        raise CliError(f"{out} holds {len(frames)} VTU frame(s) (particles_*.vtu, e.g. {frames[0].name}) but no"
+                       " particles.pvd listing them: this restart would write its frames over them from"
+                       " particles_00000.vtu. Move the particles_*.vtu files away (or put back the particles.pvd"
+                       " that lists them), write to another folder (--out), or give --no-output", EXIT_USAGE)
+
+
 PNG_FIELDS = ("p", "speed", "u", "v", "n")
 """The fields ``run --png`` colours by: the values of :class:`wcmps.plot.Field` (listed here so
 that building the parser imports no plotting)."""
@@ -433,6 +447,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         if args.restart and (out / "checkpoint.h5").exists() and not (out / "checkpoint.h5").is_file():
             raise CliError(f"{out / 'checkpoint.h5'} is not a file: it cannot be a checkpoint to restart from",
                            EXIT_USAGE)
+        if args.restart and every is not None:
+            _refuse_unlisted_frames(out)
         sim = make_simulation(spec, overrides, threads=args.threads)
     except WcmpsError as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
@@ -464,8 +480,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     if args.restart:
         path = out / "checkpoint.h5"
-        if path.exists():
-            loader = ck or io.CheckpointEvery(path, keep_previous=True)
+        loader = ck or io.CheckpointEvery(path, keep_previous=True)
+        if path.exists() or loader.previous.is_file():  # a missing latest one: the previous one, with a warning
             try:
                 with warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always", io.CheckpointFallbackWarning)
@@ -766,7 +782,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint-every", type=_positive_float, metavar="SECONDS",
                    help="write OUT/checkpoint.h5 (atomically, previous kept) every SECONDS and at the end")
     p.add_argument("--restart", action="store_true",
-                   help="continue from OUT/checkpoint.h5 if it exists (appending to the PVD)")
+                   help="continue from OUT/checkpoint.h5 if it exists, or from checkpoint.prev.h5 if that one is"
+                        " missing or damaged (appending to the PVD)")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="a setup() argument or SolverParams field (repeatable; true/false for flags, [X,Y] for"
                         " a vector such as gravity)")

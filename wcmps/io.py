@@ -234,7 +234,8 @@ class PvdWriter:
                 self.entries = read_pvd(self.path)
             except (ET.ParseError, ValueError) as exc:
                 raise ParameterError(f"cannot append to {self.path}: it is not a readable PVD collection ({exc});"
-                                     " move it away or write to another folder") from None
+                                     f" move it and the VTU files it lists ({self.path.stem}_*.vtu) away, or"
+                                     " write to another folder") from None
         self._write()
 
     def add(self, time: float, vtu_path: PathLike) -> None:
