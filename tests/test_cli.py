@@ -706,6 +706,79 @@ def test_a_restart_without_the_latest_checkpoint_resumes_from_the_previous_one(
     assert main([*base, "--t-end", "0.02", "--out", str(tmp_path / "one")]) == 0
     _same_checkpoints(out / "checkpoint.h5", tmp_path / "one" / "checkpoint.h5")
 
+
+@pytest.mark.parametrize("signame", ["SIGTERM", "SIGINT"])
+def test_a_signal_stops_a_run_with_its_state_checkpointed(signame: str, tmp_path: Path) -> None:
+    """SIGTERM (what batch schedulers send) killed `wcmps run` with no run.json, no
+    last_good.vtu and no message (rc -15); an interrupt lost the work since the last
+    scheduled checkpoint. Both signals now stop the run at the end of the chunk of steps in
+    progress, checkpoint that state, write last_good.vtu and run.json, and exit 130; the
+    restart from that checkpoint is bitwise the uninterrupted run."""
+    import signal
+
+    out = tmp_path / "o"
+    base = ["run", SILL, "--param", "resolution=5", "--threads", "1", "--no-progress", "--output-every", "0.01",
+            "--checkpoint-every", "100"]
+    # `python -m wcmps`, with Ctrl-C's handler even where this test runs with SIGINT ignored (a background job)
+    wcmps_m = ["-c", "import runpy, signal; signal.signal(signal.SIGINT, signal.default_int_handler);"
+               " runpy.run_module('wcmps', run_name='__main__')"]
+    with subprocess.Popen([sys.executable, *wcmps_m, *base, "--out", str(out), "--t-end", "500"],
+                          cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE) as proc:
+        try:
+            _wait_for(lambda: (out / "particles_00002.vtu").exists(), proc, "two frames")
+            os.kill(proc.pid, getattr(signal, signame))
+            stdout, stderr = proc.communicate(timeout=120)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(timeout=60)
+    err = stderr.decode()
+    assert proc.returncode == 130, err
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "interrupted" and 0.0 < info["time"] < 500
+    what = "terminated (SIGTERM)" if signame == "SIGTERM" else "interrupted"
+    assert err.startswith(f"wcmps: error: {what} at t = {info['time']:.6g} s (step {info['step']}); this state")
+    assert f"is checkpointed in {out / 'checkpoint.h5'}: continue with --restart" in err and "Traceback" not in err
+    from wcmps import io
+
+    snap = io.read_snapshot(out / "checkpoint.h5")
+    assert (snap["time"], snap["step"]) == (info["time"], info["step"])  # the state it stopped in
+    assert meshio.read(out / "last_good.vtu").points.shape[0] == info["particles"]
+    t2 = f"{math.ceil(info['time'] / 0.01) * 0.01 + 0.02:.2f}"
+    assert main([*base, "--out", str(out), "--t-end", t2, "--restart"]) == 0
+    assert main([*base, "--out", str(tmp_path / "one"), "--t-end", t2]) == 0
+    _same_checkpoints(out / "checkpoint.h5", tmp_path / "one" / "checkpoint.h5")
+
+
+def test_an_interrupt_restores_the_sigterm_handler_and_writes_the_state(tmp_path: Path,
+                                                                        monkeypatch: pytest.MonkeyPatch,
+                                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    import signal
+
+    from wcmps.simulation import Simulation
+
+    real_run = Simulation.run
+    seen = []
+
+    def interrupted(self, *a, **kw):  # Ctrl-C after some steps
+        seen.append(signal.getsignal(signal.SIGTERM))
+        real_run(self, 0.004)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Simulation, "run", interrupted)
+    before = signal.getsignal(signal.SIGTERM)
+    out = tmp_path / "o"
+    assert main(["run", SILL, *TINY, "--out", str(out), "--checkpoint-every", "0.005"]) == 130
+    assert signal.getsignal(signal.SIGTERM) is before and seen[0] is not before  # installed for the run only
+    err = capsys.readouterr().err
+    assert "wcmps: error: interrupted at t = 0.004 s" in err and "is checkpointed in" in err
+    assert json.loads((out / "run.json").read_text())["status"] == "interrupted"
+    assert (out / "last_good.vtu").exists()
+    from wcmps import io
+
+    assert io.read_snapshot(out / "checkpoint.h5")["time"] == pytest.approx(0.004)
+
+
 def test_a_full_disk_at_a_checkpoint_is_an_output_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                          capsys: pytest.CaptureFixture[str]) -> None:
     """On a full disk h5py crashed the process while writing a checkpoint (rc 139). The
@@ -728,3 +801,52 @@ def test_a_full_disk_at_a_checkpoint_is_an_output_error(tmp_path: Path, monkeypa
     info = json.loads((out / "run.json").read_text())
     assert info["status"] == "output-error" and "No space left" in info["error"]
     assert not list(out.glob(".*.tmp")) and not (out / "last_good.vtu").exists()
+
+
+def test_an_output_that_fails_at_close_is_an_output_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    """A disk that fills up (or a folder made read-only) during a run with VTU output: the
+    write failed, and the collection's last rewrite in cmd_run's `finally` raised again:
+    "unexpected OSError", exit 3. It is an output error, exit 4."""
+    import errno
+
+    from wcmps import io
+
+    real = io.write_vtu
+    full = []
+
+    def write_vtu(sim, path, **kw):
+        if path.name == "particles_00002.vtu" or full:
+            full.append(path)
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        return real(sim, path, **kw)
+
+    def pvd_write(self):
+        if full:
+            raise OSError(errno.ENOSPC, "No space left on device", str(self.path))
+        real_pvd_write(self)
+
+    real_pvd_write = io.PvdWriter._write
+    monkeypatch.setattr(io, "write_vtu", write_vtu)
+    monkeypatch.setattr(io.PvdWriter, "_write", pvd_write)
+    out = tmp_path / "o"
+    assert main(["run", SILL, *TINY, "--out", str(out), "--output-every", "0.002"]) == 4
+    err = capsys.readouterr().err
+    assert err.startswith("wcmps: error: cannot write output to") and "unexpected" not in err
+    assert json.loads((out / "run.json").read_text())["status"] == "output-error"
+
+
+def test_traceback_does_not_ask_for_traceback(monkeypatch: pytest.MonkeyPatch,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    from wcmps import sweep as S
+
+    def broken(*a, **kw):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(S, "make_simulation", broken)
+    assert main(["run", SILL, *TINY, "--no-output"]) == 3
+    assert capsys.readouterr().err.strip().endswith("a bug (rerun with --traceback for details)")
+    assert main(["run", SILL, *TINY, "--no-output", "--traceback"]) == 3
+    err = capsys.readouterr().err
+    assert "Traceback (most recent call last)" in err
+    assert err.strip().splitlines()[-1] == "wcmps: error: unexpected RuntimeError: a bug"

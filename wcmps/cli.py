@@ -8,17 +8,20 @@ Subcommands: ``validate``, ``report``, ``run``, ``list``, ``bench``, ``sweep``
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
 import re
+import signal
 import sys
 import tempfile
+import threading
 import time
 import traceback
 import warnings
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 __all__ = ["main", "EXIT_OK", "EXIT_MISS", "EXIT_USAGE", "EXIT_FAILED", "EXIT_OUTPUT", "EXIT_INTERRUPTED"]
 
@@ -27,7 +30,7 @@ EXIT_MISS = 1         #: validate --strict: at least one target missed
 EXIT_USAGE = 2        #: bad arguments or input: unknown rung/case/option, invalid parameter, missing file
 EXIT_FAILED = 3       #: a simulation failed: diverged, or a rung/case/task raised while running
 EXIT_OUTPUT = 4       #: the report or an output file could not be written/built
-EXIT_INTERRUPTED = 130  #: interrupted (Ctrl-C)
+EXIT_INTERRUPTED = 130  #: interrupted (Ctrl-C; for `run` also SIGTERM)
 
 EXIT_CODES_HELP = """\
 exit codes:
@@ -41,7 +44,8 @@ exit codes:
        are kept)
   4    the report or an output file could not be written (run, sweep and
        validate check their output folders first)
-  130  interrupted (Ctrl-C)
+  130  interrupted (Ctrl-C; `run` also on SIGTERM, after writing run.json,
+       last_good.vtu and, with --checkpoint-every, a checkpoint of the state)
 """
 
 
@@ -353,6 +357,30 @@ def _params_from(args_params: Sequence[str] | None) -> dict[str, Any]:
 MAX_OUTPUTS = 100_000  #: the most VTU files one `wcmps run` may be asked to write
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM (what batch schedulers send) during ``wcmps run``: handled as Ctrl-C is."""
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """For the duration: SIGTERM raises :class:`_Terminated` (a KeyboardInterrupt) in the
+    main thread, so a run stops at the end of the chunk of steps in progress and writes what
+    an interrupted run writes. The previous handler is restored after. Nothing is changed
+    outside the main thread (where no handler can be installed)."""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "SIGTERM"):
+        yield
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        raise _Terminated()
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old if old is not None else signal.SIG_DFL)
+
+
 def _previous_schedule(out: Path, output_every: float | None,
                        checkpoint_every: float | None) -> tuple[float | None, float | None, bool]:
     """For ``--restart``: the output and checkpoint intervals of the run that wrote
@@ -395,6 +423,17 @@ def _refuse_unlisted_frames(out: Path) -> None:
                        " particles.pvd listing them: this restart would write its frames over them from"
                        " particles_00000.vtu. Move the particles_*.vtu files away (or put back the particles.pvd"
                        " that lists them), write to another folder (--out), or give --no-output", EXIT_USAGE)
+
+
+_STATE_FIELDS_FINITE = ("x", "y", "u", "v", "p", "n")
+
+
+def _finite_state(sim: Any) -> bool:
+    """Whether every particle's position, velocity, pressure and number density is finite
+    (a checkpoint that a restart can load)."""
+    import numpy as np
+
+    return all(bool(np.all(np.isfinite(sim.view(k)))) for k in _STATE_FIELDS_FINITE)
 
 
 PNG_FIELDS = ("p", "speed", "u", "v", "n")
@@ -525,32 +564,60 @@ def cmd_run(args: argparse.Namespace) -> int:
             write_json_atomic(out / "run.json", summary("running", None))
         except OSError as exc:
             raise CliError(f"cannot write output to {out}: {exc}", EXIT_OUTPUT) from None
-    try:
-        sim.run(t_end, max_steps=args.max_steps, progress=_progress(args))
-        stopped = stopped_early(sim, t_end, args.max_steps)
-        if stopped:  # the step budget ran out first
-            status, message = "max_steps", stopped
-        if vtu is not None and (not vtu.pvd.entries or vtu.pvd.entries[-1][0] < sim.time * (1 - 1e-12)):
-            vtu(sim)  # the state it ended in, as the last frame (an interval that does not divide t_end, or max_steps)
-    except SimulationDiverged as exc:
-        status, message, code = "diverged", str(exc), EXIT_FAILED
-    except KeyboardInterrupt:
-        status, message, code = "interrupted", "interrupted", EXIT_INTERRUPTED
-    except OSError as exc:  # an output or checkpoint written during the run
-        status, message, code = "output-error", f"cannot write output to {out}: {exc}", EXIT_OUTPUT
-    finally:
+    interrupt_note = ""
+    with _sigterm_as_interrupt():  # SIGTERM (a batch scheduler) stops the run as Ctrl-C does
+        try:
+            sim.run(t_end, max_steps=args.max_steps, progress=_progress(args))
+            stopped = stopped_early(sim, t_end, args.max_steps)
+            if stopped:  # the step budget ran out first
+                status, message = "max_steps", stopped
+            if vtu is not None and (not vtu.pvd.entries or vtu.pvd.entries[-1][0] < sim.time * (1 - 1e-12)):
+                vtu(sim)  # the state it ended in, as the last frame (an interval that does not divide t_end, or max_steps)
+        except SimulationDiverged as exc:
+            status, message, code = "diverged", str(exc), EXIT_FAILED
+        except KeyboardInterrupt as exc:
+            status, code = "interrupted", EXIT_INTERRUPTED
+            message = "terminated (SIGTERM)" if isinstance(exc, _Terminated) else "interrupted"
+        except OSError as exc:  # an output or checkpoint written during the run
+            status, message, code = "output-error", f"cannot write output to {out}: {exc}", EXIT_OUTPUT
+        except BaseException as exc:  # a wcmps error or a bug: run.json says so, main() reports it
+            if vtu is not None:
+                with contextlib.suppress(OSError):
+                    vtu.close()
+            if writes_summary:
+                with contextlib.suppress(OSError):
+                    write_json_atomic(out / "run.json", summary("error", f"{type(exc).__name__}: {exc}"))
+            raise
         if vtu is not None:
-            vtu.close()
-    try:
+            try:
+                vtu.close()
+            except OSError as exc:  # the collection's last rewrite (a full disk, a read-only folder)
+                if status in ("ok", "max_steps"):
+                    status, message, code = "output-error", f"cannot write output to {out}: {exc}", EXIT_OUTPUT
         if ck is not None and status in ("ok", "max_steps"):
-            ck(sim)  # the end state, unless the schedule has just written it (checkpoint.prev.h5 stays the one before)
-        if status not in ("ok", "max_steps", "output-error") and not args.no_output:
-            io.write_vtu(sim, out / "last_good.vtu", fluid_only=args.fluid_only)
-        if writes_summary:
-            write_json_atomic(out / "run.json", summary(status, message))
-        png = _write_png(sim, out, args.png) if args.png and status != "output-error" else None
-    except OSError as exc:
-        raise CliError(f"cannot write output to {out}: {exc}", EXIT_OUTPUT) from None
+            try:
+                ck(sim)  # the end state, unless the schedule has just written it (checkpoint.prev.h5 stays the one before)
+            except (OSError, WcmpsError) as exc:  # a full disk (found before writing), a failed read-back
+                status, message, code = "output-error", f"cannot write the checkpoint {ck.path}: {exc}", EXIT_OUTPUT
+        elif ck is not None and status == "interrupted":  # at most the chunk of steps in progress is lost
+            if not _finite_state(sim):
+                interrupt_note = (f"; the state is not finite: no checkpoint written, {ck.path} holds the last one"
+                                  " (continue with --restart)")
+            else:
+                try:
+                    ck(sim)
+                    interrupt_note = f"; this state is checkpointed in {ck.path}: continue with --restart"
+                except (OSError, WcmpsError) as exc:
+                    interrupt_note = (f"; the state could not be checkpointed ({exc}): {ck.path} holds the last"
+                                      " checkpoint (continue with --restart)")
+        try:
+            if status not in ("ok", "max_steps", "output-error") and not args.no_output:
+                io.write_vtu(sim, out / "last_good.vtu", fluid_only=args.fluid_only)
+            if writes_summary:
+                write_json_atomic(out / "run.json", summary(status, message))
+            png = _write_png(sim, out, args.png) if args.png and status != "output-error" else None
+        except OSError as exc:
+            raise CliError(f"cannot write output to {out}: {exc}", EXIT_OUTPUT) from None
     _info(f"t = {sim.time:.6g} s, step {sim.step}: {sim.stats.steps} steps in {sim.stats.wall_s:.2f} s,"
           f" {_fmt(sim.stats.particle_steps_per_s)} particle-steps/s")
     if vtu is not None:
@@ -569,7 +636,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         if not args.no_output:
             _info(f"the last good state is in {out / 'last_good.vtu'}")
     elif code == EXIT_INTERRUPTED:
-        _err("interrupted" + (f"; continue with --restart from {ck.path}" if ck is not None else ""))
+        _err(f"{message} at t = {sim.time:.6g} s (step {sim.step})" + interrupt_note)
     return code
 
 
@@ -848,7 +915,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - one line, not a traceback, unless asked
         if args.traceback:
             traceback.print_exc()
-        _err(f"unexpected {type(exc).__name__}: {exc} (rerun with --traceback for details)")
+        _err(f"unexpected {type(exc).__name__}: {exc}" + ("" if args.traceback else " (rerun with --traceback for details)"))
         return EXIT_FAILED
 
 
