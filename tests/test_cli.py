@@ -850,3 +850,25 @@ def test_traceback_does_not_ask_for_traceback(monkeypatch: pytest.MonkeyPatch,
     err = capsys.readouterr().err
     assert "Traceback (most recent call last)" in err
     assert err.strip().splitlines()[-1] == "wcmps: error: unexpected RuntimeError: a bug"
+
+
+def test_a_run_in_a_log_prints_progress_lines_and_stays_bitwise(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """Redirected to a log, `wcmps run` printed a start and an end line only. Where no bar
+    shows it now prints a progress line at most every 30 s; the check rides on an
+    Every(steps=...) schedule, which only splits the stepping: the run is bitwise the same."""
+    import wcmps.cli as cli
+
+    base = ["run", SILL, "--param", "resolution=5", "--threads", "1", "--t-end", "0.03", "--checkpoint-every", "0.03",
+            "--output-every", "0.01"]
+    assert main([*base, "--out", str(tmp_path / "short")]) == 0  # stderr is not a terminal here
+    assert " left" not in capsys.readouterr().out  # a short run: no progress line
+    monkeypatch.setattr(cli, "PROGRESS_INTERVAL_S", 0.0)  # a line at every check
+    monkeypatch.setattr(cli, "PROGRESS_STEPS", 7)  # not the guard's 50: stops of its own
+    assert main([*base, "--out", str(tmp_path / "lines")]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.endswith(" left")]
+    assert len(lines) >= 5
+    assert re.fullmatch(r"t = \S+ s of 0\.03 s \(\d+%\), step 7, \d+ s wall, about \S+ (s|min|h) left", lines[0])
+    assert main([*base, "--out", str(tmp_path / "plain"), "--no-progress"]) == 0
+    assert " left" not in capsys.readouterr().out
+    _same_checkpoints(tmp_path / "lines" / "checkpoint.h5", tmp_path / "plain" / "checkpoint.h5")

@@ -356,6 +356,16 @@ def _params_from(args_params: Sequence[str] | None) -> dict[str, Any]:
 
 MAX_OUTPUTS = 100_000  #: the most VTU files one `wcmps run` may be asked to write
 
+PROGRESS_INTERVAL_S = 30.0
+"""The least wall time [s] between two progress lines of ``wcmps run`` where no progress bar
+shows (stderr not a terminal: a batch job's log); a run shorter than this prints none."""
+
+PROGRESS_STEPS = 50
+"""How often [steps] ``wcmps run`` looks whether a progress line is due: an
+``Every(steps=...)`` schedule, which only splits the stepping into chunks (bitwise the same
+run; an ``Every(dt=...)`` schedule would shorten steps and change the results). 50 is the
+core's default divergence-guard interval, at whose steps the stepping stops anyway."""
+
 
 class _Terminated(KeyboardInterrupt):
     """SIGTERM (what batch schedulers send) during ``wcmps run``: handled as Ctrl-C is."""
@@ -379,6 +389,43 @@ def _sigterm_as_interrupt() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGTERM, old if old is not None else signal.SIG_DFL)
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "?"
+    return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.0f} min" if seconds < 7200 \
+        else f"{seconds / 3600:.1f} h"
+
+
+class _ProgressLines:
+    """A callback (on ``Every(steps=PROGRESS_STEPS)``) that prints one line, at most every
+    :data:`PROGRESS_INTERVAL_S` of wall time: the simulated time, the fraction of the end
+    time, the step, the wall time and an estimate of the time left. It reads the simulation
+    only."""
+
+    def __init__(self, t_end: float) -> None:
+        self.t_end = t_end
+        self.lines = 0
+        self._start: tuple[float, float] | None = None  # wall clock and simulated time at the first call
+        self._last = 0.0
+
+    def __call__(self, sim: Any) -> None:
+        now = time.monotonic()
+        if self._start is None:  # the start of the run
+            self._start = (now, sim.time)
+            self._last = now
+            return
+        if now - self._last < PROGRESS_INTERVAL_S:
+            return
+        self._last = now
+        w0, t0 = self._start
+        wall, done = now - w0, sim.time - t0
+        left = wall * max(self.t_end - sim.time, 0.0) / done if done > 0 else math.nan
+        frac = sim.time / self.t_end if self.t_end > 0 else 1.0
+        self.lines += 1
+        _info(f"t = {sim.time:.6g} s of {self.t_end:g} s ({100 * frac:.0f}%), step {sim.step},"
+              f" {_duration(wall)} wall, about {_duration(left)} left")
 
 
 def _previous_schedule(out: Path, output_every: float | None,
@@ -511,6 +558,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise CliError(str(exc), EXIT_USAGE) from None
     except OSError as exc:
         raise CliError(f"cannot write output to {out}: {exc}", EXIT_OUTPUT) from None
+    progress_lines = None
+    if _progress(args) is None and not sys.stderr.isatty():  # a log, not a terminal: lines instead of a bar
+        progress_lines = _ProgressLines(t_end)
+        sim.add_callback(Every(steps=PROGRESS_STEPS), progress_lines)  # before a resume: on the steps' grid
+
     def refuse_restart(message: str) -> CliError:
         if vtu is not None and not pvd_was_there:  # a refused restart leaves no empty collection behind
             vtu.close()
@@ -549,6 +601,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     code = EXIT_OK
     png: Path | None = None
     t_end = sim.aligned_end_time(t_end)  # legs that restart from a checkpoint stay bitwise one run
+    if progress_lines is not None:
+        progress_lines.t_end = t_end
     writes_summary = not args.no_output or ck is not None
 
     def summary(status: str, message: str | None) -> dict[str, Any]:
