@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import textwrap
 from pathlib import Path
 
@@ -247,6 +248,9 @@ def test_cli_sweep_with_scheduler_address(tmp_path: Path, capsys: pytest.Capture
     assert "1 of 2 tasks ok" in cap.out
     assert "task 1 error" in cap.err and "Traceback" not in cap.err
     assert len(list(out.glob("*.json"))) == 2
+    # no bar (not a terminal): a line per finished task as it finishes, not only the final table
+    assert re.search(r"^task 0 \{'resolution': 8, 'courant': 0\.2\}: ok in \d+\.\d s$", cap.out, re.M)
+    assert re.search(r"^task 1 \{'resolution': 8, 'courant': 2\.0\}: error in \d+\.\d s: .*courant", cap.out, re.M)
 
 
 def test_parse_values_vectors_flags_and_empty_items() -> None:
@@ -284,3 +288,35 @@ def test_a_task_stopped_by_its_step_budget_says_so(tmp_path: Path) -> None:
     assert not _same_task(res, dict(task, max_steps=4))
     done = run_task(dict(task, max_steps=None, t_end=0.002, path=str(tmp_path / "001.json")))
     assert done["status"] == "ok" and done["error"] is None
+
+
+def test_an_interrupted_extended_sweep_leaves_a_table_of_the_files_as_they_are(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An audit: courant=0.1,0.2 extended to 0.1,0.15,0.2 and interrupted while the new task
+    ran left the old sweep.csv, whose rows named 001_courant=0.2 (renumbered to 002) by
+    absolute path. The table is rewritten as soon as tasks are renumbered, with file names
+    relative to the sweep folder."""
+    import pandas as pd
+
+    from wcmps import sweep as S
+
+    def local(pending, rows, keys, **_kw):  # the tasks in this process instead of a cluster
+        for t in pending:
+            if t["params"]["courant"] == 0.15:
+                raise KeyboardInterrupt
+            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
+
+    monkeypatch.setattr(S, "_run_on_cluster", local)
+    out = tmp_path / "s"
+    kw = dict(t_end=0.002, out_dir=out, progress=False)
+    first = S.sweep("hydrostatic", {"resolution": [8], "courant": [0.1, 0.2]}, **kw)
+    assert list(first["file"]) == ["000_resolution=8_courant=0.1.json", "001_resolution=8_courant=0.2.json"]
+    with pytest.raises(KeyboardInterrupt):
+        S.sweep("hydrostatic", {"resolution": [8], "courant": [0.1, 0.15, 0.2]}, **kw)
+    table = pd.read_csv(out / "sweep.csv")
+    assert list(table["courant"]) == [0.1, 0.2] and list(table["index"]) == [0, 2]
+    for _, row in table.iterrows():
+        assert not Path(row["file"]).is_absolute()
+        d = json.loads((out / row["file"]).read_text())
+        assert d["params"]["courant"] == row["courant"] and d["status"] == "ok"
+        assert d["index"] == row["index"]  # the renumbered file holds its new index

@@ -615,14 +615,50 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
 
 # ============================================================================ the sweep
 def _row(res: Mapping[str, Any], keys: Sequence[str], path: Path | None) -> dict[str, Any]:
+    """The table row of a task's result; ``file`` is the result file's name, relative to the
+    sweep folder that holds it (the table stays right when the folder is moved)."""
     row: dict[str, Any] = {"index": res["index"]}
     for k in keys:
         row[k] = res.get("params", {}).get(k)
     row.update({"status": res["status"], "time_s": res.get("time"), "steps": res.get("steps"),
                 "particles": res.get("particles"), "wall_s": res.get("wall_s"),
                 "particle_steps_per_s": res.get("particle_steps_per_s"), "error": res.get("error"),
-                "file": str(path) if path is not None else None})
+                "file": Path(path).name if path is not None else None})
     return row
+
+
+def _task_line(task: Mapping[str, Any], res: Mapping[str, Any]) -> str:
+    """One line on a finished task: index, parameters, status, wall time (and the error)."""
+    wall = res.get("wall_s")
+    line = f"task {task['index']} {task['params']}: {res['status']}"
+    if isinstance(wall, (int, float)) and math.isfinite(wall):
+        line += f" in {wall:.1f} s"
+    if res["status"] != STATUS_OK and res.get("error"):
+        line += f": {res['error']}"
+    return line
+
+
+def _write_table(rows: Mapping[int, Mapping[str, Any]], out: Path) -> "pd.DataFrame":  # noqa: F821
+    """The table of ``rows`` (by index), written atomically to ``out/sweep.csv``."""
+    import pandas as pd
+
+    table = pd.DataFrame([rows[i] for i in sorted(rows)])
+    for col in ("steps", "particles"):
+        if col in table:
+            table[col] = table[col].astype("Int64")
+    tmp_fd, tmp = tempfile.mkstemp(prefix=".sweep.csv.", suffix=".tmp", dir=out)
+    try:
+        os.close(tmp_fd)
+        _chmod_as_created(tmp)
+        table.to_csv(tmp, index=False)
+        os.replace(tmp, out / "sweep.csv")
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return table
 
 
 def _trial_builds(spec: CaseSpec, combos: Sequence[Mapping[str, Any]], threads: int) -> None:
@@ -721,11 +757,16 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
         progress: a tqdm bar (default: when stderr is a terminal).
         n_workers: worker processes of the local cluster (default: the CPU count, at most
             the number of tasks); not used with ``scheduler`` or ``client``.
-        log: called with progress messages (cluster start, reused and failed tasks).
+        log: called with progress messages: the cluster start, the tasks reused, and one
+            line per finished task (index, parameters, status, wall time and any error):
+            every task when no progress bar shows, else the tasks that did not end "ok".
 
     Returns a DataFrame with one row per task: ``index``, the swept parameters,
     ``status``, ``time_s``, ``steps``, ``particles``, ``wall_s``,
-    ``particle_steps_per_s``, ``error``, ``file``. Raises :class:`ParameterError`, before
+    ``particle_steps_per_s``, ``error``, ``file`` (the result file's name in ``out_dir``).
+    ``sweep.csv`` holds the same table; when reused tasks are renumbered (a grid extended
+    or reordered) it is rewritten at once with the tasks done so far, so an interrupted
+    sweep never leaves a table naming files that have moved. Raises :class:`ParameterError`, before
     any cluster starts and before ``out_dir`` is made, for an unknown case, a missing or
     non-positive ``t_end``, a bad ``max_steps`` or ``threads``, an empty sweep or a
     parameter the case cannot take (:func:`check_overrides`: an unknown name, a value of
@@ -734,8 +775,6 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
     cannot be rebuilt: the first combination's error when none builds); ``OSError`` when ``out_dir`` cannot be made or written (a file:
     ``NotADirectoryError``). Task failures do not raise.
     """
-    import pandas as pd
-
     spec = load_case(case)  # fail early, in the caller, on an unknown case
     case_id = spec.name if spec.source == "rung" else spec.source
     todo = combinations(grid) if grid else []
@@ -783,6 +822,7 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
 
     rows: dict[int, dict[str, Any]] = {}
     pending = []
+    renumbered = False
     done = {} if force else _task_files(out)  # finished task files, whatever index they were written under
     for t in tasks:
         p = Path(t["path"])
@@ -795,24 +835,21 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
             old = done.pop(found)
             if found != p:
                 os.replace(found, p)  # renumbered with this sweep's order
+                old = {**old, "index": t["index"]}  # and the index it holds with it
+                write_json_atomic(p, old)
+                renumbered = True
             rows[t["index"]] = _row(old, keys, p)
             continue
         pending.append(t)
     if log and len(pending) < len(tasks):
         log(f"{len(tasks) - len(pending)} of {len(tasks)} tasks already done in {out}, not rerun (force=True, or --force on the command line, reruns them)")
+    if renumbered:  # the old sweep.csv names files that have moved: the tasks done so far, before any runs
+        _write_table(rows, out)
 
     if pending:
         _run_on_cluster(pending, rows, keys, scheduler=scheduler, client=client, n_workers=n_workers,
                         progress=progress, log=log)
-    table = pd.DataFrame([rows[i] for i in sorted(rows)])
-    for col in ("steps", "particles"):
-        table[col] = table[col].astype("Int64")
-    tmp_fd, tmp = tempfile.mkstemp(prefix=".sweep.csv.", suffix=".tmp", dir=out)
-    _chmod_as_created(tmp)
-    os.close(tmp_fd)
-    table.to_csv(tmp, index=False)
-    os.replace(tmp, out / "sweep.csv")
-    return table
+    return _write_table(rows, out)
 
 
 def _run_on_cluster(pending: list[dict[str, Any]], rows: dict[int, dict[str, Any]], keys: list[str], *,
@@ -871,8 +908,8 @@ def _run_on_cluster(pending: list[dict[str, Any]], rows: dict[int, dict[str, Any
                 rows[t["index"]] = _row(res, keys, path)
                 if bar is not None:
                     bar.update(1)
-                if log and res["status"] != STATUS_OK:
-                    log(f"task {t['index']} {t['params']}: {res['status']}: {res['error']}")
+                if log and (bar is None or res["status"] != STATUS_OK):  # no bar (a log): every task
+                    log(_task_line(t, res))
         finally:
             if bar is not None:
                 bar.close()
