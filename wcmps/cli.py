@@ -895,7 +895,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="output folder (default runs/<case>)")
     p.add_argument("--output-every", type=_positive_float, metavar="SECONDS",
                    help="VTU output interval [s] (default t_end/20)")
-    p.add_argument("--no-output", action="store_true", help="write no VTU/PVD output, and no run.json unless --checkpoint-every is given (a restart reads it)")
+    p.add_argument("--no-output", action="store_true", help="write no VTU/PVD output (nor last_good.vtu), and no run.json unless --checkpoint-every is given (a restart reads it)")
     p.add_argument("--fluid-only", action="store_true", help="write only fluid particles to the VTU files")
     p.add_argument("--png", metavar="FIELD", choices=PNG_FIELDS,
                    help="also write OUT/particles_FIELD.png: the last state's particles, the water coloured by"
