@@ -863,7 +863,8 @@ def test_ctrl_c_stops_a_run_without_the_density_guard_within_seconds(tmp_path: P
     import time
 
     child = (
-        "import sys\n"
+        "import signal, sys\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)  # a background job inherits SIGINT ignored\n"
         "from wcmps import Rectangle, Scene, Simulation\n"
         "from wcmps.defaults import default_params\n"
         "scene = Scene(spacing=0.01); scene.add_box(0.0, 0.0, 0.4, 0.3)\n"
