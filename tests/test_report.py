@@ -598,3 +598,16 @@ def test_a_positive_series_set_by_a_few_peaks_is_drawn_on_a_log_axis(tmp_path):
     _, plain = _plots.render_line({"title": "flat", "curves": [{"label": "run", "x": x, "y": flat}]},
                                   tmp_path / "f.png")
     assert "log" not in plain
+
+
+@pytest.mark.parametrize("label, case", [
+    ("He/Hd=1 Hd/l0=10", "He/Hd=1"), ("Q=600 dx=0.3 1:100", "Q=600 1:100"), ("a/l0=20", ""),
+    ("h/L=0.10", "h/L=0.10"), ("supercritical 2% slope", "supercritical 2% slope"),
+    ("N=80k re/l0=2.1 2 threads", "2 threads"),
+])
+def test_pareto_series_are_cases_without_their_resolution(label: str, case: str) -> None:
+    """The run-time/error plot joined every run by cost, across heads and flow regimes;
+    now only the runs of one case at several resolutions form a line."""
+    from wcmps.report._plots import pareto_case
+
+    assert pareto_case(label) == case

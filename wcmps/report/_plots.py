@@ -7,6 +7,7 @@ that figures can be rendered in worker processes.  They return ``(path, note)``:
 from __future__ import annotations
 
 import math
+import re
 import textwrap
 from pathlib import Path
 from typing import Any
@@ -426,9 +427,21 @@ def render_scatter(spec: dict[str, Any], results_dir: Path, out: Path) -> tuple[
 # ---------------------------------------------------------------------- pareto
 
 
+_RESOLUTION_TOKEN = re.compile(r"^(?:[A-Za-z]+/l0|dx|l0|N|resolution|spacing)=", re.IGNORECASE)
+
+
+def pareto_case(label: str) -> str:
+    """The case a run's label names, without its resolution: ``He/Hd=1 Hd/l0=10`` ->
+    ``He/Hd=1``, ``Q=600 dx=0.3 1:100`` -> ``Q=600 1:100``, ``a/l0=20`` -> ``''``. Runs
+    of one case at several resolutions are one series of the run-time/error plot; lines
+    never join different cases (heads, discharges, flow regimes)."""
+    return " ".join(t for t in label.split() if not _RESOLUTION_TOKEN.match(t))
+
+
 def render_pareto(points: list[tuple[str, float, float]], spec: dict[str, Any],
                   out: Path) -> tuple[Path | None, str]:
-    """points: (label, cost, error). Log-log scatter, each point labelled."""
+    """points: (label, cost, error). Log-log scatter, each point labelled; the runs of one
+    case (:func:`pareto_case`) at several resolutions joined by a line, in their own colour."""
     good = [(lab, c, e) for lab, c, e in points
             if c is not None and e is not None and math.isfinite(c) and math.isfinite(e)
             and c > 0 and e > 0]
@@ -441,9 +454,18 @@ def render_pareto(points: list[tuple[str, float, float]], spec: dict[str, Any],
     good.sort(key=lambda p: p[1])
     cx = np.array([p[1] for p in good])
     ey = np.array([p[2] for p in good])
-    ax.plot(cx, ey, color="0.7", linewidth=0.9, zorder=1)
-    ax.scatter(cx, ey, s=28, zorder=3, color="C0", edgecolors="k", linewidths=0.5,
-               label="runs")
+    cases: dict[str, list[tuple[float, float]]] = {}
+    for lab, c_, e_ in good:
+        cases.setdefault(pareto_case(lab), []).append((c_, e_))
+    many = len(cases) > 1
+    for k, (case, pts) in enumerate(cases.items()):
+        color = f"C{k % 10}" if many and len(cases) <= 10 else "C0"
+        px = np.array([q[0] for q in pts])
+        py = np.array([q[1] for q in pts])
+        if len(pts) > 1:  # one case at several resolutions
+            ax.plot(px, py, color=color, linewidth=0.9, alpha=0.6, zorder=1)
+        label = (case or "runs") if many and len(cases) <= 10 else ("runs" if k == 0 else None)
+        ax.scatter(px, py, s=28, zorder=3, color=color, edgecolors="k", linewidths=0.5, label=label)
     for lab, c_, e_ in good:
         ax.annotate(lab, (c_, e_), textcoords="offset points", xytext=(5, 4), fontsize=7.5)
     ax.set_xscale("log")
