@@ -392,6 +392,7 @@ def _sigterm_as_interrupt() -> Iterator[None]:
 
 
 def _duration(seconds: float) -> str:
+    """Seconds as ``41 s``, ``12 min`` or ``3.1 h`` (``?`` when not finite)."""
     if not math.isfinite(seconds):
         return "?"
     return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.0f} min" if seconds < 7200 \
@@ -472,15 +473,6 @@ def _refuse_unlisted_frames(out: Path) -> None:
                        " that lists them), write to another folder (--out), or give --no-output", EXIT_USAGE)
 
 
-_STATE_FIELDS_FINITE = ("x", "y", "u", "v", "p", "n")
-
-
-def _finite_state(sim: Any) -> bool:
-    """Whether every particle's position, velocity, pressure and number density is finite
-    (a checkpoint that a restart can load)."""
-    import numpy as np
-
-    return all(bool(np.all(np.isfinite(sim.view(k)))) for k in _STATE_FIELDS_FINITE)
 
 
 PNG_FIELDS = ("p", "speed", "u", "v", "n")
@@ -654,7 +646,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             except (OSError, WcmpsError) as exc:  # a full disk (found before writing), a failed read-back
                 status, message, code = "output-error", f"cannot write the checkpoint {ck.path}: {exc}", EXIT_OUTPUT
         elif ck is not None and status == "interrupted":  # at most the chunk of steps in progress is lost
-            if not _finite_state(sim):
+            if not io.state_is_finite(sim):
                 interrupt_note = (f"; the state is not finite: no checkpoint written, {ck.path} holds the last one"
                                   " (continue with --restart)")
             else:
@@ -699,8 +691,7 @@ def _runtime_text(v: Any) -> str:
     if v is None:
         return "?"
     if isinstance(v, (int, float)):
-        s = float(v)
-        return f"{s:.0f} s" if s < 120 else f"{s / 60:.0f} min" if s < 7200 else f"{s / 3600:.1f} h"
+        return _duration(float(v))
     return str(v)
 
 

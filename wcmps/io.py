@@ -696,6 +696,13 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
 _FINITE_FIELDS = ("x", "y", "u", "v", "p", "n")
 
 
+def state_is_finite(sim: Simulation) -> bool:
+    """Whether every particle's position, velocity, pressure and number density is finite:
+    a state :func:`read_snapshot` would load (``wcmps run`` checks it before checkpointing
+    an interrupted run)."""
+    return all(bool(np.all(np.isfinite(sim.view(k)))) for k in _FINITE_FIELDS)
+
+
 def _verify(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], stored: str,
             initial: "ParticleSet | None") -> None:
     """The checks of :func:`read_snapshot` with ``verify``: the checksum, the scene

@@ -40,6 +40,7 @@ too).
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import hashlib
 import importlib.util
@@ -56,7 +57,7 @@ import time as _time
 from dataclasses import dataclass, fields
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -515,24 +516,33 @@ def _chmod_as_created(path: str | os.PathLike[str]) -> None:
     os.chmod(path, 0o666 & ~mask)
 
 
-def write_json_atomic(path: str | os.PathLike[str], data: Mapping[str, Any]) -> Path:
-    """Write JSON to a temporary file next to ``path``, fsync it, then rename it over ``path``."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+@contextlib.contextmanager
+def _replaced_atomically(path: Path) -> Iterator[str]:
+    """A temporary file next to ``path`` (with the mode a plain open() gives) for the body to
+    write, renamed over ``path`` when the body returns and removed when it raises: ``path`` is
+    always either the old file or the whole new one."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
     try:
         _chmod_as_created(tmp)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(_jsonable(data), fh, indent=1, allow_nan=False)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, p)
+        yield tmp
+        os.replace(tmp, path)
     except BaseException:
         try:
             os.unlink(tmp)
         except OSError:
             pass
         raise
+
+
+def write_json_atomic(path: str | os.PathLike[str], data: Mapping[str, Any]) -> Path:
+    """Write JSON to a temporary file next to ``path``, fsync it, then rename it over ``path``."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    with _replaced_atomically(p) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(_jsonable(data), fh, indent=1, allow_nan=False)
+        fh.flush()
+        os.fsync(fh.fileno())
     return p
 
 
@@ -646,18 +656,8 @@ def _write_table(rows: Mapping[int, Mapping[str, Any]], out: Path) -> "pd.DataFr
     for col in ("steps", "particles"):
         if col in table:
             table[col] = table[col].astype("Int64")
-    tmp_fd, tmp = tempfile.mkstemp(prefix=".sweep.csv.", suffix=".tmp", dir=out)
-    try:
-        os.close(tmp_fd)
-        _chmod_as_created(tmp)
+    with _replaced_atomically(out / "sweep.csv") as tmp:
         table.to_csv(tmp, index=False)
-        os.replace(tmp, out / "sweep.csv")
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
     return table
 
 
