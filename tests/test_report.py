@@ -457,6 +457,66 @@ def test_results_carried_over_a_code_change_say_so_with_the_evidence(tmp_path):
     assert "carried over" not in md.lower()
 
 
+def test_many_carries_are_one_line_in_the_section_and_a_table_in_the_appendix(tmp_path):
+    res = _write_results(tmp_path)
+    dam = json.loads((res / "dam_break.json").read_text())
+    dam["provenance"]["carried_over"] = [{
+        "from_hash": f"{k:x}" * 64, "to_hash": f"{k + 1:x}" * 64, "from_revision": f"{k}" * 7,
+        "to_revision": f"{k + 1}" * 7, "cpu": "Test CPU, AVX2", "threads": 2,
+        "date": f"2026-12-2{k}T16:00:00+00:00", "evidence": "quick level bitwise identical",
+        "quick_digest": "d" * 64} for k in (1, 2, 3)]
+    (res / "dam_break.json").write_text(json.dumps(dam))
+    paths = build_report(res, tmp_path / "out", pdf=True, current_hashes={"dam_break": GOOD_HASH})
+    md = paths.markdown.read_text(encoding="utf-8")
+    section = _section(md, "## 1. Dam break")
+    carry_lines = [ln for ln in section.splitlines() if "Carried over" in ln]
+    assert len(carry_lines) == 1                        # one line, not one per carry
+    assert "Carried over 3 code changes without a rerun" in section
+    assert "The latest was carried from git `3333333` to `4444444`" in section
+    assert "`1111111`" not in section                   # the older ones live in the appendix
+    appendix = md.split("## Appendix: provenance")[1]
+    rows = [r for r in _table_rows(appendix.split("**Carried over without a rerun**")[1])
+            if r[0] == "`dam_break`"]
+    assert [(r[2], r[3]) for r in rows] == [("`1111111`", "`2222222`"), ("`2222222`", "`3333333`"),
+                                            ("`3333333`", "`4444444`")]
+    assert paths.pdf is not None and paths.pdf.read_bytes().rstrip().endswith(b"%%EOF")
+
+
+def test_a_wide_runs_table_of_few_runs_is_turned_one_row_per_quantity(tmp_path):
+    from wcmps.report import _doc
+
+    res = _write_results(tmp_path)
+    dam = json.loads((res / "dam_break.json").read_text())
+    extra = {f"metric_{k:02d}": 0.5 + k for k in range(_doc.TRANSPOSE_MIN_COLUMNS)}
+    for run in dam["runs"]:
+        run.update(extra)
+    (res / "dam_break.json").write_text(json.dumps(dam))
+    paths = build_report(res, tmp_path / "out", pdf=True)
+    md = paths.markdown.read_text(encoding="utf-8")
+    rows = _table_rows(_section(md, "## 1. Dam break").split("### Runs")[1].split("**Front")[0])
+    assert rows[0] == ["quantity", "a/l0=20", "a/l0=40"]
+    by_name = {r[0]: r[1:] for r in rows[1:]}
+    assert by_name["particles"] == ["1234", "4936"]
+    assert by_name["front_error_mm"] == ["0.087", "0.031"]
+    assert by_name["metric_03"] == ["3.5", "3.5"]
+    assert paths.pdf is not None and paths.pdf.read_bytes().rstrip().endswith(b"%%EOF")
+    # many runs stay one row per run, however wide
+    dam["runs"] = [dict(dam["runs"][0], label=f"r{k}") for k in range(_doc.TRANSPOSE_MAX_RUNS + 1)]
+    (res / "dam_break.json").write_text(json.dumps(dam))
+    md = build_report(res, tmp_path / "out2", pdf=False).markdown.read_text(encoding="utf-8")
+    rows = _table_rows(_section(md, "## 1. Dam break").split("### Runs")[1].split("**Front")[0])
+    assert rows[0][0] == "run" and len(rows) == _doc.TRANSPOSE_MAX_RUNS + 2
+
+
+def test_nested_note_bullets_keep_their_level(tmp_path):
+    res = _write_results(tmp_path)
+    notes = "## Counts\n\n- **What counts.**\n  - twelve of them\n    continued\n  - one more\n- next top\n"
+    paths = build_report(res, tmp_path / "out", pdf=True, notes=notes)
+    sec = _section(paths.markdown.read_text(encoding="utf-8"), "## Notes on these results")
+    assert "- **What counts.**\n  - twelve of them continued\n  - one more\n- next top" in sec
+    assert paths.pdf is not None and paths.pdf.read_bytes().rstrip().endswith(b"%%EOF")
+
+
 def test_notes_file_becomes_a_section_after_the_summary(tmp_path):
     res = _write_results(tmp_path)
     notes = ("## Machines\n\nFirst paragraph, with `code` and **bold**.\nIts second line.\n\n"

@@ -37,6 +37,12 @@ class Para:
 @dataclass
 class Bullets:
     items: list[str]
+    # nesting depth of each item (0 = top level); empty means every item at the top
+    levels: list[int] = field(default_factory=list)
+
+    def level(self, k: int) -> int:
+        """The nesting depth of item ``k``."""
+        return self.levels[k] if k < len(self.levels) else 0
 
 
 @dataclass
@@ -169,27 +175,32 @@ def _is_numeric_col(values: list[Any]) -> bool:
 def notes_blocks(notes: str) -> list[Block]:
     """The report's *Notes on these results* section from Markdown-like text: paragraphs
     separated by blank lines; a paragraph whose lines start with ``- `` is a bullet list
-    (a line that does not start with ``- `` continues the bullet before it); a line
-    ``## Title`` is a sub-heading."""
+    (a line indented by two or more spaces before its ``- `` is an item nested under the
+    item above it, one level per two spaces; a line that does not start with ``- ``
+    continues the item before it); a line ``## Title`` is a sub-heading."""
     out: list[Block] = [Heading(1, "Notes on these results", "notes")]
     for chunk in re.split(r"\n\s*\n", notes.strip()):
-        lines = [ln.strip() for ln in chunk.strip().splitlines() if ln.strip()]
-        if not lines:
+        raw = [ln.rstrip() for ln in chunk.strip("\n").splitlines() if ln.strip()]
+        while raw and raw[0].strip().startswith("## "):
+            out.append(Heading(2, raw.pop(0).strip()[3:].strip(), f"notes-{len(out)}"))
+        if not raw:
             continue
-        while lines and lines[0].startswith("## "):
-            out.append(Heading(2, lines.pop(0)[3:].strip(), f"notes-{len(out)}"))
-        if not lines:
-            continue
-        if lines[0].startswith("- "):
+        if raw[0].strip().startswith("- "):
             items: list[str] = []
-            for ln in lines:
-                if ln.startswith("- ") or not items:
-                    items.append(ln[2:].strip() if ln.startswith("- ") else ln)
+            levels: list[int] = []
+            for ln in raw:
+                text = ln.strip()
+                if text.startswith("- ") or not items:
+                    depth = (len(ln) - len(ln.lstrip(" "))) // 2 if text.startswith("- ") else 0
+                    # never deeper than one level below the item above it
+                    depth = min(depth, levels[-1] + 1 if levels else 0)
+                    items.append(text[2:].strip() if text.startswith("- ") else text)
+                    levels.append(depth)
                 else:
-                    items[-1] += " " + ln
-            out.append(Bullets(items))
+                    items[-1] += " " + text
+            out.append(Bullets(items, levels if any(levels) else []))
         else:
-            out.append(Para(" ".join(lines)))
+            out.append(Para(" ".join(ln.strip() for ln in raw)))
     return out
 
 
@@ -315,6 +326,9 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
         if hashes_given:
             header.append("Current hash")
         blocks.append(Table(header, rows, title="Results files", repeat_cols=1))
+        carried = carried_over_table(rungs)
+        if carried is not None:
+            blocks.append(carried)
     blocks.append(Heading(2, "Skipped files", "skipped"))
     if loaded.skipped:
         blocks.append(Table(["File", "Reason"],
@@ -424,8 +438,8 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
         b.append(Para("Regenerate these results with:"))
         b.append(Code(cmd))
     b.append(Para("Provenance: " + provenance_line(r), "note"))
-    for c in r.carried_over:
-        b.append(Para(carried_over_line(c), "note"))
+    if r.carried_over:
+        b.append(Para(carried_over_summary(r), "note"))
 
     # targets
     if r.targets:
@@ -443,12 +457,7 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
     # runs
     b.append(Heading(2, "Runs", f"{r.rung}-runs"))
     if r.runs:
-        cols = r.common_columns() + r.metric_columns()
-        header = [RUN_HEADERS.get(c, c) for c in cols]
-        rows = [[_cell(run.get(c)) if c in run else "–" for c in cols] for run in r.runs]
-        numeric = [c != "label" and _is_numeric_col([run.get(c) for run in r.runs])
-                   for c in cols]
-        b.append(Table(header, rows, numeric=numeric, repeat_cols=1))
+        b.append(runs_table(r))
         stopped = [[_cell(run.get("label")), msg] for run in r.runs
                    if not run.get("stable", 1) and (msg := str(run.get("message") or "").strip())]
         if stopped:
@@ -495,6 +504,31 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
     return b
 
 
+# A runs table wider than this many columns, with at most TRANSPOSE_MAX_RUNS runs, is
+# printed turned: one row per quantity and one column per run (70 columns of 7 runs read
+# as a wall; 70 rows of 7 columns read as a list).
+TRANSPOSE_MIN_COLUMNS = 16
+TRANSPOSE_MAX_RUNS = 10
+
+
+def runs_table(r: Rung) -> Table:
+    """Every run's recorded fields: one row per run, or, for a wide table of few runs, one
+    row per field (``TRANSPOSE_MIN_COLUMNS``)."""
+    cols = r.common_columns() + r.metric_columns()
+    header = [RUN_HEADERS.get(c, c) for c in cols]
+    if len(cols) > TRANSPOSE_MIN_COLUMNS and len(r.runs) <= TRANSPOSE_MAX_RUNS and cols[0] == "label":
+        labels = [_cell(run.get("label")) for run in r.runs]
+        rows = [[header[k]] + [_cell(run.get(c)) if c in run else "–" for run in r.runs]
+                for k, c in enumerate(cols) if c != "label"]
+        return Table(["quantity"] + labels, rows, numeric=[False] + [True] * len(labels),
+                     repeat_cols=1,
+                     note=f"one column per run ({len(labels)}) and one row per recorded quantity "
+                          f"({len(rows)})")
+    rows = [[_cell(run.get(c)) if c in run else "–" for c in cols] for run in r.runs]
+    numeric = [c != "label" and _is_numeric_col([run.get(c) for run in r.runs]) for c in cols]
+    return Table(header, rows, numeric=numeric, repeat_cols=1)
+
+
 def regenerate_command_for(r: Rung) -> str:
     """The command that rewrites this results file where the report read it (its level, and
     ``--results`` unless the folder is the level's default); the stored command for a file
@@ -536,16 +570,64 @@ def provenance_line(r: Rung) -> str:
     return " · ".join(parts) if parts else "none recorded"
 
 
+CARRY_EVIDENCE_NOTE = ("The evidence is the quick level only; `scripts/carry_over_equivalent.py` "
+                       "says what that covers.")
+
+
+def _carry_text(c: dict[str, Any], key: str) -> str:
+    v = c.get(key)
+    return str(v) if v not in (None, "") else "?"
+
+
+def _carry_facts(c: dict[str, Any]) -> str:
+    """'from git A to B (input hash X to Y, date): evidence, on CPU with T thread(s).'"""
+    def txt(key: str) -> str:
+        return _carry_text(c, key)
+
+    return (f"from git {code(txt('from_revision'))} to {code(txt('to_revision'))} "
+            f"(input hash {code(short_hash(txt('from_hash'), 12))} to {code(short_hash(txt('to_hash'), 12))}, "
+            f"{txt('date')}): {txt('evidence')}, on {txt('cpu')} with {txt('threads')} thread(s).")
+
+
 def carried_over_line(c: dict[str, Any]) -> str:
     """One code change a rung's results were carried over (not rerun), with its evidence."""
-    def txt(key: str) -> str:
-        v = c.get(key)
-        return str(v) if v not in (None, "") else "?"
+    return f"Carried over without a rerun {_carry_facts(c)} {CARRY_EVIDENCE_NOTE}"
 
-    return (f"Carried over without a rerun from git {code(txt('from_revision'))} to {code(txt('to_revision'))} "
-            f"(input hash {code(short_hash(txt('from_hash'), 12))} to {code(short_hash(txt('to_hash'), 12))}, "
-            f"{txt('date')}): {txt('evidence')}, on {txt('cpu')} with {txt('threads')} thread(s). The evidence is "
-            "the quick level only; `scripts/carry_over_equivalent.py` says what that covers.")
+
+def carried_over_summary(r: Rung) -> str:
+    """The rung section's line on its carries: the latest in full; with more than one, how
+    many there are and where the appendix lists them all."""
+    carries = r.carried_over
+    if len(carries) == 1:
+        return carried_over_line(carries[0])
+    return (f"Carried over {len(carries)} code changes without a rerun, all listed in the appendix "
+            f"(*Carried over without a rerun*). The latest was carried {_carry_facts(carries[-1])} "
+            + CARRY_EVIDENCE_NOTE)
+
+
+def carried_over_table(rungs: Sequence[Rung]) -> Table | None:
+    """Every carry of every rung, one row each, oldest first within a rung."""
+    rows: list[list[str]] = []
+    groups: list[tuple[int, int]] = []
+    for r in rungs:
+        if not r.carried_over:
+            continue
+        first = len(rows)
+        for c in r.carried_over:
+            def txt(key: str, c: dict[str, Any] = c) -> str:
+                return _carry_text(c, key)
+
+            rows.append([code(r.rung), txt("date"), code(txt("from_revision")), code(txt("to_revision")),
+                         f"{code(short_hash(txt('from_hash'), 12))} to {code(short_hash(txt('to_hash'), 12))}",
+                         f"{txt('cpu')}, {txt('threads')} thread(s)", txt("evidence")])
+        groups.append((first, len(rows) - 1))
+    if not rows:
+        return None
+    return Table(["Rung", "Date", "From git", "To git", "Input hash", "Checked on", "Evidence"], rows,
+                 title="Carried over without a rerun",
+                 note="Each row is a code change that changed a rung's input hash and was shown not to "
+                      "change its results, so the stored results were kept. " + CARRY_EVIDENCE_NOTE,
+                 groups=groups, repeat_cols=1)
 
 
 def target_hlines(r: Rung, metric: str) -> list[dict[str, Any]]:

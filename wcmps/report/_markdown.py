@@ -45,7 +45,7 @@ def render_markdown(blocks: list[Block]) -> str:
             else:
                 lines.append(b.text)
         elif isinstance(b, Bullets):
-            lines += [f"- {it}" for it in b.items]
+            lines += ["  " * b.level(k) + f"- {it}" for k, it in enumerate(b.items)]
         elif isinstance(b, Code):
             f = _fence(b.text)
             lines += [f + "sh", b.text, f]

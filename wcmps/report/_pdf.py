@@ -170,6 +170,8 @@ def _styles() -> dict[str, ParagraphStyle]:
                                   spaceBefore=6, spaceAfter=12),
         "bullet": ParagraphStyle("bullet", parent=base, leftIndent=12, bulletIndent=3,
                                  spaceAfter=2),
+        "bullet_nested": ParagraphStyle("bullet_nested", parent=base, leftIndent=24,
+                                        bulletIndent=15, spaceAfter=2),
         "code": ParagraphStyle("code", parent=base, fontName=f["mono"], fontSize=8.5,
                                leading=11, backColor=CODE_BG, borderColor=colors.HexColor("#D5DBE1"),
                                borderWidth=0.5, borderPadding=5, leftIndent=5, rightIndent=5,
@@ -562,8 +564,11 @@ def _story(blocks: list[Block], st: dict[str, ParagraphStyle],
         elif isinstance(b, Para):
             flow.append(Paragraph(inline(b.text), st.get(b.style, st["body"])))
         elif isinstance(b, Bullets):
-            for it in b.items:
-                flow.append(Paragraph(inline(it), st["bullet"], bulletText="•"))
+            for k, it in enumerate(b.items):
+                if b.level(k) == 0:
+                    flow.append(Paragraph(inline(it), st["bullet"], bulletText="•"))
+                else:  # the notes nest one level in practice; deeper items share its indent
+                    flow.append(Paragraph(inline(it), st["bullet_nested"], bulletText="–"))
             flow.append(Spacer(1, 4))
         elif isinstance(b, Code):
             txt = html.escape(_plain_font_text(b.text), quote=False).replace("\n", "<br/>")
