@@ -154,6 +154,30 @@ def test_the_memory_estimate_counts_the_grid_cells() -> None:
     assert extra == pytest.approx(4 * (cells + 1) - 4 * ((np.ceil(2.0 / (h * (1 + 1e-9))) + 1) ** 2 + 1))
 
 
+def test_one_grid_cell_count_for_the_solver_the_estimate_and_the_python_check() -> None:
+    """``grid_cells`` is the count the Solver's grid is built with: the memory estimate
+    charges exactly its cells, the Solver accepts a box at ``max_grid_cells`` and refuses
+    one just past it, and the Python check names the same count."""
+    small, wide = _cfg(), _cfg()
+    wide.xmin, wide.xmax, wide.ymin, wide.ymax = -50.0, 50.0, -50.0, 50.0
+    extra = _core.memory_bytes(wide, 10) - _core.memory_bytes(small, 10)
+    assert extra == 4 * (_core.grid_cells(wide) - _core.grid_cells(small))
+    h = small.re_ratio * small.l0 + small.skin_ratio * small.l0
+    per_row = 1 + np.ceil(2.0 / (h * (1 + 1e-9)))
+    assert _core.grid_cells(small) == per_row ** 2
+    # a strip of 2 rows of cells with exactly the limit's columns, then two columns more
+    limit = _core.max_grid_cells()
+    strip = _cfg(ymin=0.0, ymax=0.5 * h)
+    cols = limit / 2
+    strip.xmin, strip.xmax = 0.0, (cols - 1.5) * h * (1 + 1e-9)
+    assert _core.grid_cells(strip) == limit
+    strip.xmax = (cols + 0.5) * h * (1 + 1e-9)
+    assert _core.grid_cells(strip) > limit
+    with pytest.raises(ValueError, match="neighbour grid too large"):
+        _raw(strip)
+    assert np.isnan(_core.grid_cells(_cfg(xmax=float("nan"))))
+
+
 def test_a_view_is_refused_while_another_thread_advances() -> None:
     import threading
 

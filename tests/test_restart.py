@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from wcmps import CheckpointError, Every, Rectangle, Scene, Simulation, SolverParams
 from wcmps import io
@@ -141,3 +143,38 @@ def test_aligned_end_time_refuses_a_non_finite_time(bad: object) -> None:
 
     with pytest.raises(ParameterError):
         make_sim().aligned_end_time(bad)  # type: ignore[arg-type]
+
+
+@given(start=st.floats(0.0, 10.0), every=st.floats(1e-4, 1.0), periods=st.integers(0, 3000),
+       frac=st.floats(0.01, 0.99))
+@settings(max_examples=200, deadline=None)
+def test_the_schedule_grid_walk_is_the_runs_repeated_addition(start: float, every: float, periods: int,
+                                                              frac: float) -> None:
+    """The one walk that ``aligned_end_time`` and a restart's schedule catch-up share lands
+    on the grid a run makes by repeated addition; past its addition budget it multiplies
+    and lands on the same point within rounding, never a period late (a quotient rounded
+    up had skipped one)."""
+    from wcmps.simulation import _schedule_grid_point
+
+    target = start + (periods + frac) * every  # between two grid points: rounding cannot decide it
+    t = start
+    while t < target:
+        t += every
+    assert _schedule_grid_point(start, every, target, 10_000) == t
+    far = _schedule_grid_point(start, every, target, 3)
+    assert far >= target and far == pytest.approx(t, rel=1e-12, abs=1e-12)
+
+
+def test_the_schedule_grid_walk_does_not_skip_a_point_past_its_budget() -> None:
+    """Past its addition budget the walk multiplies; 2336 additions of 0.01 s reach
+    23.360000000000852, 8.5e-13 s above 2336 * 0.01, more than a restart's tolerance. A
+    target a tolerance below the added point must give that point, not the next one (the
+    rounded-up quotient of before gave 23.37)."""
+    from wcmps.simulation import _schedule_grid_point
+
+    t = 0.0
+    for _ in range(2336):
+        t += 0.01
+    target = t - 2e-14 * t
+    assert _schedule_grid_point(0.0, 0.01, target, 2336) == t        # within the budget: bitwise
+    assert _schedule_grid_point(0.0, 0.01, target, 3) == pytest.approx(t, rel=1e-12)

@@ -100,15 +100,35 @@ def _check_particle_set(ps: ParticleSet, params: SolverParams) -> ParticleSet:
                        notes=[str(t) for t in notes])
 
 
-def _check_grid(ps: ParticleSet, params: SolverParams) -> None:
-    """The core allocates a neighbour grid over the domain box: bound its size."""
-    xmin, ymin, xmax, ymax = ps.bounds
-    h = params.re * (1.0 + _core.Config().skin_ratio / params.re_ratio)  # the core's cell: re + skin
-    cells = (math.ceil((xmax - xmin) / h) + 1) * (math.ceil((ymax - ymin) / h) + 1)
-    if cells > MAX_GRID_CELLS:
+def _check_grid(cfg: "_core.Config") -> None:
+    """The core allocates a neighbour grid over the domain box: bound its size (the core's
+    own count of its cells, ``_core.grid_cells``)."""
+    cells = _core.grid_cells(cfg)
+    h = cfg.re_ratio * cfg.l0 + cfg.skin_ratio * cfg.l0  # the cell side, re + skin (for the message)
+    if not (math.isfinite(cells) and cells <= MAX_GRID_CELLS):
+        box = (cfg.xmin, cfg.ymin, cfg.xmax, cfg.ymax)
         raise GeometryError(
-            f"the domain box {ps.bounds} holds {cells:.3g} neighbour cells of {h:.3g} m (limit"
+            f"the domain box {box} holds {cells:.3g} neighbour cells of {h:.3g} m (limit"
             f" {MAX_GRID_CELLS:.0e}): shrink the domain or increase the spacing")
+
+def _schedule_grid_point(t: float, every: float, target: float, additions: int) -> float:
+    """The first point at or after ``target`` of a ``dt`` schedule's grid ``t + k every``,
+    made by repeated addition as a run makes it (so a leg or a restart lands bitwise on the
+    uninterrupted run's points). Beyond ``additions`` periods, one multiplication instead:
+    the repeated additions drift from ``t + k every`` by up to about k ulp, so there a point
+    within that drift (1e-9 of the target, at most half a period) below the target counts
+    as reached, not skipped for the next one."""
+    for _ in range(additions):
+        if t >= target:
+            return t
+        t += every
+    if t < target:
+        slack = min(0.5 * every, 1e-9 * abs(target))
+        t += math.floor((target - t) / every) * every
+        while t < target - slack:
+            t += every
+    return t
+
 
 CHUNK_PARTICLE_STEPS = 20_000_000
 """The most particle-steps :meth:`Simulation.run` hands the core in one call (a few seconds):
@@ -298,7 +318,6 @@ class Simulation:
             self.scene = None
         else:
             raise ParameterError(f"scene must be a Scene or a ParticleSet, got {type(scene).__name__}")
-        _check_grid(particles, params)
         if density_bound is not None:
             db = _real_param("density_bound", density_bound)
             if not (math.isfinite(db) and db > 1.0):
@@ -348,6 +367,7 @@ class Simulation:
             raise ParameterError(f"capacity {cap} exceeds the core's int32 particle ids: use fewer particles")
         if cap < len(particles):
             raise ParameterError(f"capacity {cap} is below the particle count {len(particles)}")
+        _check_grid(cfg)
         _check_memory(cfg, cap)
         self._config = cfg
         self._core = _core.Solver(cfg, particles.x, particles.y, particles.u, particles.v, particles.kind,
@@ -609,11 +629,8 @@ class Simulation:
         for s in self._scheduled:
             if s.every.dt is None:
                 continue
-            every, t = float(s.every.dt), float(s.next_time)
-            for _ in range(10_000_000):  # the same additions as the run's (1 ms callbacks over hours: fine)
-                if t >= t_end - eps:
-                    break
-                t += every
+            # the same additions as the run's (1 ms callbacks over hours: fine)
+            t = _schedule_grid_point(float(s.next_time), float(s.every.dt), t_end - eps, 10_000_000)
             if abs(t - t_end) <= eps:
                 ends.append(t)
         return min(ends) if ends else t_end
@@ -712,19 +729,8 @@ class Simulation:
         t, step = self.time, self.step
         for s in self._scheduled:
             if s.every.dt is not None:
-                every = float(s.every.dt)
                 eps = self._schedule_tolerance(t)
-                nt = s.next_time
-                for _ in range(1_000_000):
-                    if nt >= t - eps:
-                        break
-                    nt += every
-                else:
-                    if nt < t - eps:
-                        nt += math.ceil((t - eps - nt) / every) * every
-                    while nt < t - eps:
-                        nt += every
-                s.next_time = nt
+                s.next_time = _schedule_grid_point(s.next_time, float(s.every.dt), t - eps, 1_000_000)
             elif s.next_step < step:
                 k = -(-(step - s.next_step) // int(s.every.steps))  # type: ignore[arg-type]
                 s.next_step += k * int(s.every.steps)  # type: ignore[arg-type]

@@ -109,6 +109,12 @@ void register_solver(py::module_& m) {
               return Solver::memory_bytes(cfg, capacity);
           }, py::arg("config"), py::arg("capacity"),
           "Bytes a Solver with this configuration allocates for `capacity` particles.");
+    m.def("grid_cells", [](const Config& cfg) { return Solver::grid_cells(cfg); }, py::arg("config"),
+          "Cells of the neighbour grid a Solver with this configuration builds over its box (cell side\n"
+          "re + skin; NaN or inf for a box with no valid extent). The Solver refuses more than\n"
+          "max_grid_cells().");
+    m.def("max_grid_cells", [] { return wcmps::CellGrid::kMaxCells; },
+          "The most neighbour-grid cells a Solver accepts.");
 
     py::class_<Solver>(m, "Solver")
         .def(py::init([](const Config& cfg, ArrD x, ArrD y, ArrD u, ArrD v, ArrI8 kind, ArrI32 wall_of,

@@ -18,18 +18,41 @@ namespace wcmps {
 
 class CellGrid {
   public:
-    void configure(double xmin, double ymin, double xmax, double ymax, double h) {
+    // The cells of a box: one home for the arithmetic configure() runs and the memory
+    // estimate and the Python-side check read.
+    struct Shape {
+        double h = 0.0, inv_h = 0.0;  // the cell side and its inverse
+        double fx = 0.0, fy = 0.0;    // cells along x and y (as doubles: a huge box must not wrap)
+    };
+    static constexpr double kMaxCells = 2.0e8;  // configure() refuses a box with more
+
+    static Shape shape(double xmin, double ymin, double xmax, double ymax, double h) noexcept {
+        Shape s;
         // A hair wider than the radius: floor((x - x0) / h) rounding must never put two
         // points closer than the radius two cells apart (the 3x3 search would miss them).
-        h_ = h * (1.0 + 1e-9);
-        inv_h_ = 1.0 / h_;
+        s.h = h * (1.0 + 1e-9);
+        s.inv_h = 1.0 / s.h;
+        s.fx = std::ceil((xmax - xmin) * s.inv_h) + 1.0;
+        s.fy = std::ceil((ymax - ymin) * s.inv_h) + 1.0;
+        return s;
+    }
+    static bool accepts(const Shape& s) noexcept { return s.fx >= 1.0 && s.fy >= 1.0 && s.fx * s.fy <= kMaxCells; }
+    // cells of a box with cell size h (NaN or inf for a box with no valid extent)
+    static double cell_count(double xmin, double ymin, double xmax, double ymax, double h) noexcept {
+        const Shape s = shape(xmin, ymin, xmax, ymax, h);
+        return s.fx * s.fy;
+    }
+
+    void configure(double xmin, double ymin, double xmax, double ymax, double h) {
+        const Shape s = shape(xmin, ymin, xmax, ymax, h);
+        if (!accepts(s))
+            throw std::invalid_argument("neighbour grid too large or invalid: shrink the domain box or raise the spacing");
+        h_ = s.h;
+        inv_h_ = s.inv_h;
         x0_ = xmin;
         y0_ = ymin;
-        const double fx = std::ceil((xmax - xmin) * inv_h_) + 1.0, fy = std::ceil((ymax - ymin) * inv_h_) + 1.0;
-        if (!(fx >= 1.0 && fy >= 1.0) || fx * fy > 2.0e8)
-            throw std::invalid_argument("neighbour grid too large or invalid: shrink the domain box or raise the spacing");
-        nx_ = static_cast<int>(fx);
-        ny_ = static_cast<int>(fy);
+        nx_ = static_cast<int>(s.fx);
+        ny_ = static_cast<int>(s.fy);
         cell_start_.assign(static_cast<std::size_t>(nx_) * ny_ + 1, 0);
     }
 
@@ -41,9 +64,8 @@ class CellGrid {
     static constexpr std::size_t slot_bytes() noexcept { return sizeof(int) + sizeof(std::int32_t); }
     // bytes configure() takes for the cells of a box with cell size h (0 for a box it refuses)
     static double cell_bytes(double xmin, double ymin, double xmax, double ymax, double h) noexcept {
-        const double hh = h * (1.0 + 1e-9);
-        const double cells = (std::ceil((xmax - xmin) / hh) + 1.0) * (std::ceil((ymax - ymin) / hh) + 1.0);
-        return (cells >= 1.0 && cells <= 2.0e8) ? (cells + 1.0) * sizeof(std::int32_t) : 0.0;
+        const Shape s = shape(xmin, ymin, xmax, ymax, h);
+        return accepts(s) ? (s.fx * s.fy + 1.0) * sizeof(std::int32_t) : 0.0;
     }
 
     int nx() const noexcept { return nx_; }

@@ -109,7 +109,7 @@ class Solver {
             if (P_.is(i, Kind::Wall)) wall_end_ = i + 1;
         ob_.set_next_id(static_cast<std::int32_t>(n));
 
-        grid_.configure(cfg_.xmin, cfg_.ymin, cfg_.xmax, cfg_.ymax, re_ + skin_);
+        grid_.configure(cfg_.xmin, cfg_.ymin, cfg_.xmax, cfg_.ymax, cell_size(cfg_));
         grid_.reserve(capacity);
         nl_.reserve(capacity, neighbor_stride(cfg_));
         pair_a_.assign(nl_.pair_capacity(), PairTerm(0));  // counted with the list in memory_bytes()
@@ -173,7 +173,14 @@ class Solver {
         return static_cast<double>(capacity) *
                    static_cast<double>(particles + StateBackup::slot_bytes() + CellGrid::slot_bytes() + list +
                                        scratch_slot_bytes()) +
-               CellGrid::cell_bytes(cfg.xmin, cfg.ymin, cfg.xmax, cfg.ymax, (cfg.re_ratio + cfg.skin_ratio) * cfg.l0);
+               CellGrid::cell_bytes(cfg.xmin, cfg.ymin, cfg.xmax, cfg.ymax, cell_size(cfg));
+    }
+    // The neighbour grid's cell side: the search radius re plus the Verlet skin.
+    static double cell_size(const Config& cfg) noexcept { return cfg.re_ratio * cfg.l0 + cfg.skin_ratio * cfg.l0; }
+    // Cells the neighbour grid of this configuration's box has (NaN or inf for a box with no
+    // valid extent); the constructor refuses more than CellGrid::kMaxCells.
+    static double grid_cells(const Config& cfg) noexcept {
+        return CellGrid::cell_count(cfg.xmin, cfg.ymin, cfg.xmax, cfg.ymax, cell_size(cfg));
     }
     const std::vector<double>& timers() const noexcept { return timers_; }
 
@@ -202,7 +209,7 @@ class Solver {
                 res.status = s;
                 res.bad_step = step_before + 1;
                 res.bad_time = t_before + dt;
-                restore_backup();
+                restore_last_good();
                 return res;
             }
         }
@@ -249,7 +256,16 @@ class Solver {
 
     // Back to the state saved at the start of the current guard interval, open boundaries
     // and counters included (what a failing step does); false when none is saved.
-    bool restore_last_good() { return restore_backup(); }
+    bool restore_last_good() {
+        if (!backup_.valid) return false;
+        ob_.restore_backup();
+        contacts_ = backup_contacts_;
+        set_state(backup_.t, backup_.dt, backup_.step, backup_.n_active, backup_.x.data(), backup_.y.data(),
+                  backup_.u.data(), backup_.v.data(), backup_.p.data(), backup_.n.data(), backup_.xb.data(),
+                  backup_.yb.data(), backup_.kind.data(), backup_.surface.data(), backup_.id.data(),
+                  backup_.list_dirty);
+        return true;
+    }
 
   private:
     // bytes per capacity slot of the solver's scratch arrays (constructor)
@@ -681,17 +697,6 @@ class Solver {
         backup_contacts_ = contacts_;
         backup_.valid = true;
         ob_.save_backup();
-    }
-
-    bool restore_backup() {
-        if (!backup_.valid) return false;
-        ob_.restore_backup();
-        contacts_ = backup_contacts_;
-        set_state(backup_.t, backup_.dt, backup_.step, backup_.n_active, backup_.x.data(), backup_.y.data(),
-                  backup_.u.data(), backup_.v.data(), backup_.p.data(), backup_.n.data(), backup_.xb.data(),
-                  backup_.yb.data(), backup_.kind.data(), backup_.surface.data(), backup_.id.data(),
-                  backup_.list_dirty);
-        return true;
     }
 
     static double wtime() noexcept {
