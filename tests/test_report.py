@@ -671,3 +671,14 @@ def test_pareto_series_are_cases_without_their_resolution(label: str, case: str)
     from wcmps.report._plots import pareto_case
 
     assert pareto_case(label) == case
+
+
+def test_a_pareto_of_a_cost_is_not_read_as_accuracy(tmp_path):
+    res = _write_results(tmp_path)
+    ogee = json.loads((res / "ogee.json").read_text())
+    ogee["pareto"] = {"error_metric": "particle_steps_per_s", "cost_metric": "wall_s"}
+    (res / "ogee.json").write_text(json.dumps(ogee))
+    md = build_report(res, tmp_path / "out", pdf=False).markdown.read_text(encoding="utf-8")
+    ogee_part = _section(md, "## 2. Ogee")
+    assert "a cost, not an error" in ogee_part and "more accurate" not in ogee_part
+    assert "Lower is more accurate" in _section(md, "## 1. Dam break")

@@ -490,11 +490,12 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
     if r.pareto:
         em, cm = r.pareto["error_metric"], r.pareto["cost_metric"]
         b.append(Heading(2, "Run time against error", f"{r.rung}-pareto"))
+        reading = ("Lower is more accurate and left is cheaper; an error that grows with "
+                   "resolution shows as a line rising to the right." if "error" in em.lower() else
+                   f"Lower is better (a cost, not an error: {code(em)}) and left is cheaper.")
         b.append(Para(f"Each run ({len(r.runs)} in all) as a point of {code(em)} "
                       f"against {code(cm)}, log-log; a line joins the runs of one case at its "
-                      "resolutions (never different cases). Lower is more accurate and left is "
-                      "cheaper; an error that grows with resolution shows as a line rising to the "
-                      "right.", "body"))
+                      f"resolutions (never different cases). {reading}", "body"))
         if par is not None and par.path is not None:
             cap = f"Figure {i}.{len(figs) + 1}: {em} against {cm}"
             b.append(Figure(par.path, par.rel, cap + (f" ({par.note})" if par.note else "")))
