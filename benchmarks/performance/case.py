@@ -18,7 +18,13 @@ Measurements (per configuration: fluid particle target N, re/l0, threads)
                             timings (the machine may be shared), more for a short window:
                             at least MIN_TIMED_S of timed steps in all per configuration
                             (each repeat from rest, so the flow state stays the same; the
-                            repeats made are in the record): the targets' measure
+                            repeats made are in the record): the targets' measure. The
+                            1- and 2-thread repeats of a size are taken in turn, as are the
+                            three scenes of the skip measurement (since 2026-12-24: a 2-core
+                            VM's speed moved by a quarter between runs minutes apart, and
+                            the speedup is a ratio of two best-ofs)
+    repeat_spread           best over worst timing of a record's repeats, minus 1: how much
+                            the machine moved while it was timed
     ns_per_fluid_particle_step
                             the inverse, in nanoseconds
     particle_steps_per_s    active particles (fluid + wall + ghost) x steps / wall time, as
@@ -158,36 +164,66 @@ rest, leave the flow state alone."""
 MAX_REPEATS = 30
 
 
-def measure(n: int, re: float, threads: int, *, steps: int, repeats: int, warmup: int = 20,
-            **overrides: Any) -> tuple[dict[str, Any], Simulation]:
-    """Best-of-``repeats`` throughput of ``steps`` steps after ``warmup`` steps, with more
-    repeats (at most MAX_REPEATS) while the timed total is below MIN_TIMED_S."""
-    best: dict[str, Any] | None = None
-    sim = None
-    timed, done = 0.0, 0
-    while done < repeats or (timed < MIN_TIMED_S and done < MAX_REPEATS):
-        sim = setup(fluid_particles=n, re_ratio=re, threads=threads, **overrides)
-        sim.run(1e9, max_steps=warmup)
-        wall, timers = _time_steps(sim, steps)
-        ps = sim.n_active * steps
-        rec = {"particle_steps_per_s": ps / wall, "wall_s": wall, "timers": timers}
-        if best is None or rec["particle_steps_per_s"] > best["particle_steps_per_s"]:
-            best = rec
-        timed += wall
-        done += 1
-    assert best is not None and sim is not None
+def _record(best: dict[str, Any], worst_pps: float, done: int, sim: Simulation, steps: int, re: float,
+            threads: int) -> dict[str, Any]:
     ps = sim.n_active * steps
     fluid_pps = best["particle_steps_per_s"] * sim.n_fluid / sim.n_active
-    out = {
+    return {
         "fluid_particles": sim.n_fluid, "particles": sim.n_active, "steps": steps, "threads": threads, "repeats": done,
         "re_ratio": re, "spacing": sim.params.spacing, "wall_s": best["wall_s"],
         "fluid_particle_steps_per_s": fluid_pps,
         "ns_per_fluid_particle_step": 1e9 / fluid_pps,
         "particle_steps_per_s": best["particle_steps_per_s"],
         "ns_per_particle_step": 1e9 / best["particle_steps_per_s"],
+        # best over worst timing - 1: how much the machine moved over this record's repeats
+        "repeat_spread": best["particle_steps_per_s"] / worst_pps - 1.0,
         "pass_ns": {k: 1e9 * best["timers"].get(k, 0.0) / ps for k in _PASSES},
     }
-    return out, sim
+
+
+def measure_interleaved(n: int, re: float, variants: dict[str, tuple[int, dict[str, Any]]], *, steps: int,
+                        repeats: int, warmup: int = 20) -> dict[str, tuple[dict[str, Any], Simulation]]:
+    """Best-of-``repeats`` throughput of ``steps`` steps after ``warmup`` steps for each
+    variant (name -> (threads, solver overrides)) of the ``n`` scene, the variants' repeats
+    taken in turn (A B A B ...), so that a stretch of a slower machine falls on all of them
+    rather than on one: a 2-core VM's speed moves by a quarter within minutes (2026-12-24),
+    and a ratio of two best-ofs taken minutes apart (the speedup, the skip gain) read that
+    move. Each variant gets more repeats (at most MAX_REPEATS) while its timed total is below
+    MIN_TIMED_S. Returns each variant's record and its last simulation."""
+    best: dict[str, dict[str, Any]] = {}
+    worst: dict[str, float] = {}
+    timed = {k: 0.0 for k in variants}
+    done = {k: 0 for k in variants}
+    sims: dict[str, Simulation] = {}
+
+    def wants(k: str) -> bool:
+        return done[k] < repeats or (timed[k] < MIN_TIMED_S and done[k] < MAX_REPEATS)
+
+    while any(wants(k) for k in variants):
+        for k, (threads, overrides) in variants.items():
+            if not wants(k):
+                continue
+            sims.pop(k, None)  # free the last one before building the next
+            sim = setup(fluid_particles=n, re_ratio=re, threads=threads, **overrides)
+            sim.run(1e9, max_steps=warmup)
+            wall, timers = _time_steps(sim, steps)
+            pps = sim.n_active * steps / wall
+            if k not in best or pps > best[k]["particle_steps_per_s"]:
+                best[k] = {"particle_steps_per_s": pps, "wall_s": wall, "timers": timers}
+            worst[k] = min(worst.get(k, math.inf), pps)
+            timed[k] += wall
+            done[k] += 1
+            sims[k] = sim
+    return {k: (_record(best[k], worst[k], done[k], sims[k], steps, re, variants[k][0]), sims[k])
+            for k in variants}
+
+
+def measure(n: int, re: float, threads: int, *, steps: int, repeats: int, warmup: int = 20,
+            **overrides: Any) -> tuple[dict[str, Any], Simulation]:
+    """Best-of-``repeats`` throughput of one configuration (``measure_interleaved`` with one
+    variant)."""
+    return measure_interleaved(n, re, {"only": (threads, overrides)}, steps=steps, repeats=repeats,
+                               warmup=warmup)["only"]
 
 
 def _developed(n: int, steps: int, repeats: int, released: dict[str, Any]) -> dict[str, Any]:
@@ -247,8 +283,10 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     for re in lv["res"]:
         for n in lv["sizes"]:
             states = {}
+            measured = measure_interleaved(n, re, {f"{th}": (th, {}) for th in thread_set}, steps=lv["steps"],
+                                           repeats=lv["repeats"])
             for th in thread_set:
-                rec, sim = measure(n, re, th, steps=lv["steps"], repeats=lv["repeats"])
+                rec, sim = measured[f"{th}"]
                 st = sim.state()
                 states[th] = (st.x, st.y, st.u, st.v, st.p)
                 rec["label"] = _label(n, re, th)
@@ -284,12 +322,13 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     n_skip = 80000 if 80000 in lv["sizes"] else lv["sizes"][-1]
     th_skip = thread_set[-1]
     steps_skip = lv["skip_steps"]
-    base, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"])
-    turb, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"], smagorinsky_cs=0.12)
     # every viscous term off: laminar and artificial (the viscous pass is skipped) and bulk
-    # (the number-density pass then skips the divergence)
-    novisc, _ = measure(n_skip, 2.1, th_skip, steps=steps_skip, repeats=lv["repeats"], viscosity=0.0,
-                        artificial_viscosity=0.0, bulk_viscosity=0.0)
+    # (the number-density pass then skips the divergence); the three taken in turn
+    skipped = measure_interleaved(n_skip, 2.1, {
+        "base": (th_skip, {}), "turbulence": (th_skip, {"smagorinsky_cs": 0.12}),
+        "no_viscosity": (th_skip, {"viscosity": 0.0, "artificial_viscosity": 0.0, "bulk_viscosity": 0.0})},
+        steps=steps_skip, repeats=lv["repeats"])
+    base, turb, novisc = (skipped[k][0] for k in ("base", "turbulence", "no_viscosity"))
     skip = {
         "size": n_skip, "threads": th_skip,
         "default_pps": base["particle_steps_per_s"],
@@ -314,6 +353,10 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
             pps_curves.append({"label": f"re/l0={re:g}, {th} thread(s)", "x": xs,
                                "y": [by_key[(n, re, th)]["fluid_particle_steps_per_s"] for n in lv["sizes"]],
                                "style": "line"})
+    # the throughput target holds at one point (80k, re/l0 2.1, 2 threads): drawn there, not as a line over all sizes
+    target_point = [{"label": "target >= 1e7 (80k, re/l0 2.1, 2 threads)",
+                     "x": [by_key[key]["fluid_particles"]], "y": [1e7], "style": "markers"}
+                    for key in [(80000, 2.1, 2)] if key in by_key]
     idle = []  # passes that did not run in the timed steps: no point on a log axis, named in the title
     for p in ("viscous", "pressure", "correct", "neighbors", "shift", "predict"):
         xs = [by_key[(n, 2.1, thread_set[0])]["fluid_particles"] for n in lv["sizes"]]
@@ -325,8 +368,8 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     idle_text = (f"; not run in the timed steps: {', '.join(idle)}" if idle else "")
     plots = [
         {"id": "throughput", "kind": "line", "title": "Throughput of the core", "logx": True,
-         "xlabel": "fluid particles [-]", "ylabel": "fluid particle-steps per second [1/s]", "curves": pps_curves,
-         "hlines": [{"y": 1e7, "label": "target 1e7 (80k, re/l0 2.1, 2 threads)"}]},
+         "xlabel": "fluid particles [-]", "ylabel": "fluid particle-steps per second [1/s]",
+         "curves": pps_curves + target_point},
         {"id": "pass_cost", "kind": "line", "title": f"Cost per pass (re/l0 = 2.1, 1 thread{idle_text})", "logx": True,
          "logy": True, "xlabel": "fluid particles [-]", "ylabel": "ns per active particle-step [ns]",
          "curves": cost_curves},
@@ -335,16 +378,18 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     static_share = [1.0 - by_key[(n, 2.1, thread_set[0])]["fluid_particles"] / by_key[(n, 2.1, thread_set[0])]["particles"]
                     for n in lv["sizes"]]
     rows = [[r["label"], r["fluid_particles"], r["particles"], r["steps"], f"{r['wall_s']:.2f}",
-             f"{r['fluid_particle_steps_per_s'] / 1e6:.2f}", f"{r['ns_per_fluid_particle_step']:.0f}",
+             f"{r['fluid_particle_steps_per_s'] / 1e6:.3f}", f"{r['ns_per_fluid_particle_step']:.0f}",
              f"{r['particle_steps_per_s'] / 1e6:.2f}", f"{r['ns_per_particle_step']:.0f}",
-             _speedup_cell(r)] for r in runs]
+             _speedup_cell(r), f"{100 * r['repeat_spread']:.0f}"] for r in runs]
     tables = [
         {"title": "Throughput", "columns": ["configuration", "fluid particles", "active particles", "steps",
                                             "wall [s]", "fluid Mpart-steps/s", "ns/fluid part-step",
-                                            "active Mpart-steps/s", "ns/active part-step", "2-thread speedup"],
+                                            "active Mpart-steps/s", "ns/active part-step", "2-thread speedup",
+                                            "repeat spread [%]"],
          "rows": rows,
          "note": f"best of at least {lv['repeats']} timings (more where they add up to under {MIN_TIMED_S:g} s: each "
-                 f"record's repeats), each over the just-released column, in which the neighbour list is not "
+                 f"record's repeats), the 1- and 2-thread timings of a size taken in turn; repeat spread: best "
+                 f"over worst timing - 1. Each timing is over the just-released column, in which the neighbour list is not "
                  f"rebuilt (its cost is in the developed-state table); machine: "
                  f"{platform.processor() or platform.machine()}, {os.cpu_count()} logical CPUs"},
         {"title": f"Cost growth (max/min - 1 of the cost per particle-step over the sizes {lo_k}k to {hi_k}k)",
