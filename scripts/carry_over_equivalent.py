@@ -21,9 +21,10 @@ evidence instead, in two phases on one machine with one thread count:
 
 ``--description`` (carry only) also accepts a change of the rung's ``description`` alone:
 where the quick level's digest differs from the record's but the two agree once the
-top-level ``description`` is left out (the prose that says what the rung measures, one
-constant for every level), the stored result is carried over and its ``description``
-replaced by the new code's, the evidence saying so. Use it for a correction of that prose
+top-level ``description`` is left out (the prose that says what the rung measures), the
+stored result is carried over and its ``description`` replaced by the new code's for the
+stored level (a rung's ``description(level)`` where it has one, else its one constant), the
+evidence saying so. Use it for a correction of that prose
 (it may not describe a change of what runs: the quick numbers must still be bitwise the
 same).
 
@@ -148,6 +149,14 @@ def record(results: Path, work: Path, threads: int, repo: Path, only: list[str] 
     return 0
 
 
+def _description(rung: str, level: str, quick: dict[str, Any]) -> str | None:
+    """The new code's description for the stored result's level: the rung module's
+    ``description(level)`` where it has one (a rung whose quick level says what it leaves
+    out), else the one constant the quick run wrote."""
+    fn = getattr(v.rung_module(rung), "description", None)
+    return fn(v.Level(level)) if callable(fn) else quick.get("description")
+
+
 def carry(results: Path, work: Path, threads: int, repo: Path, record_file: Path, *,
           description: bool = False) -> int:
     rec = json.loads(record_file.read_text())
@@ -184,7 +193,7 @@ def carry(results: Path, work: Path, threads: int, repo: Path, record_file: Path
                 continue
             evidence = ("quick level bitwise identical but for the rung's description (every number of its runs, "
                         "tables and series; timings left out); the description replaced by the new code's")
-            data["description"] = q.get("description")
+            data["description"] = _description(rung, data["level"], q)
         prov.setdefault("carried_over", []).append({
             "from_hash": r["stored_hash"], "to_hash": new, "from_revision": rec["git_revision"],
             "to_revision": to_rev, "cpu": rec["cpu"], "threads": threads,

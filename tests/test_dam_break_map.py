@@ -53,3 +53,16 @@ def test_an_incomplete_map_names_the_folder_its_points_are_kept_in(tmp_path) -> 
     data = json.loads((res / "dam_break_map.json").read_text())
     note = next(t["note"] for t in data["tables"] if t["title"] == "Map summary")
     assert "INCOMPLETE" in note and f"{res / 'runs' / 'dam_break_map'}/" in note
+
+
+def test_the_quick_level_description_says_what_it_runs() -> None:
+    """The stored (default) description names the whole grid; the quick level's names its
+    few points, its resolution and end time instead of claiming 60 runs at a/l0 = 40."""
+    from wcmps.benchmarks.dam_break_map import case as dbm
+    from wcmps.validation import Level
+
+    assert dbm.description(Level.DEFAULT) == dbm.DESCRIPTION == dbm.description(Level.FULL)
+    g = dbm._grid(Level.QUICK)
+    quick = dbm.description(Level.QUICK)
+    assert "60 runs" not in quick and "a/l0 = 40" not in quick and "T = 6" not in quick
+    assert f"{len(g['points'])} of the grid's 60 points" in quick and f"a/l0 = {g['resolution']}" in quick

@@ -78,6 +78,23 @@ DESCRIPTION = (
     "all 26 grid points one step from it are stable.")
 
 
+def description(level: Level) -> str:
+    """DESCRIPTION as it reads for ``level``: the quick level runs a few points of the grid
+    at a coarser resolution and an earlier end time, and says so."""
+    if level != Level.QUICK:
+        return DESCRIPTION
+    g = _grid(level)
+    return (DESCRIPTION
+            .replace("for every point of the issue's grid", "for a few points of the issue's grid")
+            .replace("run to T = 6 (through the impact on the right wall)", f"run to T = {g['T_end']:g} (the impact on "
+                     "the right wall)")
+            .replace("at a/l0 = 40 (60 runs, one thread each)", f"at a/l0 = {g['resolution']} (the quick level: "
+                     f"{len(g['points'])} of the grid's 60 points, one thread each)")
+            .replace("when it reaches T = 6", f"when it reaches T = {g['T_end']:g}")
+            .replace("has margin when all 26 grid points one step from it are stable",
+                     "has margin, at this level, when the other points run are stable"))
+
+
 def label(courant: float, factor: float, rer: float) -> str:
     """The run label of a grid point, e.g. ``C=0.2 c0/U=15 re/l0=3.1``."""
     return f"C={courant:g} c0/U={factor:g} re/l0={rer:g}"
@@ -269,6 +286,6 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
             plots.append({"id": pid, "kind": "line", "xlabel": "Courant number [-]", "ylabel": ylab,
                           "title": f"Stability map at a/l0 = {res}: {ylab.split(' [')[0]} (gaps = diverged)",
                           "curves": curves})
-    return {"runs": runs, "tables": tables, "plots": plots, "complete": complete,
+    return {"runs": runs, "tables": tables, "plots": plots, "complete": complete, "description": description(level),
             "points_total": len(points), "points_run": len(done), "missing": missing,
             "pareto": {"error_metric": "front_error_mm", "cost_metric": "wall_s"}}
