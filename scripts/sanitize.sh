@@ -69,7 +69,9 @@ core="$(cd /tmp && LD_PRELOAD="$preload" ASAN_OPTIONS=detect_leaks=0 "$py" -P -c
   'import wcmps._core as c; print(c.__file__)')"
 echo "== core: $core"
 case "$core" in "$venv"/*) ;; *) echo "sanitize.sh: imported a core outside $venv" >&2; exit 2 ;; esac
-if ! ldd "$core" | grep -q libasan; then
+# grep without -q reads all of ldd's output: with pipefail, grep -q exiting at the first
+# match could kill ldd by SIGPIPE and fail the check on a sanitized core (seen 2026-12-24)
+if ! ldd "$core" | grep libasan > /dev/null; then
   echo "sanitize.sh: $core is not linked with libasan (was WCMPS_SANITIZE applied?)" >&2
   exit 2
 fi
