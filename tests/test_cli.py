@@ -872,3 +872,38 @@ def test_a_run_in_a_log_prints_progress_lines_and_stays_bitwise(tmp_path: Path, 
     assert main([*base, "--out", str(tmp_path / "plain"), "--no-progress"]) == 0
     assert " left" not in capsys.readouterr().out
     _same_checkpoints(tmp_path / "lines" / "checkpoint.h5", tmp_path / "plain" / "checkpoint.h5")
+
+
+def test_run_json_records_utc_timestamps_version_and_fluid_count(tmp_path: Path) -> None:
+    """run.json had no timestamps at all (a sweep task's file has a UTC timestamp) and no
+    wcmps version, so a results folder could not say when or with what it was made; its
+    `particles` counts walls and ghosts too, with no fluid count beside it."""
+    import datetime as dt
+
+    import wcmps
+
+    case = tmp_path / "tank.py"
+    case.write_text(TANK_CASE)
+    out = tmp_path / "o"
+    before = dt.datetime.now(dt.timezone.utc).replace(microsecond=0)
+    assert main(["run", str(case), "--threads", "1", "--out", str(out), "--no-progress", "--t-end", "0.01"]) == 0
+    after = dt.datetime.now(dt.timezone.utc)
+    info = json.loads((out / "run.json").read_text())
+    started = dt.datetime.fromisoformat(info["started_utc"])
+    finished = dt.datetime.fromisoformat(info["finished_utc"])
+    assert started.utcoffset() == dt.timedelta(0) and finished.utcoffset() == dt.timedelta(0)
+    assert info["started_utc"].endswith("Z") and info["finished_utc"].endswith("Z")
+    assert before <= started <= finished <= after
+    assert info["wcmps_version"] == wcmps.__version__
+    sim = make_simulation(str(case), {})
+    assert info["fluid_particles"] == sim.n_fluid and info["particles"] == sim.n_active
+    assert info["restarted_from"] is None
+    assert main(["run", str(case), "--threads", "1", "--out", str(out), "--no-progress", "--t-end", "0.02",
+                 "--restart", "--checkpoint-every", "0.01"]) == 0
+    info = json.loads((out / "run.json").read_text())
+    assert info["restarted_from"] is None  # no checkpoint there: it started from t = 0
+    assert main(["run", str(case), "--threads", "1", "--out", str(out), "--no-progress", "--t-end", "0.03",
+                 "--restart"]) == 0
+    info = json.loads((out / "run.json").read_text())
+    assert info["restarted_from"]["path"] == str(out / "checkpoint.h5")
+    assert info["restarted_from"]["time"] == pytest.approx(0.02) and info["restarted_from"]["step"] > 0

@@ -165,6 +165,19 @@ def _writable_dir(path: Path, what: str = "output") -> None:
         raise CliError(f"cannot write {what} to {path}: {exc.strerror or exc}", EXIT_OUTPUT) from None
 
 
+def _utc_now() -> str:
+    """The current time in UTC, ISO 8601 to the second with a ``Z`` (``2026-12-24T18:40:00Z``)."""
+    import datetime as dt
+
+    return dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def _wcmps_version() -> str:
+    from . import __version__
+
+    return str(__version__)
+
+
 def _progress(args: argparse.Namespace) -> bool | None:
     return False if getattr(args, "no_progress", False) else None
 
@@ -561,6 +574,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             pvd_path.unlink(missing_ok=True)
         return CliError(message, EXIT_USAGE)
 
+    restarted_from: dict[str, Any] | None = None  # run.json: the checkpoint this leg continues
     if args.restart:
         path = out / "checkpoint.h5"
         loader = ck or io.CheckpointEvery(path, keep_previous=True)
@@ -584,6 +598,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                       f" unknown; this run uses {' and '.join(given)}, and the continuation is bitwise that run"
                       " only with the same --output-every and --checkpoint-every as it had", file=sys.stderr)
             _info(f"restarted from {loaded} at t = {sim.time:.6g} s (step {sim.step})")
+            restarted_from = {"path": str(loaded), "time": sim.time, "step": sim.step}
         else:
             _info(f"no checkpoint at {path}: starting from t = 0")
     _info(f"wcmps run {spec.name}: {sim.n_active} particles ({sim.n_fluid} fluid), l0 = {sim.params.spacing:g} m,"
@@ -597,12 +612,16 @@ def cmd_run(args: argparse.Namespace) -> int:
         progress_lines.t_end = t_end
     writes_summary = not args.no_output or ck is not None
 
+    started_utc = _utc_now()
+
     def summary(status: str, message: str | None) -> dict[str, Any]:
         st = sim.stats
         return {"case": spec.name, "status": status, "error": message, "time": sim.time, "step": sim.step,
                 "t_end": t_end, "output_every": every, "checkpoint_every": checkpoint_every,
-                "particles": sim.n_active, "threads": sim.threads, "steps_run": st.steps,
-                "wall_s": st.wall_s, "particle_steps_per_s": st.particle_steps_per_s,
+                "particles": sim.n_active, "fluid_particles": sim.n_fluid, "threads": sim.threads,
+                "steps_run": st.steps, "wall_s": st.wall_s, "particle_steps_per_s": st.particle_steps_per_s,
+                "started_utc": started_utc, "finished_utc": None if status == "running" else _utc_now(),
+                "restarted_from": restarted_from, "wcmps_version": _wcmps_version(),
                 "params": sim.params.to_dict(), "overrides": overrides}
 
     if writes_summary:  # now, not only at the end: a restart after a kill reads this run's schedule
