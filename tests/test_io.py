@@ -665,3 +665,33 @@ def test_a_frame_that_cannot_be_listed_is_not_left_behind(tmp_path: Path, monkey
     monkeypatch.setattr(io, "_replace_text", real)
     assert sorted(p.name for p in tmp_path.glob("*.vtu")) == [f"particles_0000{i}.vtu" for i in range(3)]
     assert len(out.pvd.entries) == 3 and io.read_pvd(out.pvd.path) == out.pvd.entries
+
+
+def test_write_vtu_warns_about_non_finite_values(running: Simulation, tmp_path: Path) -> None:
+    """NaN and inf went into a VTU file without a word (ParaView then colours by a range
+    that hides them, or shows nothing): they are still written, as stored, but with a
+    WcmpsWarning that counts them per field and names particle ids."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a finite state: no warning
+        io.write_vtu(running, tmp_path / "ok.vtu")
+    st = running.state()
+    fluid = np.nonzero(st.kind == Kind.FLUID)[0]
+    st.p[fluid[3]] = np.nan
+    st.u[fluid[5]] = np.inf
+    st.v[fluid[5]] = -np.inf
+    st.y[fluid[7]] = np.nan
+    with pytest.warns(wcmps.WcmpsWarning) as rec:
+        io.write_vtu(st, tmp_path / "bad.vtu")
+    msg = str(rec[0].message)
+    assert "bad.vtu" in msg and "3 particle(s)" in msg
+    assert "pressure 1" in msg and "velocity 1" in msg and "position 1" in msg
+    assert f"{st.id[fluid[3]]}" in msg and f"{st.id[fluid[7]]}" in msg
+    m = meshio.read(tmp_path / "bad.vtu")  # written as they are
+    assert np.isnan(m.point_data["pressure"]).sum() == 1 and np.isinf(m.point_data["velocity"]).sum() == 2
+    good = running.state()
+    good.n[np.nonzero(good.kind != Kind.FLUID)[0][0]] = np.nan  # a wall particle's, left out with fluid_only
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        io.write_vtu(good, tmp_path / "fluid.vtu", fluid_only=True)

@@ -149,7 +149,8 @@ def write_vtu(sim_or_state: Simulation | State | Mapping[str, Any], path: PathLi
 
     Point data: ``pressure`` [Pa], ``velocity`` [m/s] (N x 3, z = 0), ``number_density``,
     ``kind`` (int32 :class:`Kind` codes), ``free_surface`` (int32 0/1), ``id`` (int32).
-    Returns the path written.
+    Returns the path written. NaN or inf in a position, velocity, pressure or number density
+    is written as it is, with a :class:`~wcmps.WcmpsWarning` counting the particles.
     """
     import meshio
 
@@ -157,6 +158,7 @@ def write_vtu(sim_or_state: Simulation | State | Mapping[str, Any], path: PathLi
     if fluid_only:
         keep = a["kind"] == Kind.FLUID
         a = {k: v[keep] for k, v in a.items()}
+    _warn_non_finite(a, path)
     n = len(a["x"])
     points = np.zeros((n, 3), dtype=np.float64)
     points[:, 0] = a["x"]
@@ -177,6 +179,29 @@ def write_vtu(sim_or_state: Simulation | State | Mapping[str, Any], path: PathLi
     path.parent.mkdir(parents=True, exist_ok=True)
     meshio.Mesh(points, cells, point_data=point_data).write(path, file_format="vtu")
     return path
+
+
+def _warn_non_finite(a: Mapping[str, np.ndarray], path: PathLike) -> None:
+    """A :class:`~wcmps.WcmpsWarning` when the particles about to be written hold NaN or inf
+    (written as they are: a VTU file may show a broken state, but never silently)."""
+    groups = {"position": ("x", "y"), "velocity": ("u", "v"), "pressure": ("p",), "number_density": ("n",)}
+    bad_any = np.zeros(len(a["x"]), dtype=bool)
+    counts = []
+    for label, keys in groups.items():
+        bad = np.zeros(len(a["x"]), dtype=bool)
+        for k in keys:
+            bad |= ~np.isfinite(np.asarray(a[k], dtype=np.float64))
+        if bad.any():
+            counts.append(f"{label} {int(bad.sum())}")
+            bad_any |= bad
+    if not bad_any.any():
+        return
+    from .params import WcmpsWarning
+
+    ids = ", ".join(str(int(i)) for i in np.asarray(a["id"])[bad_any][:8])
+    more = f" (+{int(bad_any.sum()) - 8} more)" if bad_any.sum() > 8 else ""
+    warnings.warn(f"{path}: {int(bad_any.sum())} particle(s) with NaN or inf values written as they are"
+                  f" ({', '.join(counts)}; particle ids {ids}{more})", WcmpsWarning, stacklevel=3)
 
 
 def _give_mode(tmp: PathLike, dest: Path) -> None:
