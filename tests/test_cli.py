@@ -907,3 +907,31 @@ def test_run_json_records_utc_timestamps_version_and_fluid_count(tmp_path: Path)
     info = json.loads((out / "run.json").read_text())
     assert info["restarted_from"]["path"] == str(out / "checkpoint.h5")
     assert info["restarted_from"]["time"] == pytest.approx(0.02) and info["restarted_from"]["step"] > 0
+
+
+def test_a_fresh_run_into_a_used_folder_leaves_no_frames_or_last_good_state_of_the_old_run(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A second `wcmps run` into the same --out (the default runs/<case> is reused) rewrote
+    particles.pvd but left the earlier run's higher-numbered particles_*.vtu beside it, and
+    the last_good.vtu of an earlier diverged run beside a run that ended well: ParaView's
+    file-series view of particles_*.vtu, or a glob in a script, mixed the two runs."""
+    case = tmp_path / "tank.py"
+    case.write_text(TANK_CASE)
+    out = tmp_path / "o"
+    base = ["run", str(case), "--threads", "1", "--out", str(out), "--no-progress"]
+    assert main([*base, "--t-end", "0.01", "--param", "velocity_bound=1e-6"]) == 3  # diverges
+    assert (out / "last_good.vtu").exists()
+    assert main([*base, "--t-end", "0.01", "--output-every", "0.001"]) == 0
+    assert not (out / "last_good.vtu").exists()
+    assert len(list(out.glob("particles_*.vtu"))) == 11
+    (out / "notes_particles_00020.vtu").write_text("a user's file")  # not a frame: kept
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.01", "--output-every", "0.005"]) == 0
+    assert "removed 11 VTU frame(s) of an earlier run" in capsys.readouterr().out
+    listed = [f for _, f in __import__("wcmps.io", fromlist=["read_pvd"]).read_pvd(out / "particles.pvd")]
+    assert sorted(p.name for p in out.glob("particles_*.vtu")) == listed == [
+        f"particles_{i:05d}.vtu" for i in range(3)]
+    assert (out / "notes_particles_00020.vtu").exists()
+    # a restart keeps the frames its collection lists and continues their numbering
+    assert main([*base, "--t-end", "0.02", "--restart", "--checkpoint-every", "0.01"]) == 0
+    assert len(list(out.glob("particles_*.vtu"))) == 5

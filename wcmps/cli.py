@@ -488,6 +488,25 @@ def _refuse_unlisted_frames(out: Path) -> None:
 
 
 
+_FRAME_NAME = re.compile(r"particles_[0-9]{5,}\.vtu")
+
+
+def _remove_stale_frames(out: Path) -> None:
+    """Before a fresh run (not ``--restart``) writes a new ``particles.pvd`` into ``out``:
+    remove the ``particles_NNNNN.vtu`` frames an earlier run left there. This run numbers
+    its frames from 0 and writes over the first ones anyway; the others would stay beside a
+    collection that does not list them (ParaView's file-series view of ``particles_*.vtu``,
+    or a glob in a script, would mix the two runs)."""
+    if not out.is_dir():
+        return
+    stale = [p for p in out.iterdir() if _FRAME_NAME.fullmatch(p.name) and p.is_file()]
+    for p in stale:
+        p.unlink()
+    if stale:
+        _info(f"removed {len(stale)} VTU frame(s) of an earlier run from {out} (particles_*.vtu; --restart"
+              " continues a run instead)")
+
+
 PNG_FIELDS = ("p", "speed", "u", "v", "n")
 """The fields ``run --png`` colours by: the values of :class:`wcmps.plot.Field` (listed here so
 that building the parser imports no plotting)."""
@@ -554,6 +573,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     pvd_path = out / "particles.pvd"
     pvd_was_there = pvd_path.exists()
     try:
+        if every is not None and not args.restart:  # a fresh particles.pvd: no frame of an earlier run beside it
+            _remove_stale_frames(out)
         if every is not None:
             vtu = io.VtuOutput(out, Every(dt=every), fluid_only=args.fluid_only, append=args.restart).attach(sim)
         if checkpoint_every:
@@ -629,6 +650,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             write_json_atomic(out / "run.json", summary("running", None))
         except OSError as exc:
             raise CliError(f"cannot write output to {out}: {exc}", EXIT_OUTPUT) from None
+    if not args.no_output and (out / "last_good.vtu").is_file():  # an earlier run's: this one writes its own
+        (out / "last_good.vtu").unlink()
+        _info(f"removed {out / 'last_good.vtu'} of an earlier run")
     interrupt_note = ""
     with _sigterm_as_interrupt():  # SIGTERM (a batch scheduler) stops the run as Ctrl-C does
         try:
