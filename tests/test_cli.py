@@ -935,3 +935,56 @@ def test_a_fresh_run_into_a_used_folder_leaves_no_frames_or_last_good_state_of_t
     # a restart keeps the frames its collection lists and continues their numbering
     assert main([*base, "--t-end", "0.02", "--restart", "--checkpoint-every", "0.01"]) == 0
     assert len(list(out.glob("particles_*.vtu"))) == 5
+
+
+def test_a_restart_from_the_previous_checkpoint_writes_the_latest_and_drops_the_frames_after_it(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A restart that fell back on checkpoint.prev.h5 (checkpoint.h5 missing) and ran to the
+    loaded time said `checkpoint: OUT/checkpoint.h5` but wrote none (the state just loaded
+    was taken as written), so the next --restart fell back again; the frames after the
+    loaded time, dropped from particles.pvd, stayed on disk unlisted."""
+    from wcmps import io
+
+    case = tmp_path / "tank.py"
+    case.write_text(TANK_CASE)
+    out = tmp_path / "o"
+    base = ["run", str(case), "--threads", "1", "--out", str(out), "--no-progress"]
+    assert main([*base, "--t-end", "0.03", "--output-every", "0.005", "--checkpoint-every", "0.02"]) == 0
+    assert io.read_snapshot(out / "checkpoint.prev.h5")["time"] == pytest.approx(0.02)
+    (out / "checkpoint.h5").unlink()
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.02", "--restart"]) == 0
+    text = capsys.readouterr()
+    assert "loaded the previous checkpoint" in text.err and f"checkpoint: {out / 'checkpoint.h5'}" in text.out
+    assert io.read_snapshot(out / "checkpoint.h5")["time"] == pytest.approx(0.02)
+    assert io.read_snapshot(out / "checkpoint.prev.h5")["time"] == pytest.approx(0.02)
+    listed = [f for _, f in io.read_pvd(out / "particles.pvd")]
+    assert sorted(p.name for p in out.glob("particles_*.vtu")) == listed == [
+        f"particles_{i:05d}.vtu" for i in range(5)]  # t = 0 ... 0.02; 0.025 and 0.03 gone
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.03", "--restart"]) == 0
+    assert "loaded the previous checkpoint" not in capsys.readouterr().err
+
+
+def test_resume_from_a_damaged_latest_does_not_turn_the_good_previous_one_into_it(tmp_path: Path) -> None:
+    """After resume() fell back on checkpoint.prev.h5, the next checkpoint moved the damaged
+    checkpoint.h5 over the good previous one (keep_previous rotates the latest): both files
+    then held a damaged or a later state, and the good one was lost."""
+    from wcmps import Every, io
+
+    case = tmp_path / "tank.py"
+    case.write_text(TANK_CASE)
+    sim = make_simulation(str(case), {}, threads=1)
+    ck = io.CheckpointEvery(tmp_path / "ck", Every(steps=10), keep_previous=True).attach(sim)
+    sim.run(1.0, max_steps=20, progress=False)
+    with open(ck.path, "r+b") as f:
+        f.truncate(1000)
+    fresh = make_simulation(str(case), {}, threads=1)
+    rc = io.CheckpointEvery(tmp_path / "ck", Every(steps=10), keep_previous=True).attach(fresh)
+    with pytest.warns(io.CheckpointFallbackWarning):
+        rc.resume(fresh)
+    assert fresh.step == 10
+    fresh.run(1.0, max_steps=0, progress=False)  # the schedule's call at the restored step
+    assert io.read_snapshot(rc.path)["step"] == 10 and io.read_snapshot(rc.previous)["step"] == 10
+    fresh.run(1.0, max_steps=10, progress=False)
+    assert io.read_snapshot(rc.path)["step"] == 20 and io.read_snapshot(rc.previous)["step"] == 10

@@ -330,7 +330,7 @@ class VtuOutput:
         fluid_only: write only fluid particles.
         append: continue an existing ``<name>.pvd`` (after a restart from a checkpoint):
             the entries at or after the simulation time of the first write are dropped
-            and their numbers reused, the others kept.
+            (their VTU files deleted) and their numbers reused, the others kept.
 
     Example::
 
@@ -368,9 +368,14 @@ class VtuOutput:
         if self.pvd.closed:  # before writing: no VTU file that the collection does not list
             raise ParameterError(f"VtuOutput for {self.pvd.path} is closed: attach a new VtuOutput(..., append=True)")
         if self._append:
-            self.pvd.drop_from(sim.time * (1 - 1e-12))
+            gone = self.pvd.drop_from(sim.time * (1 - 1e-12))
             self.index = len(self.pvd.entries)
             self._append = False
+            for f in gone:  # frames after the restored time (a run that went on past its checkpoint)
+                q = self.pvd.path.parent / f
+                if q.parent.resolve() == self.directory.resolve() and q.name.startswith(f"{self.name}_") \
+                        and q.suffix == ".vtu":
+                    _unlink_quietly(q)
         path = self.directory / f"{self.name}_{self.index:05d}.vtu"
         try:
             write_vtu(sim, path, fluid_only=self.fluid_only)
@@ -1057,6 +1062,7 @@ class CheckpointEvery:
         self.written = 0
         self.loaded_from: Path | None = None  #: the file the last resume() loaded
         self._last: tuple[int, float] | None = None
+        self._latest_bad = False  # resume() fell back: the file at path is missing or damaged
 
     @property
     def previous(self) -> Path:
@@ -1071,9 +1077,13 @@ class CheckpointEvery:
 
     def __call__(self, sim: Simulation) -> None:
         key = (sim.step, sim.time)
-        if key == self._last:  # the state just written or loaded: nothing new
+        if key == self._last:  # the state just written or loaded from the latest: nothing new
             return
-        save_checkpoint(sim, self.path, keep_previous=self.keep_previous)
+        # after a fallback the latest file is missing or damaged: replace it, and keep the
+        # previous one (the good state just loaded) instead of rotating the damaged one over it
+        keep = self.keep_previous and not self._latest_bad
+        save_checkpoint(sim, self.path, keep_previous=keep)
+        self._latest_bad = False
         self._last = key
         self.written += 1
 
@@ -1081,7 +1091,10 @@ class CheckpointEvery:
         """Load the latest checkpoint into ``sim``; if it is damaged or missing and a
         previous one is kept, load that one (with a :class:`CheckpointFallbackWarning`;
         ``loaded_from`` names the file loaded). Mismatch errors are not retried. When both
-        fail, the :class:`CheckpointError` names both files and what is wrong with each."""
+        fail, the :class:`CheckpointError` names both files and what is wrong with each.
+        After a fallback the next call (a schedule due at the restored time, or the end of
+        a run) writes the loaded state to the latest file, without moving the missing or
+        damaged one over the previous."""
         try:
             snap = load_checkpoint(sim, self.path)
             loaded = self.path
@@ -1098,5 +1111,8 @@ class CheckpointEvery:
             warnings.warn(f"{first}; loaded the previous checkpoint {prev} instead", CheckpointFallbackWarning,
                           stacklevel=2)
         self.loaded_from = loaded
-        self._last = (sim.step, sim.time)
+        self._latest_bad = loaded != self.path
+        # the state loaded is in the latest file: not written again; after a fallback the
+        # next call writes it there (the latest file is missing or damaged)
+        self._last = (sim.step, sim.time) if not self._latest_bad else None
         return snap
