@@ -320,3 +320,49 @@ def test_an_interrupted_extended_sweep_leaves_a_table_of_the_files_as_they_are(
         d = json.loads((out / row["file"]).read_text())
         assert d["params"]["courant"] == row["courant"] and d["status"] == "ok"
         assert d["index"] == row["index"]  # the renumbered file holds its new index
+
+
+def test_sweep_csv_holds_each_tasks_metrics(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """sweep.csv (and the table sweep() returns) had no measured values: the energies, the
+    fluid count and the case's measure() were only in the per-task JSON files, so a
+    convergence study read in pandas had to open every file. They are columns now, named as
+    in the files' metrics (prefixed metric_ where a name is taken); NaN where a metric is
+    null (a probe with no water)."""
+    import pandas as pd
+
+    from wcmps import sweep as S
+
+    def local(pending, rows, keys, **_kw):  # the tasks in this process instead of a cluster
+        for t in pending:
+            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
+
+    monkeypatch.setattr(S, "_run_on_cluster", local)
+    case = tmp_path / "tank.py"
+    case.write_text(textwrap.dedent("""
+        from wcmps import Rectangle, Scene, Simulation
+        from wcmps.defaults import default_params
+        from wcmps.probes import pressure_at, water_level
+        def setup(resolution=5, threads=1, **overrides):
+            l0 = 0.2 / resolution
+            scene = Scene(spacing=l0)
+            scene.add_box(0.0, 0.0, 0.2, 0.3)
+            scene.add_fluid(Rectangle(0.0, 0.0, 0.2, 0.2))
+            return Simulation(scene, default_params(l0, velocity_scale=2.0, threads=threads, **overrides))
+        def measure(sim):
+            return {"level_m": float(water_level(sim, 0.1)[0]), "p_air_Pa": float(pressure_at(sim, [[0.1, 0.29]])[0]),
+                    "status": 1.0}
+    """))
+    out = tmp_path / "s"
+    table = S.sweep(str(case), {"resolution": [4, 5]}, t_end=0.002, out_dir=out, progress=False)
+    csv = pd.read_csv(out / "sweep.csv")
+    for df in (table, csv):
+        assert {"kinetic_energy_J_per_m", "potential_energy_J_per_m", "max_speed_m_per_s", "fluid_particles",
+                "level_m", "p_air_Pa", "metric_status"} <= set(df.columns)
+        assert list(df["status"]) == ["ok", "ok"]  # a metric does not overwrite a column of the table
+        assert df["p_air_Pa"].isna().all()
+        assert list(df.columns)[-2:] == ["error", "file"]
+    for _, row in csv.iterrows():
+        d = json.loads((out / row["file"]).read_text())
+        assert row["level_m"] == pytest.approx(d["metrics"]["level_m"])
+        assert row["fluid_particles"] == d["metrics"]["fluid_particles"] == row["resolution"] ** 2
+        assert row["metric_status"] == 1.0

@@ -632,8 +632,14 @@ def _row(res: Mapping[str, Any], keys: Sequence[str], path: Path | None) -> dict
         row[k] = res.get("params", {}).get(k)
     row.update({"status": res["status"], "time_s": res.get("time"), "steps": res.get("steps"),
                 "particles": res.get("particles"), "wall_s": res.get("wall_s"),
-                "particle_steps_per_s": res.get("particle_steps_per_s"), "error": res.get("error"),
-                "file": Path(path).name if path is not None else None})
+                "particle_steps_per_s": res.get("particle_steps_per_s")})
+    metrics = res.get("metrics")
+    for k, v in (metrics.items() if isinstance(metrics, Mapping) else ()):
+        name = str(k)
+        if name in row or name in ("error", "file"):  # a metric named like a column: prefixed
+            name = f"metric_{name}"
+        row[name] = math.nan if v is None else v  # null in the file (a NaN metric, a dry probe)
+    row.update({"error": res.get("error"), "file": Path(path).name if path is not None else None})
     return row
 
 
@@ -653,6 +659,8 @@ def _write_table(rows: Mapping[int, Mapping[str, Any]], out: Path) -> "pd.DataFr
     import pandas as pd
 
     table = pd.DataFrame([rows[i] for i in sorted(rows)])
+    last = [c for c in ("error", "file") if c in table]  # after the metrics, whichever task has them
+    table = table[[c for c in table.columns if c not in last] + last]
     for col in ("steps", "particles"):
         if col in table:
             table[col] = table[col].astype("Int64")
@@ -763,7 +771,10 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
 
     Returns a DataFrame with one row per task: ``index``, the swept parameters,
     ``status``, ``time_s``, ``steps``, ``particles``, ``wall_s``,
-    ``particle_steps_per_s``, ``error``, ``file`` (the result file's name in ``out_dir``).
+    ``particle_steps_per_s``, the task's ``metrics`` (one column each, named as in the
+    result file, ``metric_<name>`` where the name is already a column; NaN where a task
+    has none or a metric was not finite), ``error``, ``file`` (the result file's name in
+    ``out_dir``).
     ``sweep.csv`` holds the same table; when reused tasks are renumbered (a grid extended
     or reordered) it is rewritten at once with the tasks done so far, so an interrupted
     sweep never leaves a table naming files that have moved. Raises :class:`ParameterError`, before
