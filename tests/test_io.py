@@ -695,3 +695,25 @@ def test_write_vtu_warns_about_non_finite_values(running: Simulation, tmp_path: 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         io.write_vtu(good, tmp_path / "fluid.vtu", fluid_only=True)
+
+
+def test_the_user_guide_documents_the_hdf5_layout_h5py_users_read(running: Simulation, tmp_path: Path) -> None:
+    """The user guide said that a snapshot holds "the full state" but not where or in what
+    units, so reading a checkpoint with h5py meant reading wcmps/io.py. Every group,
+    dataset and root attribute of a checkpoint is named in the guide now, and the file
+    holds them."""
+    import re as _re
+
+    guide = (Path(__file__).resolve().parents[1] / "docs" / "user_guide.md").read_text(encoding="utf-8")
+    section = guide[guide.index("HDF5 snapshots hold"):guide.index("## 4. Probes")]
+    path = io.save_checkpoint(running, tmp_path / "checkpoint.h5")
+    with h5py.File(path, "r") as f:
+        names: list[str] = []
+        f.visit(names.append)
+        attrs = list(f.attrs)
+        assert f["particles/p"].shape == (running.n_active,)
+    for name in names:
+        assert f"`{name.split('/')[-1]}`" in section or f"`/{name}`" in section, name
+    for a in attrs:
+        assert f"`{a}`" in section, a
+    assert _re.search(r"`p`[^.]*\[Pa\]", section) and "internal order" in section
