@@ -872,3 +872,119 @@ def test_a_run_in_a_log_prints_progress_lines_and_stays_bitwise(tmp_path: Path, 
     assert main([*base, "--out", str(tmp_path / "plain"), "--no-progress"]) == 0
     assert " left" not in capsys.readouterr().out
     _same_checkpoints(tmp_path / "lines" / "checkpoint.h5", tmp_path / "plain" / "checkpoint.h5")
+
+
+def test_run_json_records_utc_timestamps_version_and_fluid_count(tmp_path: Path) -> None:
+    """run.json had no timestamps at all (a sweep task's file has a UTC timestamp) and no
+    wcmps version, so a results folder could not say when or with what it was made; its
+    `particles` counts walls and ghosts too, with no fluid count beside it."""
+    import datetime as dt
+
+    import wcmps
+
+    case = tmp_path / "tank.py"
+    case.write_text(TANK_CASE)
+    out = tmp_path / "o"
+    before = dt.datetime.now(dt.timezone.utc).replace(microsecond=0)
+    assert main(["run", str(case), "--threads", "1", "--out", str(out), "--no-progress", "--t-end", "0.01"]) == 0
+    after = dt.datetime.now(dt.timezone.utc)
+    info = json.loads((out / "run.json").read_text())
+    started = dt.datetime.fromisoformat(info["started_utc"])
+    finished = dt.datetime.fromisoformat(info["finished_utc"])
+    assert started.utcoffset() == dt.timedelta(0) and finished.utcoffset() == dt.timedelta(0)
+    assert info["started_utc"].endswith("Z") and info["finished_utc"].endswith("Z")
+    assert before <= started <= finished <= after
+    assert info["wcmps_version"] == wcmps.__version__
+    sim = make_simulation(str(case), {})
+    assert info["fluid_particles"] == sim.n_fluid and info["particles"] == sim.n_active
+    assert info["restarted_from"] is None
+    assert main(["run", str(case), "--threads", "1", "--out", str(out), "--no-progress", "--t-end", "0.02",
+                 "--restart", "--checkpoint-every", "0.01"]) == 0
+    info = json.loads((out / "run.json").read_text())
+    assert info["restarted_from"] is None  # no checkpoint there: it started from t = 0
+    assert main(["run", str(case), "--threads", "1", "--out", str(out), "--no-progress", "--t-end", "0.03",
+                 "--restart"]) == 0
+    info = json.loads((out / "run.json").read_text())
+    assert info["restarted_from"]["path"] == str(out / "checkpoint.h5")
+    assert info["restarted_from"]["time"] == pytest.approx(0.02) and info["restarted_from"]["step"] > 0
+
+
+def test_a_fresh_run_into_a_used_folder_leaves_no_frames_or_last_good_state_of_the_old_run(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A second `wcmps run` into the same --out (the default runs/<case> is reused) rewrote
+    particles.pvd but left the earlier run's higher-numbered particles_*.vtu beside it, and
+    the last_good.vtu of an earlier diverged run beside a run that ended well: ParaView's
+    file-series view of particles_*.vtu, or a glob in a script, mixed the two runs."""
+    case = tmp_path / "tank.py"
+    case.write_text(TANK_CASE)
+    out = tmp_path / "o"
+    base = ["run", str(case), "--threads", "1", "--out", str(out), "--no-progress"]
+    assert main([*base, "--t-end", "0.01", "--param", "velocity_bound=1e-6"]) == 3  # diverges
+    assert (out / "last_good.vtu").exists()
+    assert main([*base, "--t-end", "0.01", "--output-every", "0.001"]) == 0
+    assert not (out / "last_good.vtu").exists()
+    assert len(list(out.glob("particles_*.vtu"))) == 11
+    (out / "notes_particles_00020.vtu").write_text("a user's file")  # not a frame: kept
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.01", "--output-every", "0.005"]) == 0
+    assert "removed 11 VTU frame(s) of an earlier run" in capsys.readouterr().out
+    listed = [f for _, f in __import__("wcmps.io", fromlist=["read_pvd"]).read_pvd(out / "particles.pvd")]
+    assert sorted(p.name for p in out.glob("particles_*.vtu")) == listed == [
+        f"particles_{i:05d}.vtu" for i in range(3)]
+    assert (out / "notes_particles_00020.vtu").exists()
+    # a restart keeps the frames its collection lists and continues their numbering
+    assert main([*base, "--t-end", "0.02", "--restart", "--checkpoint-every", "0.01"]) == 0
+    assert len(list(out.glob("particles_*.vtu"))) == 5
+
+
+def test_a_restart_from_the_previous_checkpoint_writes_the_latest_and_drops_the_frames_after_it(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A restart that fell back on checkpoint.prev.h5 (checkpoint.h5 missing) and ran to the
+    loaded time said `checkpoint: OUT/checkpoint.h5` but wrote none (the state just loaded
+    was taken as written), so the next --restart fell back again; the frames after the
+    loaded time, dropped from particles.pvd, stayed on disk unlisted."""
+    from wcmps import io
+
+    case = tmp_path / "tank.py"
+    case.write_text(TANK_CASE)
+    out = tmp_path / "o"
+    base = ["run", str(case), "--threads", "1", "--out", str(out), "--no-progress"]
+    assert main([*base, "--t-end", "0.03", "--output-every", "0.005", "--checkpoint-every", "0.02"]) == 0
+    assert io.read_snapshot(out / "checkpoint.prev.h5")["time"] == pytest.approx(0.02)
+    (out / "checkpoint.h5").unlink()
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.02", "--restart"]) == 0
+    text = capsys.readouterr()
+    assert "loaded the previous checkpoint" in text.err and f"checkpoint: {out / 'checkpoint.h5'}" in text.out
+    assert io.read_snapshot(out / "checkpoint.h5")["time"] == pytest.approx(0.02)
+    assert io.read_snapshot(out / "checkpoint.prev.h5")["time"] == pytest.approx(0.02)
+    listed = [f for _, f in io.read_pvd(out / "particles.pvd")]
+    assert sorted(p.name for p in out.glob("particles_*.vtu")) == listed == [
+        f"particles_{i:05d}.vtu" for i in range(5)]  # t = 0 ... 0.02; 0.025 and 0.03 gone
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.03", "--restart"]) == 0
+    assert "loaded the previous checkpoint" not in capsys.readouterr().err
+
+
+def test_resume_from_a_damaged_latest_does_not_turn_the_good_previous_one_into_it(tmp_path: Path) -> None:
+    """After resume() fell back on checkpoint.prev.h5, the next checkpoint moved the damaged
+    checkpoint.h5 over the good previous one (keep_previous rotates the latest): both files
+    then held a damaged or a later state, and the good one was lost."""
+    from wcmps import Every, io
+
+    case = tmp_path / "tank.py"
+    case.write_text(TANK_CASE)
+    sim = make_simulation(str(case), {}, threads=1)
+    ck = io.CheckpointEvery(tmp_path / "ck", Every(steps=10), keep_previous=True).attach(sim)
+    sim.run(1.0, max_steps=20, progress=False)
+    with open(ck.path, "r+b") as f:
+        f.truncate(1000)
+    fresh = make_simulation(str(case), {}, threads=1)
+    rc = io.CheckpointEvery(tmp_path / "ck", Every(steps=10), keep_previous=True).attach(fresh)
+    with pytest.warns(io.CheckpointFallbackWarning):
+        rc.resume(fresh)
+    assert fresh.step == 10
+    fresh.run(1.0, max_steps=0, progress=False)  # the schedule's call at the restored step
+    assert io.read_snapshot(rc.path)["step"] == 10 and io.read_snapshot(rc.previous)["step"] == 10
+    fresh.run(1.0, max_steps=10, progress=False)
+    assert io.read_snapshot(rc.path)["step"] == 20 and io.read_snapshot(rc.previous)["step"] == 10

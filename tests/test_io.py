@@ -665,3 +665,55 @@ def test_a_frame_that_cannot_be_listed_is_not_left_behind(tmp_path: Path, monkey
     monkeypatch.setattr(io, "_replace_text", real)
     assert sorted(p.name for p in tmp_path.glob("*.vtu")) == [f"particles_0000{i}.vtu" for i in range(3)]
     assert len(out.pvd.entries) == 3 and io.read_pvd(out.pvd.path) == out.pvd.entries
+
+
+def test_write_vtu_warns_about_non_finite_values(running: Simulation, tmp_path: Path) -> None:
+    """NaN and inf went into a VTU file without a word (ParaView then colours by a range
+    that hides them, or shows nothing): they are still written, as stored, but with a
+    WcmpsWarning that counts them per field and names particle ids."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a finite state: no warning
+        io.write_vtu(running, tmp_path / "ok.vtu")
+    st = running.state()
+    fluid = np.nonzero(st.kind == Kind.FLUID)[0]
+    st.p[fluid[3]] = np.nan
+    st.u[fluid[5]] = np.inf
+    st.v[fluid[5]] = -np.inf
+    st.y[fluid[7]] = np.nan
+    with pytest.warns(wcmps.WcmpsWarning) as rec:
+        io.write_vtu(st, tmp_path / "bad.vtu")
+    msg = str(rec[0].message)
+    assert "bad.vtu" in msg and "3 particle(s)" in msg
+    assert "pressure 1" in msg and "velocity 1" in msg and "position 1" in msg
+    assert f"{st.id[fluid[3]]}" in msg and f"{st.id[fluid[7]]}" in msg
+    m = meshio.read(tmp_path / "bad.vtu")  # written as they are
+    assert np.isnan(m.point_data["pressure"]).sum() == 1 and np.isinf(m.point_data["velocity"]).sum() == 2
+    good = running.state()
+    good.n[np.nonzero(good.kind != Kind.FLUID)[0][0]] = np.nan  # a wall particle's, left out with fluid_only
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        io.write_vtu(good, tmp_path / "fluid.vtu", fluid_only=True)
+
+
+def test_the_user_guide_documents_the_hdf5_layout_h5py_users_read(running: Simulation, tmp_path: Path) -> None:
+    """The user guide said that a snapshot holds "the full state" but not where or in what
+    units, so reading a checkpoint with h5py meant reading wcmps/io.py. Every group,
+    dataset and root attribute of a checkpoint is named in the guide now, and the file
+    holds them."""
+    import re as _re
+
+    guide = (Path(__file__).resolve().parents[1] / "docs" / "user_guide.md").read_text(encoding="utf-8")
+    section = guide[guide.index("HDF5 snapshots hold"):guide.index("## 4. Probes")]
+    path = io.save_checkpoint(running, tmp_path / "checkpoint.h5")
+    with h5py.File(path, "r") as f:
+        names: list[str] = []
+        f.visit(names.append)
+        attrs = list(f.attrs)
+        assert f["particles/p"].shape == (running.n_active,)
+    for name in names:
+        assert f"`{name.split('/')[-1]}`" in section or f"`/{name}`" in section, name
+    for a in attrs:
+        assert f"`{a}`" in section, a
+    assert _re.search(r"`p`[^.]*\[Pa\]", section) and "internal order" in section

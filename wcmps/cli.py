@@ -165,6 +165,19 @@ def _writable_dir(path: Path, what: str = "output") -> None:
         raise CliError(f"cannot write {what} to {path}: {exc.strerror or exc}", EXIT_OUTPUT) from None
 
 
+def _utc_now() -> str:
+    """The current time in UTC, ISO 8601 to the second with a ``Z`` (``2026-12-24T18:40:00Z``)."""
+    import datetime as dt
+
+    return dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def _wcmps_version() -> str:
+    from . import __version__
+
+    return str(__version__)
+
+
 def _progress(args: argparse.Namespace) -> bool | None:
     return False if getattr(args, "no_progress", False) else None
 
@@ -475,6 +488,25 @@ def _refuse_unlisted_frames(out: Path) -> None:
 
 
 
+_FRAME_NAME = re.compile(r"particles_[0-9]{5,}\.vtu")
+
+
+def _remove_stale_frames(out: Path) -> None:
+    """Before a fresh run (not ``--restart``) writes a new ``particles.pvd`` into ``out``:
+    remove the ``particles_NNNNN.vtu`` frames an earlier run left there. This run numbers
+    its frames from 0 and writes over the first ones anyway; the others would stay beside a
+    collection that does not list them (ParaView's file-series view of ``particles_*.vtu``,
+    or a glob in a script, would mix the two runs)."""
+    if not out.is_dir():
+        return
+    stale = [p for p in out.iterdir() if _FRAME_NAME.fullmatch(p.name) and p.is_file()]
+    for p in stale:
+        p.unlink()
+    if stale:
+        _info(f"removed {len(stale)} VTU frame(s) of an earlier run from {out} (particles_*.vtu; --restart"
+              " continues a run instead)")
+
+
 PNG_FIELDS = ("p", "speed", "u", "v", "n")
 """The fields ``run --png`` colours by: the values of :class:`wcmps.plot.Field` (listed here so
 that building the parser imports no plotting)."""
@@ -541,6 +573,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     pvd_path = out / "particles.pvd"
     pvd_was_there = pvd_path.exists()
     try:
+        if every is not None and not args.restart:  # a fresh particles.pvd: no frame of an earlier run beside it
+            _remove_stale_frames(out)
         if every is not None:
             vtu = io.VtuOutput(out, Every(dt=every), fluid_only=args.fluid_only, append=args.restart).attach(sim)
         if checkpoint_every:
@@ -561,6 +595,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             pvd_path.unlink(missing_ok=True)
         return CliError(message, EXIT_USAGE)
 
+    restarted_from: dict[str, Any] | None = None  # run.json: the checkpoint this leg continues
     if args.restart:
         path = out / "checkpoint.h5"
         loader = ck or io.CheckpointEvery(path, keep_previous=True)
@@ -584,6 +619,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                       f" unknown; this run uses {' and '.join(given)}, and the continuation is bitwise that run"
                       " only with the same --output-every and --checkpoint-every as it had", file=sys.stderr)
             _info(f"restarted from {loaded} at t = {sim.time:.6g} s (step {sim.step})")
+            restarted_from = {"path": str(loaded), "time": sim.time, "step": sim.step}
         else:
             _info(f"no checkpoint at {path}: starting from t = 0")
     _info(f"wcmps run {spec.name}: {sim.n_active} particles ({sim.n_fluid} fluid), l0 = {sim.params.spacing:g} m,"
@@ -597,12 +633,16 @@ def cmd_run(args: argparse.Namespace) -> int:
         progress_lines.t_end = t_end
     writes_summary = not args.no_output or ck is not None
 
+    started_utc = _utc_now()
+
     def summary(status: str, message: str | None) -> dict[str, Any]:
         st = sim.stats
         return {"case": spec.name, "status": status, "error": message, "time": sim.time, "step": sim.step,
                 "t_end": t_end, "output_every": every, "checkpoint_every": checkpoint_every,
-                "particles": sim.n_active, "threads": sim.threads, "steps_run": st.steps,
-                "wall_s": st.wall_s, "particle_steps_per_s": st.particle_steps_per_s,
+                "particles": sim.n_active, "fluid_particles": sim.n_fluid, "threads": sim.threads,
+                "steps_run": st.steps, "wall_s": st.wall_s, "particle_steps_per_s": st.particle_steps_per_s,
+                "started_utc": started_utc, "finished_utc": None if status == "running" else _utc_now(),
+                "restarted_from": restarted_from, "wcmps_version": _wcmps_version(),
                 "params": sim.params.to_dict(), "overrides": overrides}
 
     if writes_summary:  # now, not only at the end: a restart after a kill reads this run's schedule
@@ -610,6 +650,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             write_json_atomic(out / "run.json", summary("running", None))
         except OSError as exc:
             raise CliError(f"cannot write output to {out}: {exc}", EXIT_OUTPUT) from None
+    if not args.no_output and (out / "last_good.vtu").is_file():  # an earlier run's: this one writes its own
+        (out / "last_good.vtu").unlink()
+        _info(f"removed {out / 'last_good.vtu'} of an earlier run")
     interrupt_note = ""
     with _sigterm_as_interrupt():  # SIGTERM (a batch scheduler) stops the run as Ctrl-C does
         try:
