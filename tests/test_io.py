@@ -717,3 +717,24 @@ def test_the_user_guide_documents_the_hdf5_layout_h5py_users_read(running: Simul
     for a in attrs:
         assert f"`{a}`" in section, a
     assert _re.search(r"`p`[^.]*\[Pa\]", section) and "internal order" in section
+
+
+def test_a_vtu_frame_carries_its_simulated_time(running: Simulation, tmp_path: Path) -> None:
+    """A frame opened without its .pvd showed no time (meshio writes no field data): each
+    VTU now holds ``TimeValue``, the simulated time ParaView reads, and stays readable."""
+    import xml.etree.ElementTree as ET
+
+    def time_value(path: Path) -> float:
+        arrays = ET.parse(path).getroot().findall("./UnstructuredGrid/FieldData/DataArray")
+        (tv,) = [a for a in arrays if a.get("Name") == "TimeValue"]
+        assert tv.get("type") == "Float64" and tv.get("NumberOfTuples") == "1"
+        return float(tv.text)
+
+    assert running.time > 0
+    p = io.write_vtu(running, tmp_path / "frame.vtu")
+    assert time_value(p) == running.time                    # repr round-trips bitwise
+    st = running.state()
+    assert time_value(io.write_vtu(st, tmp_path / "state.vtu", fluid_only=True)) == st.time
+    m = meshio.read(p)
+    np.testing.assert_array_equal(m.point_data["pressure"], st.p)
+    np.testing.assert_array_equal(m.points[:, 0], st.x)

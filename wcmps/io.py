@@ -149,7 +149,8 @@ def write_vtu(sim_or_state: Simulation | State | Mapping[str, Any], path: PathLi
 
     Point data: ``pressure`` [Pa], ``velocity`` [m/s] (N x 3, z = 0), ``number_density``,
     ``kind`` (int32 :class:`Kind` codes), ``free_surface`` (int32 0/1), ``id`` (int32).
-    Returns the path written. NaN or inf in a position, velocity, pressure or number density
+    Field data: ``TimeValue``, the simulated time [s] (what ParaView shows for a frame opened
+    without its ``.pvd``). Returns the path written. NaN or inf in a position, velocity, pressure or number density
     is written as it is, with a :class:`~wcmps.WcmpsWarning` counting the particles.
     """
     import meshio
@@ -178,7 +179,36 @@ def write_vtu(sim_or_state: Simulation | State | Mapping[str, Any], path: PathLi
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     meshio.Mesh(points, cells, point_data=point_data).write(path, file_format="vtu")
+    t = _time_of(sim_or_state)
+    if t is not None:
+        _add_time_value(path, t)
     return path
+
+
+def _time_of(obj: Any) -> float | None:
+    """The simulated time of a Simulation, State or snapshot dict (None if it has none)."""
+    if isinstance(obj, Simulation):
+        return float(obj.time)
+    if isinstance(obj, State):
+        return float(obj.time)
+    if isinstance(obj, Mapping) and isinstance(obj.get("time"), (int, float)):
+        return float(obj["time"])
+    return None
+
+
+def _add_time_value(path: Path, t: float) -> None:
+    """Give a VTU file its simulated time as the ``TimeValue`` field data ParaView reads, so
+    a frame opened on its own (without the ``.pvd``) shows its time. meshio 5 does not write
+    field data: the block goes in after the ``<UnstructuredGrid>`` tag it writes."""
+    text = path.read_text(encoding="ascii")
+    tag = "<UnstructuredGrid>"
+    i = text.find(tag)
+    if i < 0:  # not the layout meshio writes: leave the file as it is
+        return
+    block = (f'\n<FieldData>\n<DataArray type="Float64" Name="TimeValue" NumberOfTuples="1" format="ascii">'
+             f"{t!r}</DataArray>\n</FieldData>")
+    j = i + len(tag)
+    path.write_text(text[:j] + block + text[j:], encoding="ascii")
 
 
 def _warn_non_finite(a: Mapping[str, np.ndarray], path: PathLike) -> None:
