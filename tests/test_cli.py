@@ -988,3 +988,24 @@ def test_resume_from_a_damaged_latest_does_not_turn_the_good_previous_one_into_i
     assert io.read_snapshot(rc.path)["step"] == 10 and io.read_snapshot(rc.previous)["step"] == 10
     fresh.run(1.0, max_steps=10, progress=False)
     assert io.read_snapshot(rc.path)["step"] == 20 and io.read_snapshot(rc.previous)["step"] == 10
+
+
+def test_a_fresh_run_into_a_folder_with_an_earlier_runs_checkpoint_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Without --restart, a run into a folder holding checkpoints went on: its first
+    checkpoint moved the earlier run's to checkpoint.prev.h5 (a later fallback would load the
+    other run's state), and without --checkpoint-every a later --restart continued the other
+    run. It is refused before anything is written or deleted; --restart still continues."""
+    out = tmp_path / "ck"
+    base = ["run", SILL, *TINY, "--checkpoint-every", "0.005", "--out", str(out)]
+    assert main(base) == 0
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    capsys.readouterr()
+    for extra in ([], ["--no-output"]):
+        assert main(["run", SILL, *TINY, *extra, "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert "holds checkpoint.h5 and checkpoint.prev.h5 of an earlier run" in err and "--restart" in err
+        assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before  # nothing touched
+    (out / "checkpoint.prev.h5").unlink()
+    assert main([*base, "--restart"]) == 0
+    assert "restarted from" in capsys.readouterr().out

@@ -488,6 +488,18 @@ def _refuse_unlisted_frames(out: Path) -> None:
 
 
 
+def _refuse_earlier_checkpoints(out: Path) -> None:
+    """A fresh run (not ``--restart``) into a folder that holds an earlier run's checkpoints
+    is refused: its first checkpoint would move the earlier one to ``checkpoint.prev.h5``,
+    where a later ``--restart`` could fall back on a state of the other run, and without
+    ``--checkpoint-every`` a later ``--restart`` would continue the other run. Nothing is
+    deleted: the user says which run the folder is for."""
+    found = [n for n in ("checkpoint.h5", "checkpoint.prev.h5") if (out / n).is_file()]
+    if found:
+        raise CliError(f"{out} holds {' and '.join(found)} of an earlier run: --restart continues that run; to start"
+                       f" afresh remove {'them' if len(found) > 1 else 'it'} or give another --out", EXIT_USAGE)
+
+
 _FRAME_NAME = re.compile(r"particles_[0-9]{5,}\.vtu")
 
 
@@ -559,6 +571,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                            EXIT_USAGE)
         if args.restart and every is not None:
             _refuse_unlisted_frames(out)
+        if not args.restart:
+            _refuse_earlier_checkpoints(out)
         sim = make_simulation(spec, overrides, threads=args.threads)
     except WcmpsError as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
