@@ -682,3 +682,20 @@ def test_a_pareto_of_a_cost_is_not_read_as_accuracy(tmp_path):
     ogee_part = _section(md, "## 2. Ogee")
     assert "a cost, not an error" in ogee_part and "more accurate" not in ogee_part
     assert "Lower is more accurate" in _section(md, "## 1. Dam break")
+
+
+def test_the_margin_is_the_signed_distance_to_the_threshold() -> None:
+    from wcmps.report._doc import target_margin
+    from wcmps.report._load import TargetResult
+
+    def t(op: str, value, measured, status: str = "PASS") -> TargetResult:
+        return TargetResult("x", "m", op, value, "all", status, measured, "r")
+
+    assert target_margin(t("<=", 0.03, 0.02614)) == "+13 %"       # 13 % of the threshold to spare
+    assert target_margin(t(">=", 1e7, 9.78e6, "MISS")) == "-2.2 %"  # missed by 2.2 %
+    assert target_margin(t(">=", 2.1, 2.107)) == "+0.3 %"
+    assert target_margin(t("<", 0.25, 0.2497)) == "+0.1 %"
+    assert target_margin(t("<", 0.25, 0.2499)) == "+0.04 %"
+    assert target_margin(t("<=", 0.05, 0.1129, "MISS")) == "-126 %"
+    for no in (t("==", 1, 1), t(">", 0.0, 0.46), t("<=", 0.05, None, "n/a"), t("<=", 0.05, float("nan"), "n/a")):
+        assert target_margin(no) == ""

@@ -277,7 +277,10 @@ def build_blocks(loaded: LoadedResults, figures: Mapping[str, list[FigureOutcome
             f"**{verdict}.** Each target is checked on the run named in *where*: "
             "*finest* is the run with the largest resolution, *all* requires every run "
             "to pass (the worst run is shown), otherwise the run with that label. "
-            "A target whose metric is missing or NaN is *n/a*, never PASS."
+            "A target whose metric is missing or NaN is *n/a*, never PASS. *Margin* is the "
+            "distance of the measured value from its threshold, relative to the threshold, "
+            "positive on the passing side (a PASS by a small margin is not a margin a rerun on "
+            "another machine keeps; empty for an equality or a threshold of 0)."
             + (" A rung is **STALE** when its results were produced from inputs whose "
                "hash differs from what the current code gives; rerun its command."
                if hashes_given else
@@ -366,8 +369,24 @@ def study_blocks(studies: Sequence[Study], skipped: Sequence[tuple[str, str]]) -
     return out
 
 
+def target_margin(t: TargetResult) -> str:
+    """How far the measured value sits from its threshold, relative to it, signed so that
+    a positive margin is on the passing side (``+13 %``: 13 % of the threshold to spare;
+    ``-2.2 %``: missed by 2.2 %). Empty for an equality target, a threshold of 0 or no
+    measurement (no relative distance to state)."""
+    v, m = t.value, t.measured
+    if (t.op not in ("<=", "<", ">=", ">") or m is None or isinstance(v, bool)
+            or not isinstance(v, (int, float)) or v == 0 or not math.isfinite(m)):
+        return ""
+    rel = (v - m) / abs(v) if t.op in ("<=", "<") else (m - v) / abs(v)
+    pct = 100.0 * rel
+    if abs(pct) >= 9.95:
+        return f"{pct:+.0f} %"
+    return f"{pct:+.1f} %" if abs(pct) >= 0.095 else f"{pct:+.2f} %"
+
+
 def summary_table(rungs: list[Rung], hashes_given: bool) -> Table:
-    header = ["Rung", "Level", "Target", "Requirement", "Where", "Measured", "Result",
+    header = ["Rung", "Level", "Target", "Requirement", "Where", "Measured", "Result", "Margin",
               "Wall time", "Stale" if hashes_given else "Input hash"]
     rows: list[list[str]] = []
     spans: list[tuple[int, int, int]] = []
@@ -384,10 +403,10 @@ def summary_table(rungs: list[Rung], hashes_given: bool) -> Table:
         common = [rung_cell, r.level or "–"]
         tail = [fmt_duration(r.wall_total), inputs]
         if not r.targets:
-            rows.append(common + ["no targets", "–", "–", "–", "–"] + tail)
+            rows.append(common + ["no targets", "–", "–", "–", "–", ""] + tail)
         for j, t in enumerate(r.targets):
             mid = [t.label, target_requirement(t), target_where(t),
-                   fmt_num(t.measured) if t.measured is not None else "–", t.status]
+                   fmt_num(t.measured) if t.measured is not None else "–", t.status, target_margin(t)]
             if j == 0:
                 rows.append(common + mid + tail)
             else:
@@ -395,10 +414,10 @@ def summary_table(rungs: list[Rung], hashes_given: bool) -> Table:
         last = len(rows) - 1
         groups.append((first, last))
         if last > first:
-            for col in (0, 1, 7, 8):
+            for col in (0, 1, 8, 9):
                 spans.append((col, first, last))
     return Table(header, rows, spans=spans, groups=groups, kind="summary",
-                 numeric=[False, False, False, False, False, True, False, True, False])
+                 numeric=[False, False, False, False, False, True, False, True, True, False])
 
 
 def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome | None,
@@ -445,11 +464,11 @@ def rung_blocks(i: int, r: Rung, figs: list[FigureOutcome], par: FigureOutcome |
     if r.targets:
         b.append(Heading(2, "Targets", f"{r.rung}-targets"))
         rows = [[t.label, target_requirement(t), target_where(t),
-                 fmt_num(t.measured) if t.measured is not None else "–", t.status,
+                 fmt_num(t.measured) if t.measured is not None else "–", t.status, target_margin(t),
                  t.note if t.status == "n/a" or t.note.startswith("no run has") else ""]
                 for t in r.targets]
-        header = ["Target", "Requirement", "Where", "Measured", "Result", "Note"]
-        numeric = [False, False, False, True, False, False]
+        header = ["Target", "Requirement", "Where", "Measured", "Result", "Margin", "Note"]
+        numeric = [False, False, False, True, False, True, False]
         if not any(row[-1] for row in rows):
             header, numeric, rows = header[:-1], numeric[:-1], [row[:-1] for row in rows]
         b.append(Table(header, rows, numeric=numeric))
