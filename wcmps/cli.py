@@ -472,20 +472,28 @@ def _previous_schedule(out: Path, output_every: float | None,
     return output_every, checkpoint_every, True
 
 
+_FRAME_NAME = re.compile(r"particles_[0-9]{5,}\.vtu")
+
+
+def _frame_files(out: Path) -> list[Path]:
+    """The ``particles_NNNNN.vtu`` frames a run's VTU output writes that ``out`` holds, sorted."""
+    if not out.is_dir():
+        return []
+    return sorted(p for p in out.iterdir() if _FRAME_NAME.fullmatch(p.name) and p.is_file())
+
+
 def _refuse_unlisted_frames(out: Path) -> None:
     """A restart with VTU output into ``out`` whose ``particles_*.vtu`` frames no
     ``particles.pvd`` lists (moved away, deleted): it would number its frames from 0 and
     write over them. Refused (usage error) before anything is built or written."""
     if (out / "particles.pvd").exists():
         return
-    frames = sorted(out.glob("particles_*.vtu"))
+    frames = _frame_files(out)
     if frames:
         raise CliError(f"{out} holds {len(frames)} VTU frame(s) (particles_*.vtu, e.g. {frames[0].name}) but no"
                        " particles.pvd listing them: this restart would write its frames over them from"
                        " particles_00000.vtu. Move the particles_*.vtu files away (or put back the particles.pvd"
                        " that lists them), write to another folder (--out), or give --no-output", EXIT_USAGE)
-
-
 
 
 def _refuse_earlier_checkpoints(out: Path) -> None:
@@ -500,18 +508,13 @@ def _refuse_earlier_checkpoints(out: Path) -> None:
                        f" afresh remove {'them' if len(found) > 1 else 'it'} or give another --out", EXIT_USAGE)
 
 
-_FRAME_NAME = re.compile(r"particles_[0-9]{5,}\.vtu")
-
-
 def _remove_stale_frames(out: Path) -> None:
     """Before a fresh run (not ``--restart``) writes a new ``particles.pvd`` into ``out``:
     remove the ``particles_NNNNN.vtu`` frames an earlier run left there. This run numbers
     its frames from 0 and writes over the first ones anyway; the others would stay beside a
     collection that does not list them (ParaView's file-series view of ``particles_*.vtu``,
     or a glob in a script, would mix the two runs)."""
-    if not out.is_dir():
-        return
-    stale = [p for p in out.iterdir() if _FRAME_NAME.fullmatch(p.name) and p.is_file()]
+    stale = _frame_files(out)
     for p in stale:
         p.unlink()
     if stale:

@@ -187,9 +187,7 @@ def write_vtu(sim_or_state: Simulation | State | Mapping[str, Any], path: PathLi
 
 def _time_of(obj: Any) -> float | None:
     """The simulated time of a Simulation, State or snapshot dict (None if it has none)."""
-    if isinstance(obj, Simulation):
-        return float(obj.time)
-    if isinstance(obj, State):
+    if isinstance(obj, (Simulation, State)):
         return float(obj.time)
     if isinstance(obj, Mapping) and isinstance(obj.get("time"), (int, float)):
         return float(obj["time"])

@@ -594,19 +594,20 @@ CARRY_EVIDENCE_NOTE = ("The evidence is the quick level only; `scripts/carry_ove
                        "says what that covers.")
 
 
-def _carry_text(c: dict[str, Any], key: str) -> str:
-    v = c.get(key)
-    return str(v) if v not in (None, "") else "?"
+_CARRY_KEYS = ("from_revision", "to_revision", "from_hash", "to_hash", "date", "evidence", "cpu", "threads")
+
+
+def _carry_fields(c: dict[str, Any]) -> dict[str, str]:
+    """A carry entry's fields as text, ``?`` where one is missing or empty."""
+    return {k: str(c[k]) if c.get(k) not in (None, "") else "?" for k in _CARRY_KEYS}
 
 
 def _carry_facts(c: dict[str, Any]) -> str:
     """'from git A to B (input hash X to Y, date): evidence, on CPU with T thread(s).'"""
-    def txt(key: str) -> str:
-        return _carry_text(c, key)
-
-    return (f"from git {code(txt('from_revision'))} to {code(txt('to_revision'))} "
-            f"(input hash {code(short_hash(txt('from_hash'), 12))} to {code(short_hash(txt('to_hash'), 12))}, "
-            f"{txt('date')}): {txt('evidence')}, on {txt('cpu')} with {txt('threads')} thread(s).")
+    f = _carry_fields(c)
+    return (f"from git {code(f['from_revision'])} to {code(f['to_revision'])} "
+            f"(input hash {code(short_hash(f['from_hash'], 12))} to {code(short_hash(f['to_hash'], 12))}, "
+            f"{f['date']}): {f['evidence']}, on {f['cpu']} with {f['threads']} thread(s).")
 
 
 def carried_over_line(c: dict[str, Any]) -> str:
@@ -634,12 +635,10 @@ def carried_over_table(rungs: Sequence[Rung]) -> Table | None:
             continue
         first = len(rows)
         for c in r.carried_over:
-            def txt(key: str, c: dict[str, Any] = c) -> str:
-                return _carry_text(c, key)
-
-            rows.append([code(r.rung), txt("date"), code(txt("from_revision")), code(txt("to_revision")),
-                         f"{code(short_hash(txt('from_hash'), 12))} to {code(short_hash(txt('to_hash'), 12))}",
-                         f"{txt('cpu')}, {txt('threads')} thread(s)", txt("evidence")])
+            f = _carry_fields(c)
+            rows.append([code(r.rung), f["date"], code(f["from_revision"]), code(f["to_revision"]),
+                         f"{code(short_hash(f['from_hash'], 12))} to {code(short_hash(f['to_hash'], 12))}",
+                         f"{f['cpu']}, {f['threads']} thread(s)", f["evidence"]])
         groups.append((first, len(rows) - 1))
     if not rows:
         return None
