@@ -182,3 +182,16 @@ def test_the_figure_series_keeps_the_peaks():
     assert short_x == t[:100].tolist() and short_y == p[:100].tolist()  # short series unchanged
     nan_x, nan_y = case._decimate(t, np.full_like(t, np.nan))
     assert len(nan_x) == math.ceil(t.size / math.ceil(t.size / 2500)) and all(math.isnan(v) for v in nan_y)
+
+
+def test_energy_rise_sees_a_rise_below_the_initial_energy() -> None:
+    """max E/E0 - 1 is 0 for a series that never exceeds E0; the rise above the running
+    minimum is not (a dip to 0.90 and a return to 0.912 is a rise of 0.012)."""
+    e = np.array([1.0, 0.97, 0.93, 0.90, 0.905, 0.912, 0.91, 0.88])
+    assert float(np.max(e) - 1.0) == 0.0
+    assert case.energy_rise(e) == pytest.approx(0.012)
+    assert case.energy_rise(np.array([1.0, 0.9, 0.8])) == 0.0  # only losses
+    assert math.isnan(case.energy_rise(np.array([])))
+    assert math.isnan(case.energy_rise(np.array([1.0, np.nan])))
+    target = next(t for t in case.TARGETS if t["metric"].startswith("energy"))
+    assert target["metric"] == "energy_rise" and target["value"] == 0.01

@@ -96,8 +96,10 @@ DESCRIPTION = (
     "front error after the best time shift front_shift_T (experiments lag early on because "
     "of the gate removal). front_error_rise / height_error_rise: the run's error minus the "
     "smallest error of the coarser runs (negative: it fell; blank for the coarsest).\n"
-    "- energy_growth: max over the run of E/E0 - 1 (fluid kinetic + potential energy); "
-    "energy_end_ratio: E/E0 at the end.\n"
+    "- energy_growth: max over the run of E/E0 - 1 (fluid kinetic + potential energy), 0 when E "
+    "never exceeds E0; energy_rise: the largest rise of E above its lowest value so far, max over t "
+    "of (E(t) - min over s <= t of E(s)) / E0, which sees a rise below E0 too (energy stored in the "
+    "compressed fluid, not counted in E, returning to the flow); energy_end_ratio: E/E0 at the end.\n"
     "- Wall probe at (4a, 0.2a) on the right wall: wall_p_peak_rel = peak p/(rho g 2a); "
     "wall_p_hf_rms_rel = RMS of p minus its 12 ms moving average after first wetting, "
     "over rho g 2a (the pressure noise).\n\n"
@@ -127,8 +129,10 @@ TARGETS = [
     {"metric": "front_error_mm", "op": "<=", "value": 0.10, "where": "all",
      "label": "front error at every resolution (quick CI bound)"},
     {"metric": "stable", "op": "==", "value": 1, "where": "all", "label": "no blow-up"},
-    {"metric": "energy_growth", "op": "<=", "value": 0.01, "where": "all",
-     "label": "total energy does not grow (max E/E0 - 1)"},
+    # max E/E0 - 1 (energy_growth, still reported) is 0 whenever E stays below E0, so it could not
+    # fail; the rise above the running minimum can (an engineer's review of the report)
+    {"metric": "energy_rise", "op": "<=", "value": 0.01, "where": "all", "levels": ["default", "full"],
+     "label": "fluid energy never rises by more than 1 % of E0 (above its lowest value so far)"},
 ]
 #: wall time per level on one thread of the 2-core VM (full: a/l0 = 160 and the 60-run map at a/l0 = 40)
 RUNTIME = {"quick": "~1 min", "default": "~10 min", "full": "~3 h"}
@@ -368,6 +372,16 @@ def _nan_if_none(v: Any) -> float:
 
 
 # ----------------------------------------------------------------------------- one run
+def energy_rise(e: np.ndarray) -> float:
+    """The largest rise of a series above its lowest value so far, ``max_t (e(t) - min_{s<=t}
+    e(s))``: for E/E0, energy the flow gains back (from the compressed fluid) even while E stays
+    below E0. NaN for an empty or non-finite series."""
+    e = np.asarray(e, dtype=float)
+    if e.size == 0 or not np.all(np.isfinite(e)):
+        return math.nan
+    return float(np.max(e - np.minimum.accumulate(e)))
+
+
 def run_one(resolution: int, t_end_T: float, *, threads: int = 0, progress: bool | None = None,
             snapshots: bool = False, max_steps: int | None = None, **overrides: Any) -> dict[str, Any]:
     """One dam break to T = ``t_end_T``; returns the run record (private ``_`` keys hold the
@@ -561,6 +575,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     full_runs = []
     for res, t_end in levels:
         r = run_one(res, t_end, threads=threads, progress=progress, snapshots=(res == finest))
+        r["energy_rise"] = energy_rise(r["_series"]["E"])
         full_runs.append(r)
         if log:
             log(f"{r['label']}: stable={r['stable']} front={r['front_error_mm']:.4f} "
