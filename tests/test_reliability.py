@@ -793,6 +793,32 @@ def test_a_kernel_no_wider_than_the_spacing_and_absurd_thread_counts_are_refused
     assert small_params(re_ratio=1.01).re_ratio == 1.01
 
 
+def test_a_team_far_beyond_the_processors_is_refused_before_the_core_is_built(monkeypatch, tmp_path) -> None:
+    """threads=1024 passed the parameter check and, under a memory limit, ended the process
+    in libgomp ("Thread creation failed", exit 1). Now more than MAX_THREADS_PER_CPU per
+    available processor is a ParameterError, from the API and from a sweep task; up to that
+    bound a team larger than the machine still runs (to reproduce another machine's result)."""
+    from wcmps import simulation, sweep
+
+    monkeypatch.setattr(simulation, "available_cpus", lambda: 1)
+    limit = simulation.MAX_THREADS_PER_CPU
+    with pytest.raises(ParameterError, match=f"threads={limit + 1} is more than {limit} per processor"):
+        Simulation(tank(), small_params(threads=limit + 1))
+    sim = Simulation(tank(), small_params(threads=limit))
+    assert sim.threads == limit
+    sim.run(0.005)
+    case = tmp_path / "tiny_case.py"
+    case.write_text("from wcmps import Rectangle, Scene, SolverParams, Simulation\n"
+                    "def setup(**kw):\n"
+                    "    s = Scene(spacing=0.02); s.add_box(0.0, 0.0, 0.2, 0.2); s.add_fluid(Rectangle(0.0, 0.0, 0.2, 0.1))\n"
+                    "    return Simulation(s, SolverParams(spacing=0.02, c0=10.0, threads=1))\n")
+    with pytest.raises(ParameterError, match="per processor"):
+        sweep.make_simulation(str(case), {}, threads=limit + 1)
+    assert simulation.available_cpus() == 1
+    monkeypatch.undo()
+    assert simulation.available_cpus() >= 1
+
+
 def test_inlet_state_given_to_the_core_must_be_finite() -> None:
     sim = Simulation(tank(), small_params())
     c = sim.core

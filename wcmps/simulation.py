@@ -104,12 +104,40 @@ def _check_grid(cfg: "_core.Config") -> None:
     """The core allocates a neighbour grid over the domain box: bound its size (the core's
     own count of its cells, ``_core.grid_cells``)."""
     cells = _core.grid_cells(cfg)
-    h = cfg.re_ratio * cfg.l0 + cfg.skin_ratio * cfg.l0  # the cell side, re + skin (for the message)
     if not (math.isfinite(cells) and cells <= MAX_GRID_CELLS):
+        h = cfg.re_ratio * cfg.l0 + cfg.skin_ratio * cfg.l0  # the cell side, re + skin
         box = (cfg.xmin, cfg.ymin, cfg.xmax, cfg.ymax)
         raise GeometryError(
             f"the domain box {box} holds {cells:.3g} neighbour cells of {h:.3g} m (limit"
             f" {MAX_GRID_CELLS:.0e}): shrink the domain or increase the spacing")
+
+
+#: the most OpenMP threads a run may ask for per processor this process may use
+MAX_THREADS_PER_CPU = 8
+
+
+def available_cpus() -> int:
+    """The processors this process may run on (its affinity mask where the system has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def check_thread_count(threads: int) -> None:
+    """Refuse an OpenMP team far beyond the processors: more than
+    :data:`MAX_THREADS_PER_CPU` threads per available processor only slows a run, and a
+    team the system cannot create (under a memory or process limit) ends the whole process
+    inside the OpenMP runtime, which no error handler can catch. 0 (all processors) and
+    any count up to that bound pass, so a result made with more threads than this machine
+    has can still be reproduced here (oversubscribed, slower)."""
+    limit = MAX_THREADS_PER_CPU * available_cpus()
+    if threads > limit:
+        raise ParameterError(
+            f"threads={threads} is more than {MAX_THREADS_PER_CPU} per processor this process may use"
+            f" ({available_cpus()}, so at most {limit}): a larger OpenMP team only slows the run, and one"
+            f" the system cannot create aborts the process")
+
 
 def _schedule_grid_point(t: float, every: float, target: float, additions: int) -> float:
     """The first point at or after ``target`` of a ``dt`` schedule's grid ``t + k every``,
@@ -369,6 +397,7 @@ class Simulation:
             raise ParameterError(f"capacity {cap} is below the particle count {len(particles)}")
         _check_grid(cfg)
         _check_memory(cfg, cap)
+        check_thread_count(params.threads)
         self._config = cfg
         self._core = _core.Solver(cfg, particles.x, particles.y, particles.u, particles.v, particles.kind,
                                   particles.wall_of, cap, params.threads)

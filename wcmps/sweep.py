@@ -318,7 +318,7 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
     """
     from .params import SolverParams
     from .scene import Scene
-    from .simulation import Simulation
+    from .simulation import Simulation, check_thread_count
 
     spec = case if isinstance(case, CaseSpec) else load_case(case)
     ov = dict(overrides or {})
@@ -330,6 +330,7 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
         if "threads" in ov:
             raise ParameterError("threads is set by the thread count (--threads), not as a parameter")
         threads = int(threads)
+        check_thread_count(threads)  # before setup() builds anything
     check_overrides(spec, ov)
     rest: dict[str, Any] = {}
     if callable(setup):
