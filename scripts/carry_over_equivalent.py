@@ -39,6 +39,13 @@ timings (``performance``) is never carried: rerun it (seconds).
     cd /tmp && python /repo/scripts/carry_over_equivalent.py carry --results /repo/results \\
         --work /tmp/eq_new --record /tmp/eq_old/record.json --threads 2
 
+``--rederive`` (carry only) accepts a change that adds fields computed from what a result
+already stores (a metric of a stored series): for a rung with a ``rederive(result)``, the
+old code's quick result (kept by ``record``) completed by it, with the new code's targets
+and description, must be bitwise the new code's quick result; the stored result is then
+completed the same way. The new field is then the one a rerun would give from the same
+runs, without the rerun.
+
 (from /tmp, because the source tree has no compiled core and would shadow the package).
 ``record --rung NAME`` (repeatable) records only the named rungs, for a change that touches
 one rung's code.
@@ -46,6 +53,7 @@ one rung's code.
 from __future__ import annotations
 
 import argparse
+import copy
 import datetime as dt
 import hashlib
 import json
@@ -121,9 +129,10 @@ def _quick(rung: str, work: Path, threads: int) -> dict[str, Any]:
     return res[0].data
 
 
-def record(results: Path, work: Path, threads: int, repo: Path, only: list[str] | None = None) -> int:
+def record(results: Path, work: Path, threads: int, repo: Path, only: list[str] | None = None,
+           revision: str | None = None) -> int:
     work.mkdir(parents=True, exist_ok=True)
-    rec: dict[str, Any] = {"cpu": v.cpu_model(), "threads": threads, "git_revision": _git_rev(repo),
+    rec: dict[str, Any] = {"cpu": v.cpu_model(), "threads": threads, "git_revision": revision or _git_rev(repo),
                            "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"), "rungs": {}}
     stored_all = _stored(results)
     for rung in only or []:
@@ -141,8 +150,11 @@ def record(results: Path, work: Path, threads: int, repo: Path, only: list[str] 
             print(f"{rung}: {path.name} was not made by the installed code (stale already), not recorded")
             continue
         q = _quick(rung, work, threads)
+        quick_file = work / f"{rung}.quick.json"  # the whole quick result, for --rederive
+        quick_file.write_text(json.dumps(q, indent=1))
         rec["rungs"][rung] = {"stored_hash": stored, "quick_digest": digest(q),
-                              "quick_digest_without_description": digest(q, description=False)}
+                              "quick_digest_without_description": digest(q, description=False),
+                              "quick_result": quick_file.name}
         print(f"{rung}: recorded (quick digest {rec['rungs'][rung]['quick_digest'][:12]}...)")
     (work / "record.json").write_text(json.dumps(rec, indent=1))
     print(f"wrote {work / 'record.json'}")
@@ -157,8 +169,20 @@ def _description(rung: str, level: str, quick: dict[str, Any]) -> str | None:
     return fn(v.Level(level)) if callable(fn) else quick.get("description")
 
 
+def _rederived(rung: str, level: str, data: dict[str, Any]) -> dict[str, Any]:
+    """``data`` (a result of the old code) as the new code would write it from the same runs:
+    the rung's ``rederive`` adds what it computes from the stored series, and the targets and
+    the description are the new code's for ``level``."""
+    mod = v.rung_module(rung)
+    out = v.json_safe(mod.rederive(copy.deepcopy(data)))
+    out["targets"] = [t for t in mod.TARGETS if level in t.get("levels", [x.value for x in v.Level])]
+    fn = getattr(mod, "description", None)
+    out["description"] = fn(v.Level(level)) if callable(fn) else mod.DESCRIPTION
+    return out
+
+
 def carry(results: Path, work: Path, threads: int, repo: Path, record_file: Path, *,
-          description: bool = False) -> int:
+          description: bool = False, rederive: bool = False) -> int:
     rec = json.loads(record_file.read_text())
     if rec["cpu"] != v.cpu_model() or rec["threads"] != threads:
         print(f"the record was made on {rec['cpu']} with {rec['threads']} thread(s); this is {v.cpu_model()} "
@@ -184,7 +208,20 @@ def carry(results: Path, work: Path, threads: int, repo: Path, record_file: Path
         q = _quick(rung, work, threads)
         d = digest(q)
         evidence = "quick level bitwise identical (every number of its runs, tables and series; timings left out)"
-        if d != r["quick_digest"]:
+        derived = None
+        if d != r["quick_digest"] and rederive and callable(getattr(v.rung_module(rung), "rederive", None)) \
+                and r.get("quick_result"):
+            old_quick = json.loads((record_file.parent / r["quick_result"]).read_text())
+            if digest(_rederived(rung, "quick", old_quick)) == d:
+                derived = _rederived(rung, data["level"], data)
+        if derived is not None:
+            evidence = ("the old code's quick level, completed by the new code's rederive() from its own stored "
+                        "series (targets and description the new code's), is bitwise the new code's quick level "
+                        "(every number of its runs, tables and series; timings left out); the stored result "
+                        "completed the same way")
+            data = derived
+            prov = data["provenance"]
+        elif d != r["quick_digest"]:
             text_only = (description and "quick_digest_without_description" in r
                          and digest(q, description=False) == r["quick_digest_without_description"])
             if not text_only:
@@ -219,17 +256,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--description", action="store_true",
                     help="carry: also carry a rung whose quick level differs in its description only, and"
                          " replace the stored description by the new code's")
+    ap.add_argument("--revision", help="record: the git revision of the installed code, where it is not this"
+                                       " checkout's HEAD (an older tree's wheel on PYTHONPATH)")
+    ap.add_argument("--rederive", action="store_true",
+                    help="carry: also carry a rung with a rederive() whose quick level equals the recorded one"
+                         " completed by rederive() (fields the new code computes from stored series), and"
+                         " complete the stored result the same way")
     a = ap.parse_args(argv)
     repo = Path(__file__).resolve().parents[1]
+    if a.revision and a.phase != "record":
+        ap.error("--revision applies to record")
     if a.rungs and a.phase != "record":
         ap.error("--rung applies to record (carry takes the rungs its record holds)")
-    if a.description and a.phase != "carry":
-        ap.error("--description applies to carry")
+    if (a.description or a.rederive) and a.phase != "carry":
+        ap.error("--description and --rederive apply to carry")
     if a.phase == "record":
-        return record(a.results, a.work, a.threads, repo, a.rungs)
+        return record(a.results, a.work, a.threads, repo, a.rungs, a.revision)
     if a.record is None:
         ap.error("carry needs --record")
-    return carry(a.results, a.work, a.threads, repo, a.record, description=a.description)
+    return carry(a.results, a.work, a.threads, repo, a.record, description=a.description, rederive=a.rederive)
 
 
 if __name__ == "__main__":

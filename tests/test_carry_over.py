@@ -173,3 +173,69 @@ def test_an_option_of_the_other_phase_is_refused(argv, tmp_path) -> None:
     with pytest.raises(SystemExit) as exc:
         C.main([*argv, "--results", str(tmp_path), "--work", str(tmp_path / "w"), "--threads", "1"])
     assert exc.value.code == 2
+
+
+class _RungWithRederive:
+    """A rung whose new code adds ``twice`` (twice the front error) to every run, from what
+    the result already stores, and has one more target."""
+    DESCRIPTION = "new words"
+    TARGETS = [{"metric": "front_error_mm", "op": "<=", "value": 0.05},
+               {"metric": "twice", "op": "<=", "value": 0.2, "levels": ["default", "full"]}]
+
+    @staticmethod
+    def rederive(result: dict) -> dict:
+        for r in result["runs"]:
+            r.setdefault("twice", 2 * r["front_error_mm"])
+        return result
+
+
+def _completed(quick: dict, level: str) -> dict:
+    out = json.loads(json.dumps(quick))
+    _RungWithRederive.rederive(out)
+    out["targets"] = [t for t in _RungWithRederive.TARGETS if level in t.get("levels", [level])]
+    out["description"] = "new words"
+    return out
+
+
+def test_a_field_derived_from_stored_series_carries_only_when_asked_and_completes_the_stored_result(
+        world, monkeypatch) -> None:
+    """--rederive: the old quick result completed by the new code's rederive() (with its
+    targets and description) is bitwise the new quick result; the stored result gets the
+    field from its own numbers, nothing else of it changes."""
+    res, state, tmp = world
+    monkeypatch.setattr(C.v, "rung_module", lambda rung: _RungWithRederive)
+    stored = json.loads((res / "dam_break.json").read_text())
+    stored["runs"] = [{"label": "a/l0=80", "front_error_mm": 0.1129}]
+    (res / "dam_break.json").write_text(json.dumps(stored))
+    assert C.record(res, tmp / "old", 2, REPO, revision="05d3679") == 0
+    rec = json.loads((tmp / "old" / "record.json").read_text())
+    assert rec["git_revision"] == "05d3679"
+    assert json.loads((tmp / "old" / rec["rungs"]["dam_break"]["quick_result"]).read_text()) == state["quick"]
+    state["hash"], state["quick"] = "NEW", _completed(_quick(wall_s=4.0), "quick")
+    before = (res / "dam_break.json").read_text()
+    assert _carry(res, tmp) == 0
+    assert (res / "dam_break.json").read_text() == before  # not asked: left stale
+    assert C.carry(res, tmp / "new", 2, REPO, tmp / "old" / "record.json", rederive=True) == 0
+    d = json.loads((res / "dam_break.json").read_text())
+    assert d["runs"] == [{"label": "a/l0=80", "front_error_mm": 0.1129, "twice": 0.2258}]
+    assert [t["metric"] for t in d["targets"]] == ["front_error_mm", "twice"]  # the default level's
+    assert d["description"] == "new words" and d["provenance"]["input_hash"] == "NEW"
+    (c,) = d["provenance"]["carried_over"]
+    assert "rederive()" in c["evidence"] and c["from_revision"] == "05d3679"
+
+
+def test_a_derived_field_does_not_hide_a_change_of_numbers(world, monkeypatch) -> None:
+    res, state, tmp = world
+    monkeypatch.setattr(C.v, "rung_module", lambda rung: _RungWithRederive)
+    C.record(res, tmp / "old", 2, REPO)
+    state["hash"], state["quick"] = "NEW", _completed(_quick(front=0.0668), "quick")  # a run changed too
+    before = (res / "dam_break.json").read_text()
+    assert C.carry(res, tmp / "new", 2, REPO, tmp / "old" / "record.json", rederive=True) == 0
+    assert (res / "dam_break.json").read_text() == before
+
+
+@pytest.mark.parametrize("argv", [["record", "--rederive"], ["carry", "--revision", "abc", "--record", "r.json"]])
+def test_rederive_and_revision_belong_to_their_phase(argv, tmp_path) -> None:
+    with pytest.raises(SystemExit) as exc:
+        C.main([*argv, "--results", str(tmp_path), "--work", str(tmp_path / "w"), "--threads", "1"])
+    assert exc.value.code == 2

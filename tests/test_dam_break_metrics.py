@@ -195,3 +195,21 @@ def test_energy_rise_sees_a_rise_below_the_initial_energy() -> None:
     assert math.isnan(case.energy_rise(np.array([1.0, np.nan])))
     target = next(t for t in case.TARGETS if t["metric"].startswith("energy"))
     assert target["metric"] == "energy_rise" and target["value"] == 0.01
+
+
+def test_rederive_adds_energy_rise_from_the_stored_energy_curve() -> None:
+    """A result of the code before energy_rise gets it from its own stored E/E0 curve (the
+    series run() computes it from); a run that has it keeps it, one without a curve is an error."""
+    e = [1.0, 0.97, 0.90, 0.912, None, 0.88]
+    result = {"runs": [{"label": "a/l0=20"}, {"label": "a/l0=40", "energy_rise": 0.5}],
+              "plots": [{"id": "front", "curves": [{"label": "a/l0=20", "y": [1.0, 2.0]}]},
+                        {"id": "energy", "curves": [{"label": "a/l0=20", "y": e[:4]},
+                                                    {"label": "a/l0=40", "y": e}]}]}
+    out = case.rederive(result)
+    assert out is result
+    assert out["runs"][0]["energy_rise"] == case.energy_rise(np.array(e[:4], dtype=float)) == pytest.approx(0.012)
+    assert out["runs"][1]["energy_rise"] == 0.5
+    with pytest.raises(ValueError, match="no stored energy curve"):
+        case.rederive({"runs": [{"label": "a/l0=80"}], "plots": result["plots"]})
+    nan_run = case.rederive({"runs": [{"label": "a/l0=40"}], "plots": result["plots"]})
+    assert math.isnan(nan_run["runs"][0]["energy_rise"])  # a gap (None) in the curve: not a number

@@ -382,6 +382,24 @@ def energy_rise(e: np.ndarray) -> float:
     return float(np.max(e - np.minimum.accumulate(e)))
 
 
+def rederive(result: dict[str, Any]) -> dict[str, Any]:
+    """A stored result of the code before ``energy_rise`` with that field added to each run,
+    computed from the run's stored energy curve (``plots`` id ``energy``: the whole E/E0
+    series at every observation, the very series :func:`run` computes it from), so that the
+    result can be carried over without a rerun (``scripts/carry_over_equivalent.py
+    --rederive`` checks on the quick level that this gives what a rerun gives, bitwise).
+    Changes ``result`` in place and returns it; a run that has the field keeps it."""
+    curves = {c["label"]: c["y"] for p in result.get("plots", []) if p.get("id") == "energy"
+              for c in p.get("curves", [])}
+    for r in result.get("runs", []):
+        if "energy_rise" not in r:
+            if r.get("label") not in curves:
+                raise ValueError(f"run {r.get('label')!r}: no stored energy curve to derive energy_rise from")
+            r["energy_rise"] = energy_rise(np.array([math.nan if y is None else y for y in curves[r["label"]]],
+                                                    dtype=float))
+    return result
+
+
 def run_one(resolution: int, t_end_T: float, *, threads: int = 0, progress: bool | None = None,
             snapshots: bool = False, max_steps: int | None = None, **overrides: Any) -> dict[str, Any]:
     """One dam break to T = ``t_end_T``; returns the run record (private ``_`` keys hold the
