@@ -734,7 +734,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if png is not None:
         _info(f"plot: {png}" + ("" if status in ("ok", "max_steps") else " (the last good state)"))
     if status == "max_steps":
-        _info(message + (" (continue with --restart)" if ck is not None else ""))
+        _info((message or "stopped at the step limit") + (" (continue with --restart)" if ck is not None else ""))
     if code == EXIT_OUTPUT:
         _err(message or "output error")
     elif code == EXIT_FAILED:

@@ -97,6 +97,6 @@ class SimulationDiverged(WcmpsError, RuntimeError):
                                     self.good_time, self.status, self.saved))
 
 
-def _rebuild_diverged(reason, step, time, ids, good_step, good_time, status, saved):  # type: ignore[no-untyped-def]
+def _rebuild_diverged(reason, step, time, ids, good_step, good_time, status, saved):
     return SimulationDiverged(reason, step=step, time=time, particle_ids=ids, good_step=good_step,
                               good_time=good_time, status=status, saved=saved)

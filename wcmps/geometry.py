@@ -216,7 +216,7 @@ def _self_intersects(v: np.ndarray) -> bool:
         total = int(counts.sum())
         if best is None or total < best[0]:
             best = (total, ax, order, counts)
-    _, ax, order, counts = best
+    _, ax, order, counts = best  # type: ignore[misc]  # set by the loop, which runs for both axes
     other = 1 - ax
     cum = np.concatenate([[0], np.cumsum(counts)])
     first = 0
@@ -427,7 +427,7 @@ class Polyline:
         if closed and not smooth_loop:
             close_turn = float(_wrap_angle(ang[0] - ang[-1]))
             if close_turn > 0:
-                corners.append((-1, close_turn, seg[-1], seg[0], v[0]))
+                corners.append((-1, close_turn, seg[-1], seg[0], v[0]))  # type: ignore[arg-type]  # -1: the closing vertex, an index like the others
         # split into smooth runs at sharp vertices
         breaks = [0] + [i + 1 for i in np.nonzero(sharp)[0]] + [len(v) - 1]
         for a, b in zip(breaks[:-1], breaks[1:]):

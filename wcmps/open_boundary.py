@@ -263,7 +263,7 @@ class _Solids:
             from scipy.spatial import cKDTree
 
             self._tree = cKDTree(self._points)
-        d, _ = self._tree.query(pts)  # type: ignore[attr-defined]
+        d, _ = self._tree.query(pts)  # type: ignore[union-attr]  # a cKDTree once built (the line above)
         return np.asarray(d)
 
     def behind(self, pts: np.ndarray) -> np.ndarray:
@@ -409,7 +409,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         cx = x_start + (np.arange(ncol) + 0.5) * l0 + phase
         X, Y = np.meshgrid(cx, ry)
         if solids.any:
-            d = solids.distance(np.column_stack([X.ravel(), Y.ravel()]))
+            d = solids.distance(np.column_stack([X.ravel(), Y.ravel()]))  # type: ignore[assignment]  # d is reused: the distances of the buffer points
             if np.any(d < 0.5 * l0 * (1 - 1e-6)):
                 raise GeometryError(f"the inlet buffer at x in [{x_start:g}, {inl.x:g}], y in [{inl.bed:g}, {top:g}]"
                                     " crosses a wall: move the inlet or its bed elevation")
@@ -420,7 +420,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
                                 f" y in ({box[1]:g}, {box[3]:g}): check its bed elevation and depth")
         inside = solids.behind(np.column_stack([X.ravel(), Y.ravel()]))
         if np.any(inside):
-            i = int(np.nonzero(inside)[0][0])
+            i = int(np.nonzero(inside)[0][0])  # type: ignore[assignment]  # i is reused: an index here
             raise GeometryError(f"the inlet buffer at x in [{x_start:g}, {inl.x:g}], y in [{inl.bed:g}, {top:g}]"
                                 f" lies inside a solid ({int(inside.sum())} of its {inside.size} particles behind the"
                                 f" nearest wall surface, e.g. at x = {X.ravel()[i]:.6g}, y = {Y.ravel()[i]:.6g}):"
@@ -498,8 +498,8 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             mid = np.column_stack([cols, np.full(cols.size, 0.5 * (bed + o.level))])
             inside = solids.behind(mid)
             if np.any(inside):
-                i = int(np.nonzero(inside)[0][0])
-                raise GeometryError(f"the outlet buffer x in [{o.x:g}, {end:g}] lies inside a solid (at x = {cols[i]:.6g},"
+                i = int(np.nonzero(inside)[0][0])  # type: ignore[assignment]  # i is reused: an index here
+                raise GeometryError(f"the outlet buffer x in [{o.x:g}, {end:g}] lies inside a solid (at x = {cols[i]:.6g},"  # type: ignore[call-overload]  # i is an int index here
                                     f" half way from the bed to the level, it is behind the nearest wall surface):"
                                     " move the outlet onto the water's side of the walls")
             # the buffer holds water from the lowest bed under it up to the level: no wall in it

@@ -120,7 +120,7 @@ def _points(points: object) -> np.ndarray:
         return np.empty((0, 2))
     a = np.atleast_2d(a)
     if a.ndim != 2 or a.shape[1] != 2:
-        raise InputArrayError(f"probe points must have shape (M, 2) or (2,), got {np.shape(points)}")
+        raise InputArrayError(f"probe points must have shape (M, 2) or (2,), got {np.shape(points)}")  # type: ignore[call-overload]  # the caller's object, for the message
     if not np.all(np.isfinite(a)):
         raise InputArrayError("probe points contain NaN or inf")
     return a
@@ -222,7 +222,7 @@ def section(sim: "Simulation", x: float, *, bed: float | None = None, width: flo
     b_in = _number("bed", bed, allow_none=True)
     l0 = sim.params.spacing
     half = _number("width", width, positive=True, allow_none=True) or l0
-    _section_clear_of_boundaries(sim, xv, half)
+    _section_clear_of_boundaries(sim, xv, half)  # type: ignore[arg-type]  # `or l0` makes it a float
     f = fluid_arrays(sim)
     sel = np.abs(f["x"] - xv) <= half
     if not np.any(sel):
@@ -341,7 +341,7 @@ class ProbeSet:
         """Pressure [Pa] at a point (x, y), see :func:`pressure_at`."""
         P = _points(point)
         if P.shape != (1, 2):
-            raise InputArrayError(f"a pressure probe takes one point (x, y), got shape {np.shape(point)}")
+            raise InputArrayError(f"a pressure probe takes one point (x, y), got shape {np.shape(point)}")  # type: ignore[call-overload]  # as above
         _min_support(min_support)
         _include_walls(include_walls)
         pt = (float(P[0, 0]), float(P[0, 1]))
@@ -366,7 +366,7 @@ class ProbeSet:
         cols = [f"{name}_q_m2_per_s", f"{name}_depth_m", f"{name}_velocity_m_per_s"]
 
         def f(s: "Simulation") -> dict[str, float]:
-            r = section(s, xv, bed=bed, width=width)
+            r = section(s, xv, bed=bed, width=width)  # type: ignore[arg-type]  # xv is a number (allow_none is not set)
             return dict(zip(cols, (r["q"], r["depth"], r["velocity"])))
 
         return self._add(name, {"kind": "section", "x": xv}, cols, f)
@@ -418,7 +418,7 @@ class ProbeSet:
         Returns the ProbeSet."""
         sim = _check_sim(sim)
         self._check_in_box(sim)
-        sim.add_callback(every, self)
+        sim.add_callback(every, self)  # type: ignore[arg-type]  # a row-returning callback: add_callback ignores the return value
         return self
 
     def dataframe(self) -> pd.DataFrame:

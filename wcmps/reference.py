@@ -280,7 +280,7 @@ def divergence(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: ArrayLike, re: float
     xa, ya = _check_points(x, y)
     ua, va = _check_field("u", u, xa.size), _check_field("v", v, xa.size)
     keep = _mask("neighbours", neighbours, xa.size)
-    return _divergence_of_pairs(*_pair_geometry(xa, ya, _check_radius(re)), ua, va, keep, xa.size, n0)
+    return _divergence_of_pairs(*_pair_geometry(xa, ya, _check_radius(re)), ua, va, keep, xa.size, n0)  # type: ignore[call-arg]  # _pair_geometry's (i, j, dx, dy, r2, w) fill the first parameters
 
 
 def bulk_viscous_acceleration(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: ArrayLike, re: float, n0: float,
@@ -304,7 +304,7 @@ def bulk_viscous_acceleration(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: Array
     ua, va = _check_field("u", u, xa.size), _check_field("v", v, xa.size)
     water_m = _mask("water", water, xa.size)
     i, j, dx, dy, r2, w = pg = _pair_geometry(xa, ya, _check_radius(re))  # one pair search for both sums
-    div = np.where(water_m, _divergence_of_pairs(*pg, ua, va, water_m, xa.size, n0), 0.0)
+    div = np.where(water_m, _divergence_of_pairs(*pg, ua, va, water_m, xa.size, n0), 0.0)  # type: ignore[call-arg]  # as above
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(water_m[j], -float(zeta) * (div[j] + div[i]) * w / r2, 0.0)
     c = -DIM / float(n0)

@@ -122,12 +122,12 @@ class Scene:
     @staticmethod
     def _check_domain(domain: Sequence[float]) -> tuple[float, float, float, float]:
         try:
-            d = tuple(float(v) for v in domain)  # type: ignore[arg-type]
+            d = tuple(float(v) for v in domain)
         except (TypeError, ValueError):
             raise GeometryError(f"domain must be (xmin, ymin, xmax, ymax) numbers, got {domain!r}") from None
         if len(d) != 4 or not all(math.isfinite(v) for v in d) or not (d[2] > d[0] and d[3] > d[1]):
             raise GeometryError(f"domain must be (xmin, ymin, xmax, ymax) with max > min, got {domain!r}")
-        return d  # type: ignore[return-value]
+        return d
 
     # ---------------------------------------------------------------- building blocks
     def add_fluid(self, shape: FluidShape | np.ndarray) -> "Scene":
@@ -135,7 +135,7 @@ class Scene:
         Polygon) and return the scene. Raises InputArrayError / GeometryError for an
         invalid array (see :class:`Polygon`)."""
         if not isinstance(shape, (Rectangle, Polygon)):
-            shape = Polygon(shape)  # type: ignore[arg-type]  # validates (InputArrayError/GeometryError)
+            shape = Polygon(shape)  # validates (InputArrayError/GeometryError)
         self.fluids.append(shape)
         return self
 
@@ -267,7 +267,7 @@ class Scene:
             sd, end = signed_distance_to_polyline(Fp, w.oriented, with_ends=True)
             sds.append(sd)
             ends.append(end)
-            band = (w.layers or need) * l0
+            band = (w.layers or need) * l0  # type: ignore[assignment]  # a band width in m (the name is reused)
             inband = np.abs(sd) < band
             # beyond an open polyline's end the side is a guess: never "behind" there, and
             # removed only within l0/2 of the end itself

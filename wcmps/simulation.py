@@ -96,7 +96,7 @@ def _check_particle_set(ps: ParticleSet, params: SolverParams) -> ParticleSet:
         raise InputArrayError(f"ParticleSet.layers must be an integer >= 0 (wall + ghost layers), got {ps.layers!r}")
     notes = ps.notes if isinstance(ps.notes, (list, tuple)) else []
     return ParticleSet(x=x, y=y, u=u, v=v, kind=kind.astype(np.int8), wall_of=wall_of.astype(np.int32),
-                       spacing=float(ps.spacing), bounds=b, layers=int(ps.layers),  # type: ignore[arg-type]
+                       spacing=float(ps.spacing), bounds=b, layers=int(ps.layers),
                        notes=[str(t) for t in notes])
 
 

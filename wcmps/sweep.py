@@ -57,12 +57,15 @@ import time as _time
 from dataclasses import dataclass, fields
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
 from .errors import GeometryError, ParameterError, SimulationDiverged, WcmpsError
 from .params import MAX_THREADS  # the most OpenMP threads a task may ask for
+
+if TYPE_CHECKING:  # pandas is imported where a table is made (a worker needs none)
+    import pandas as pd
 
 __all__ = ["CaseSpec", "load_case", "check_overrides", "make_simulation", "parse_value", "parse_param",
            "combinations", "run_task", "write_json_atomic", "MIN_END_TIME", "MAX_THREADS",
@@ -378,10 +381,10 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
         sim.core.threads = int(threads)
         sim.params = sim.params.replace(threads=int(threads))
     elif rest:
-        names = sorted(rest)  # what setup() did not take (the thread count is not among them)
+        not_taken = sorted(rest)  # what setup() did not take (the thread count is not among them)
         if threads is not None:
             rest["threads"] = threads
-        sim = _rebuilt(spec.name, sim, sim.params.replace(**rest), names)
+        sim = _rebuilt(spec.name, sim, sim.params.replace(**rest), not_taken)
     return sim
 
 
@@ -655,7 +658,7 @@ def _task_line(task: Mapping[str, Any], res: Mapping[str, Any]) -> str:
     return line
 
 
-def _write_table(rows: Mapping[int, Mapping[str, Any]], out: Path) -> "pd.DataFrame":  # noqa: F821
+def _write_table(rows: Mapping[int, Mapping[str, Any]], out: Path) -> pd.DataFrame:
     """The table of ``rows`` (by index), written atomically to ``out/sweep.csv``."""
     import pandas as pd
 
@@ -743,7 +746,7 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
           combos: Sequence[Mapping[str, Any]] | None = None, scheduler: str | None = None,
           client: Any = None, n_workers: int | None = None, threads: int = 1, max_steps: int | None = None,
           force: bool = False, progress: bool | None = None,
-          log: Callable[[str], None] | None = None) -> "pd.DataFrame":  # noqa: F821
+          log: Callable[[str], None] | None = None) -> pd.DataFrame:
     """Run ``case`` once per parameter combination on a Dask cluster.
 
     Args:
@@ -798,8 +801,8 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
             raise ParameterError(f"case {spec.name!r} defines no T_END: give the sweep an end time (t_end=, --t-end,"
                                  f" at least {MIN_END_TIME:g} s)")
         t_end = spec.t_end
-    t = t_end if _is_number(t_end) else math.nan
-    if not math.isfinite(float(t)) or float(t) < MIN_END_TIME:
+    t_num = t_end if _is_number(t_end) else math.nan
+    if not math.isfinite(float(t_num)) or float(t_num) < MIN_END_TIME:
         raise ParameterError(f"the sweep needs a positive end time t_end (--t-end, at least {MIN_END_TIME:g} s);"
                              f" got {t_end!r}")
     if max_steps is not None and (not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool)
@@ -827,7 +830,7 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
     for c in todo:
         keys += [k for k in c if k not in keys]
     code = case_code(spec)
-    tasks = []
+    tasks: list[dict[str, Any]] = []
     for i, c in enumerate(todo):
         tasks.append({"case": case_id, "index": i, "params": c, "t_end": float(t_end), "max_steps": max_steps,
                       "threads": threads, "code": code, "path": str(out / f"{i:03d}_{_slug(c)}.json")})

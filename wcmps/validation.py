@@ -181,7 +181,7 @@ def docstring_nodes(tree: ast.AST) -> list[ast.Expr]:
 
 def _docstring_starts(tree: ast.AST) -> set[tuple[int, int]]:
     """(line, column) where each module, class and function docstring begins."""
-    return {(d.value.lineno, d.value.col_offset) for d in docstring_nodes(tree)}  # type: ignore[attr-defined]
+    return {(d.value.lineno, d.value.col_offset) for d in docstring_nodes(tree)}
 
 
 def normalised_source(text: str) -> str:

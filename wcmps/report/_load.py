@@ -137,8 +137,7 @@ class Rung:
         counted: see :attr:`elapsed`)."""
         if not self.runs_summed:
             return self.elapsed
-        vals = [as_float(r.get("wall_s")) for r in self.runs]
-        vals = [v for v in vals if v is not None and math.isfinite(v)]
+        vals = [v for v in (as_float(r.get("wall_s")) for r in self.runs) if v is not None and math.isfinite(v)]
         return sum(vals) if vals else None
 
     @property

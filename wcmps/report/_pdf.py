@@ -362,10 +362,10 @@ def _status_of(cell: str) -> str | None:
 def _rl_table(t: Table, st: dict[str, ParagraphStyle]) -> list[Any]:
     fit = _fit(t, FRAME_W)
     if fit is None:
-        flow: list[Any] = []
+        parts: list[Any] = []
         for sub in _split_columns(t, FRAME_W):
-            flow += _rl_table(sub, st)
-        return flow
+            parts += _rl_table(sub, st)
+        return parts
     size, widths = fit
     f = _fonts()
     lead = size * 1.25
@@ -433,7 +433,7 @@ def _rl_table(t: Table, st: dict[str, ParagraphStyle]) -> list[Any]:
 
 
 class _Doc(BaseDocTemplate):
-    def __init__(self, filename: str, footer: str, **kw: Any) -> None:
+    def __init__(self, filename: str | io.BytesIO, footer: str, **kw: Any) -> None:
         super().__init__(filename, pagesize=A4, leftMargin=MARGIN_L, rightMargin=MARGIN_R,
                          topMargin=MARGIN_T, bottomMargin=MARGIN_B, **kw)
         self.footer = footer
@@ -478,7 +478,7 @@ def _heading(level: int, text: str, key: str, st: dict[str, ParagraphStyle], n: 
     key = key or f"h{n}"
     key = re.sub(r"[^A-Za-z0-9_.-]", "_", key) + f"_{n}"
     p = Paragraph(inline(text), st[f"h{min(level, 3)}"])
-    p._wc_heading = (level, plain(text), key)  # type: ignore[attr-defined]
+    p._wc_heading = (level, plain(text), key)
     return p
 
 

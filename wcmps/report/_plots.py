@@ -20,7 +20,7 @@ DPI = 150
 WIDTH_IN = 6.4          # about the PDF frame width (17 cm) so fonts keep their size
 LINE_HEIGHT_IN = 3.7
 
-_RC = {
+_RC: dict[Any, Any] = {  # matplotlib rcParams (its stubs type the keys as literals)
     "font.size": 9.0,
     "axes.titlesize": 10.0,
     "axes.labelsize": 9.0,
@@ -57,10 +57,18 @@ def _text_extents(fig: Figure, renderer) -> list:
     return out
 
 
+def _agg(fig: Figure) -> FigureCanvasAgg:
+    """The figure's Agg canvas (every figure here is made with one, :func:`_figure`)."""
+    canvas = fig.canvas
+    if not isinstance(canvas, FigureCanvasAgg):
+        raise TypeError(f"a report figure needs an Agg canvas, got {type(canvas).__name__}")
+    return canvas
+
+
 def _draw(fig: Figure) -> None:
     """Draw the figure; with the fast layout, widen the margins and redraw once
     if a label or tick label would be cut off at the figure edge."""
-    canvas = fig.canvas
+    canvas = _agg(fig)
     canvas.draw()
     if fig.get_layout_engine() is not None:
         return
@@ -96,7 +104,7 @@ def _save(fig: Figure, out: Path) -> Path:
     tmp = out.with_name(out.name + ".part")
     fig.patch.set_facecolor("white")
     _draw(fig)
-    canvas = fig.canvas
+    canvas = _agg(fig)
     w, h = canvas.get_width_height()
     img = PILImage.frombuffer("RGBA", (w, h), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
     img.convert("RGB").save(tmp, format="PNG", dpi=(DPI, DPI), compress_level=6)
@@ -155,7 +163,7 @@ def _palette(n_curves: int) -> tuple | None:
         return None
     from matplotlib import colormaps
 
-    return tuple(colormaps["tab20"].colors)
+    return tuple(colormaps["tab20"].colors)  # type: ignore[attr-defined]  # a ListedColormap
 
 
 def _legend_labels(spec: dict[str, Any]) -> list[str]:
