@@ -52,7 +52,7 @@ except ImportError:  # loaded by file path (no parent package)
     from pathlib import Path as _Path
 
     _NAME = "_dahan_ghaleh_geometry"
-    _geo = _sys.modules.get(_NAME)
+    _geo = _sys.modules.get(_NAME)  # type: ignore[assignment]  # a module once loaded (the branch below)
     if _geo is None:
         _spec = _ilu.spec_from_file_location(_NAME, _Path(__file__).with_name("geometry.py"))
         _geo = _ilu.module_from_spec(_spec)
@@ -128,7 +128,7 @@ def standard_atmosphere_pressure(z: float | np.ndarray) -> float | np.ndarray:
 P_ATM_SITE = standard_atmosphere_pressure(SITE_ELEVATION)  #: 89.44 kPa at 1040 m
 
 
-def cavitation_index(p_gauge, v, p_atm: float = P_ATM_SITE, p_v: float = P_VAPOUR,
+def cavitation_index(p_gauge, v, p_atm: float = P_ATM_SITE, p_v: float = P_VAPOUR,  # type: ignore[assignment]  # P_ATM_SITE is a float (computed from the site elevation)
                      rho: float = RHO):
     """``sigma = (p_atm + p_gauge - p_v) / (rho v^2 / 2)`` (paper eqs. 28-29)."""
     v = np.asarray(v, dtype=float)
@@ -194,7 +194,7 @@ def _grid(geom, ds: float | None) -> np.ndarray:
 def gvf_profile(q: float, geom=None, n_manning: float = 0.014, *, start: str = "critical",
                 drop_loss: str = "none", crest_loss: float = 0.0, weir_C: float = WEIR_C,
                 width: float | None | str = "geometry", g: float = G, rho: float = RHO,
-                p_atm: float = P_ATM_SITE, p_v: float = P_VAPOUR, ds: float | None = None
+                p_atm: float = P_ATM_SITE, p_v: float = P_VAPOUR, ds: float | None = None  # type: ignore[assignment]  # as above
                 ) -> dict:
     """Supercritical energy profile from the weir toe to the lip (see the module doc).
 
@@ -234,21 +234,21 @@ def gvf_profile(q: float, geom=None, n_manning: float = 0.014, *, start: str = "
         raise ValueError("drop_loss must be 'none' or 'rand'")
     Hline[0] = z[0] + d[0] * c[0] + q * q / (2.0 * g * d[0] ** 2)
     sf = np.empty(n)
-    sf[0] = friction_slope(q, d[0], n_manning, width)
+    sf[0] = friction_slope(q, d[0], n_manning, width)  # type: ignore[arg-type]  # "geometry" was replaced by geom.width above
     for i in range(1, n):
         dsi = s[i] - s[i - 1]
         Hn = Hline[i - 1] - sf[i - 1] * dsi
         di = d[i - 1]
         for _ in range(8):
             di, ch = supercritical_depth(Hn - z[i], q, c[i], g, guess=di)
-            sfi = float(friction_slope(q, di, n_manning, width))
+            sfi = float(friction_slope(q, di, n_manning, width))  # type: ignore[arg-type]  # as above
             Hnew = Hline[i - 1] - 0.5 * (sf[i - 1] + sfi) * dsi
             if abs(Hnew - Hn) < 1e-10:
                 Hn = Hnew
                 break
             Hn = Hnew
         di, ch = supercritical_depth(Hn - z[i], q, c[i], g, guess=di)
-        d[i], choked[i], sf[i] = di, ch, float(friction_slope(q, di, n_manning, width))
+        d[i], choked[i], sf[i] = di, ch, float(friction_slope(q, di, n_manning, width))  # type: ignore[arg-type]  # as above
         Hline[i] = z[i] + di * c[i] + q * q / (2.0 * g * di * di) if not ch else Hn
     V = q / d
     p_bed = rho * g * d * c + rho * q * V * kap
@@ -415,7 +415,7 @@ def derive_transfer_channel_length(geom=None, chute_start_chainage: float = 110.
     """Transfer-channel length that puts the chute start at ``chute_start_chainage``."""
     geom = _geo.DEFAULT if geom is None else geom
     s_cs = _geo.station_table(geom)["chute_start"]["chainage"]
-    return geom.transfer_channel_length + (chute_start_chainage - s_cs)
+    return geom.transfer_channel_length + (chute_start_chainage - s_cs)  # type: ignore[operator]  # the station table's chainage is a number
 
 
 # ---------------------------------------------------------------------------------------

@@ -420,7 +420,7 @@ def run_one(resolution: int, t_end_T: float, *, threads: int = 0, progress: bool
         T = s.time * T_SCALE
         while pending and T >= pending[0] - 0.01:
             st = s.view("kind") != Kind.FLUID
-            snaps[pending.pop(0)] = (x.astype(np.float32), y.astype(np.float32),
+            snaps[pending.pop(0)] = (x.astype(np.float32), y.astype(np.float32),  # type: ignore[assignment]  # float32 arrays and a float (T): the snapshot tuple
                                      s.view("p")[f].astype(np.float32), s.view("x")[st].astype(np.float32),
                                      s.view("y")[st].astype(np.float32), np.float32(T))
 

@@ -227,7 +227,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
         budget_s: float | None = None) -> dict[str, Any]:
     g = _grid(level)
     res, t_end, points = g["resolution"], g["T_end"], [tuple(p) for p in g["points"]]
-    specs = [_spec(p, res, t_end) for p in points]  # type: ignore[arg-type]
+    specs = [_spec(p, res, t_end) for p in points]
     done = _gather(specs, workers=max(1, threads), cache=cache, budget_s=budget_s, log=log)
     by_point = {points[i]: rec for i, rec in done.items()}
     complete = len(done) == len(points)
@@ -267,7 +267,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
         summary += (" INCOMPLETE: not run yet: " + "; ".join(missing) + ". The next `wcmps validate dam_break_map` "
                     f"runs only these (the finished points are in {Path(results_dir) / 'runs' / NAME}/).")
     tables.append({"title": "Map summary", "columns": ["points", "run", "stable", "diverged", "complete"],
-                   "rows": [[len(points), len(done), nst, len(done) - nst, "yes" if complete else "NO"]],
+                   "rows": [[len(points), len(done), nst, len(done) - nst, "yes" if complete else "NO"]],  # type: ignore[list-item]  # a table row: numbers and text
                    "note": summary})
 
     # ---------------------------------------------------------------- plots

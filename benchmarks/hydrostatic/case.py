@@ -212,7 +212,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
     ]
     if sx is not None:
         npz = results_dir / "snapshots" / "hydrostatic_final.npz"
-        np.savez_compressed(npz, x=sx.astype(np.float32), y=sy.astype(np.float32), c=sp.astype(np.float32))
+        np.savez_compressed(npz, x=sx.astype(np.float32), y=sy.astype(np.float32), c=sp.astype(np.float32))  # type: ignore[union-attr]  # sy and sp are set whenever sx is
         plots.append({"id": "snapshot", "kind": "scatter", "title": f"Pressure at the end ({runs[-1]['label']})",
                       "xlabel": "x [m]", "ylabel": "y [m]", "clabel": "p [Pa]",
                       "npz": "snapshots/hydrostatic_final.npz"})

@@ -392,10 +392,10 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                                                  "C chart", "error [%]", "min crest p [Pa]"], "rows": rows,
                "note": f"Time averages over the last 40 % of {lv['t_end']:g} s; drift: the second half of that "
                        "window less the first half."}]
-    tables[0]["columns"] += ["C piezometer", "He/Hd at -3 Hd", "C at -3 Hd"]
+    tables[0]["columns"] += ["C piezometer", "He/Hd at -3 Hd", "C at -3 Hd"]  # type: ignore[operator]  # the table's columns are a list (made above)
     for row, r in zip(rows, runs):
         row += [f"{r['C_piezometer']:.3f}", f"{r['head_ratio_station']:.3f}", f"{r['C_station']:.3f}"]
-    tables[0]["note"] += (f" He is read over x = {HEAD_WINDOW[0]:g} Hd to {HEAD_WINDOW[1]:g} Hd (the surface and the"
+    tables[0]["note"] += (f" He is read over x = {HEAD_WINDOW[0]:g} Hd to {HEAD_WINDOW[1]:g} Hd (the surface and the"  # type: ignore[operator]  # its rows are lists (made above)
                           " section velocity averaged along that reach): the inlet sheds a stationary wave of"
                           " length 2 pi U^2 / g, about 1 Hd at He/Hd = 1.33. C piezometer: C with the depth from"
                           " the pressure one spacing above the bed at -3 Hd (a cross-check, not the target);"

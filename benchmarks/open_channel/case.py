@@ -219,7 +219,7 @@ def run_one(case: str, resolution: int, t_scale: float, *, threads: int = 0,
     """One case of ``CASES`` at h/l0 = ``resolution`` to ``t_scale`` times its end time;
     ``overrides`` change SolverParams fields (the rung passes none; studies do)."""
     c = CASES[case]
-    sim = setup(velocity=c["U"], slope=c["slope"], resolution=resolution, imposed_level=c.get("imposed_level", False),
+    sim = setup(velocity=c["U"], slope=c["slope"], resolution=resolution, imposed_level=c.get("imposed_level", False),  # type: ignore[arg-type]  # CASES values are mixed: imposed_level is a bool
                 threads=threads, **overrides)
     l0 = sim.params.spacing
     q_in = sim.inlets[0].discharge(l0)  # type: ignore[attr-defined]

@@ -298,7 +298,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                 a, b = states[thread_set[0]], states[thread_set[-1]]
                 same = int(all(np.array_equal(u, v) for u, v in zip(a, b)))
             else:  # one thread count (a machine with one processor): nothing compared, the target reads n/a
-                same = math.nan
+                same = math.nan  # type: ignore[assignment]  # NaN where one thread count cannot be compared (n/a)
             for th in thread_set:
                 by_key[(n, re, th)]["identical_1_vs_2"] = same
     # speedup and cost growth

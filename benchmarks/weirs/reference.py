@@ -303,7 +303,7 @@ def broad_crested_discharge(h, L: float, b: float = 1.0, P: float = math.inf,
         out[idx] = k * info["C"] * info["Cv"] * b * float(hv) ** 1.5
     Q = _scalar_or_array(out, h)
     if full_output:
-        info["Q"] = Q
+        info["Q"] = Q  # type: ignore[index]  # info is the last head's dict here (the loop ran)
         return Q, info
     return Q
 
