@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
         r = dg.run_one(DISCHARGE, s, T_END, threads=a.threads, progress=False,
                        wall_pressure=WallPressure.DYNAMIC, wall_pressure_floor=FLOOR)
         ch, pb, sigma = r["_bed"]
-        rec = {k: r.get(k) for k in KEYS}
+        rec: dict[str, Any] = {k: r.get(k) for k in KEYS}
         rec.update(wall_pressure=WallPressure.DYNAMIC.value, wall_pressure_floor=FLOOR,
                    min_bed_chainage=float(ch[int(np.nanargmin(pb))]) if np.any(np.isfinite(pb)) else math.nan,
                    reaches=_reach_minima(ch, pb, np.isfinite(sigma)), cpu=cpu_model(), t_end=T_END,

@@ -33,6 +33,8 @@ from wcmps import validation as v
 def _last_data_change(repo: Path, rung: str) -> dt.datetime | None:
     """The newest git commit time of any reference data file in the rung's folders."""
     mod = v.rung_module(rung)
+    if mod.__file__ is None:
+        raise SystemExit(f"{rung}: its module has no source file")
     newest = None
     for folder in v._rung_folders(Path(mod.__file__)):
         src = repo / "benchmarks" / folder.name

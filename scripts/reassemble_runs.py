@@ -61,11 +61,14 @@ def _statements(path: Path, *, skip: tuple[str, ...]) -> list[str]:
 def check_run_code_unchanged(rung: str, old_sources: Path, old_code_hash: str) -> None:
     """Raise SystemExit unless the code that makes the rung's runs is unchanged (see above)."""
     mod = v.rung_module(rung)
-    folder = Path(mod.__file__).parent
-    if v._rung_folders(Path(mod.__file__)) != [folder]:
+    if mod.__file__ is None:
+        raise SystemExit(f"{rung}: its module has no source file")
+    mod_file = Path(mod.__file__)
+    folder = mod_file.parent
+    if v._rung_folders(mod_file) != [folder]:
         raise SystemExit(f"{rung}: imports sibling benchmark folders; this script handles one folder")
     fake = types.ModuleType("old_sources")
-    fake.__file__ = str(old_sources / Path(mod.__file__).name)
+    fake.__file__ = str(old_sources / mod_file.name)
     if old_code_hash not in (v._code_hash(fake, scheme=1), v._code_hash(fake, scheme=2)):
         raise SystemExit("the old sources with the installed physics modules and core do not give the old code "
                          "hash: the physics modules, the core or the copy differ from the runs'")
@@ -74,7 +77,7 @@ def check_run_code_unchanged(rung: str, old_sources: Path, old_code_hash: str) -
     if old != new:
         raise SystemExit(f"the rung folder's modules changed: {old} -> {new}")
     for name in new:
-        skip = ("run", "TARGETS", "RUNTIME") if name == Path(mod.__file__).name else ()
+        skip = ("run", "TARGETS", "RUNTIME") if name == mod_file.name else ()
         if _statements(old_sources / name, skip=skip) != _statements(folder / name, skip=skip):
             raise SystemExit(f"{name}: code other than run(), TARGETS, RUNTIME and docstrings changed; rerun the rung")
 

@@ -1,5 +1,5 @@
 """The package type-checks: ``python -m mypy`` with the settings in pyproject.toml
-([tool.mypy]: the ``wcmps`` package and the rung code in ``benchmarks/``, the compiled
+([tool.mypy]: the ``wcmps`` package, the rung code in ``benchmarks/`` and ``scripts/``, the compiled
 core through its stub wcmps/_core.pyi,
 libraries without type information taken as untyped). A change that breaks an annotation
 of the public API, or calls a function with the wrong arguments, fails here."""
