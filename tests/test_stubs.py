@@ -23,7 +23,8 @@ def _stub_names() -> dict[str, set[str]]:
             for item in node.body:
                 if isinstance(item, ast.FunctionDef) and not item.name.startswith("__"):
                     members.add(item.name)
-                elif isinstance(item, ast.AnnAssign) and isinstance(item.target, ast.Name):
+                elif (isinstance(item, ast.AnnAssign) and isinstance(item.target, ast.Name)
+                      and not item.target.id.startswith("__")):  # e.g. an enum's __members__
                     members.add(item.target.id)
             names[node.name] = members
     return names
