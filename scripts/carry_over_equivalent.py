@@ -175,9 +175,8 @@ def _rederived(rung: str, level: str, data: dict[str, Any]) -> dict[str, Any]:
     the description are the new code's for ``level``."""
     mod = v.rung_module(rung)
     out = v.json_safe(mod.rederive(copy.deepcopy(data)))
-    out["targets"] = [t for t in mod.TARGETS if level in t.get("levels", [x.value for x in v.Level])]
-    fn = getattr(mod, "description", None)
-    out["description"] = fn(v.Level(level)) if callable(fn) else mod.DESCRIPTION
+    out["targets"] = v.level_targets(mod, level)
+    out["description"] = _description(rung, level, {"description": mod.DESCRIPTION})
     return out
 
 

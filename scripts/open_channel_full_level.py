@@ -25,25 +25,17 @@ import argparse
 import datetime as dt
 import json
 import math
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
 from wcmps.benchmarks.open_channel import case as oc
 from wcmps.sweep import parse_value
-from wcmps.validation import Level, cpu_model, json_safe, merge_study_record
+from wcmps.validation import Level, _git_revision, cpu_model, json_safe, merge_study_record
 
 LIMITS = {"q_mid_error": 0.01, "q_out_error": 0.01, "p_noise_rel_inlet": 0.1, "p_noise_rel_outlet": 0.1}
 """The rung's targets on one run (TARGETS: discharge within 1 % at mid-channel and near the
 outlet, boundary pressure noise at most 10 % of the mean)."""
-
-
-def _git() -> str:
-    out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                           text=True).stdout.strip()
-    return (out.stdout.strip() or "unknown") + ("-dirty" if dirty else "")
 
 
 def run_case(name: str, threads: int, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -51,7 +43,7 @@ def run_case(name: str, threads: int, overrides: dict[str, Any] | None = None) -
     start = dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
     r = oc.run_one(name, lv["resolution"], lv["t_scale"], threads=threads, progress=False, **(overrides or {}))
     rec = {k: v for k, v in r.items() if not k.startswith("_")}
-    rec.update(case=name, level="full", overrides=dict(overrides or {}), cpu=cpu_model(), git_revision=_git(),
+    rec.update(case=name, level="full", overrides=dict(overrides or {}), cpu=cpu_model(), git_revision=_git_revision(),
                started=start,
                finished=dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"))
     rec["within_targets"] = {k: (None if rec.get(k) is None or not math.isfinite(rec[k]) else bool(rec[k] <= v))

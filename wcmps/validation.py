@@ -611,6 +611,13 @@ def merge_study_record(path: str | Path, record: dict[str, Any], key: Callable[[
     return data
 
 
+def level_targets(mod: ModuleType, level: Level | str) -> list[dict[str, Any]]:
+    """The rung module's ``TARGETS`` that apply at ``level``: a target may name the levels
+    it applies to (``"levels"``); without that it applies at every level."""
+    lv = Level(level).value
+    return [t for t in mod.TARGETS if lv in t.get("levels", [x.value for x in Level])]
+
+
 def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFAULT,
              results_dir: str | Path = "results", *, force: bool = False, threads: int = 0,
              progress: bool | None = None, log: Callable[[str], None] | None = None,
@@ -691,8 +698,7 @@ def validate(rungs: Iterable[str] | None = None, level: Level | str = Level.DEFA
             "command": regenerate_command(name, lv, out_dir, force=not getattr(mod, "CACHE_PORTABLE", False)),
             "provenance": provenance(name, lv, nthreads, input_hash_=h) | {"elapsed_s": elapsed} | (
                 {"cached_runs": kwargs["cache"].hits} if "cache" in kwargs else {}),
-            # a target may name the levels it applies to ("levels"); the others drop out
-            "targets": [t for t in mod.TARGETS if lv.value in t.get("levels", [x.value for x in Level])],
+            "targets": level_targets(mod, lv),
             **body,
         }
         data = json_safe(data)
