@@ -17,10 +17,13 @@
 #define WCMPS_OMP_FOR_MAX(nt, v) WCMPS_PRAGMA(omp parallel for schedule(static) num_threads(nt) reduction(max : v))
 #define WCMPS_OMP_FOR_MAX_OR(nt, v, w) WCMPS_PRAGMA(omp parallel for schedule(static) num_threads(nt) reduction(max : v) reduction(| : w))
 #else
-#define WCMPS_OMP_FOR(nt)
-#define WCMPS_OMP_FOR_SUM(nt, v)
-#define WCMPS_OMP_FOR_MAX(nt, v)
-#define WCMPS_OMP_FOR_MAX_OR(nt, v, w)
+// serial build: the team size is read and dropped, so a function whose only use of it is
+// the pragma does not warn of an unused parameter (each macro stands before a for loop,
+// where a statement is allowed)
+#define WCMPS_OMP_FOR(nt) static_cast<void>(nt);
+#define WCMPS_OMP_FOR_SUM(nt, v) static_cast<void>(nt);
+#define WCMPS_OMP_FOR_MAX(nt, v) static_cast<void>(nt);
+#define WCMPS_OMP_FOR_MAX_OR(nt, v, w) static_cast<void>(nt);
 #endif
 
 namespace wcmps {
