@@ -339,10 +339,11 @@ def test_bad_case_files_and_output_folders(tmp_path: Path, monkeypatch: pytest.M
     src = Path(SILL).read_text()
     cases = {"syntax.py": "def setup(:\n", "imports.py": "import no_such_module_here\n",
              "exits.py": "raise SystemExit(0)\n", "negative.py": src.replace("T_END = 0.6", "T_END = -1"),
-             "text.py": src.replace("T_END = 0.6", 'T_END = "abc"')}
+             "text.py": src.replace("T_END = 0.6", 'T_END = "abc"'),
+             "numeric_text.py": src.replace("T_END = 0.6", 'T_END = "0.1"')}
     expect = {"syntax.py": "failed to import: SyntaxError", "imports.py": "failed to import: ModuleNotFoundError",
               "exits.py": "called sys.exit(0) while being imported", "negative.py": "T_END must be a positive number",
-              "text.py": "T_END must be a positive number"}
+              "text.py": "T_END must be a positive number", "numeric_text.py": "T_END must be a positive number"}
     for name, text in cases.items():
         (tmp_path / name).write_text(text)
         assert main(["run", name, "--param", "resolution=5", "--no-output", "--no-progress"]) == 2, name

@@ -360,6 +360,15 @@ def test_process_killed_while_writing(tmp_path: Path) -> None:
 
 
 # ============================================================================ corruption
+def test_a_checkpoint_or_snapshot_onto_a_folder_is_refused_before_writing(running: Simulation, tmp_path: Path) -> None:
+    target = tmp_path / "runs"
+    target.mkdir()
+    for write in (io.save_checkpoint, io.write_snapshot):
+        with pytest.raises(IsADirectoryError, match="is a folder"):
+            write(running, target)
+    assert [p.name for p in tmp_path.iterdir()] == ["runs"] and not any(target.iterdir())
+
+
 def test_truncated_checkpoint_raises(running: Simulation, tmp_path: Path) -> None:
     path = io.save_checkpoint(running, tmp_path / "checkpoint.h5")
     size = path.stat().st_size

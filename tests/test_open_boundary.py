@@ -152,6 +152,49 @@ def test_zero_depth_or_velocity_and_an_inlet_outside_the_domain_are_rejected() -
             open_simulation(scene, params, inlets=[Inlet(x=x, bed=0.0, depth=0.05, velocity=1.0)])
 
 
+@pytest.mark.parametrize("kw", [{"buffer_length": 1e4}, {"depth": 2e4}])
+def test_an_inlet_far_beyond_the_domain_is_refused_before_its_buffer_is_built(kw: dict[str, float]) -> None:
+    """The domain-box check comes from the row count alone: a buffer 1e4 m long (or a
+    depth of 2e4 m) built its whole lattice, about 400 MB, before the error."""
+    import tracemalloc
+
+    scene = wcmps.Scene(spacing=L0, domain=(-0.45, -0.2, 0.85, 0.6))
+    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
+    params = default_params(L0, velocity_scale=2.0, threads=1)
+    inlet = Inlet(x=0.0, bed=0.0, **{"depth": 0.05, "velocity": 1.0, **kw})
+    tracemalloc.start()
+    try:
+        with pytest.raises(GeometryError, match="outside the scene's domain"):
+            open_simulation(scene, params, inlets=[inlet])
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 50e6, f"{peak / 1e6:.0f} MB allocated before the error"
+
+
+@pytest.mark.parametrize("gravity", [(0.0, 0.0), (0.0, 9.81), (1.0, -9.81)])
+def test_open_boundaries_refuse_gravity_other_than_down_y(gravity: tuple[float, float]) -> None:
+    """With gy >= 0 an imposed-level outlet's hydrostatic pressure is 0 everywhere: the level
+    would impose nothing, silently."""
+    scene = wcmps.Scene(spacing=L0, domain=(-0.45, -0.2, 0.85, 0.6))
+    scene.add_wall(np.array([[-0.3, 0.0], [0.7, 0.0]]))
+    scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.5, 0.05))
+    params = default_params(L0, velocity_scale=2.0, threads=1, gravity=gravity)
+    with pytest.raises(ParameterError, match="gravity along -y"):
+        open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)],
+                        outlets=[Outlet(x=0.55, level=0.05)])
+
+
+@pytest.mark.parametrize("values", [lambda eta: ["1.5"] * len(eta), lambda eta: (1.0 + 0.5j) * np.ones_like(eta),
+                                    lambda eta: np.ones(len(eta), dtype=bool), lambda eta: [object()] * len(eta)])
+def test_a_velocity_profile_that_is_not_real_numbers_is_refused(values: object) -> None:
+    """Text, complex numbers (NumPy dropped the imaginary part with a warning only), booleans
+    or objects: numbers NumPy would otherwise coerce without a word."""
+    with pytest.raises(ParameterError, match="real numbers"):
+        Inlet(x=0.0, bed=0.0, depth=0.05, velocity=values).rows(L0)  # type: ignore[arg-type]
+
+
 def test_open_boundaries_are_deterministic() -> None:
     a, b = _channel(), _channel()
     a.run(0.05)

@@ -151,6 +151,8 @@ def test_probe_validation(tank: tuple[Simulation, pd.DataFrame]) -> None:
     ps = ProbeSet().level("a", 0.1)
     with pytest.raises(ParameterError, match="already used"):
         ps.level("a", 0.2)
+    with pytest.raises(ParameterError, match="already used by another probe"):
+        ps.pressure("a", (0.1, 0.1))  # another kind: other columns, but attrs['probes'] is keyed by name
     with pytest.raises(ParameterError, match="identifier"):
         ps.level("a b", 0.2)
     with pytest.raises(InputArrayError, match="one point"):

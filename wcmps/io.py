@@ -642,6 +642,14 @@ def _read_scene_group(f: Any, path: Path) -> "ParticleSet | None":
     return ParticleSet(spacing=float(sg.attrs["spacing"]), bounds=b, layers=int(sg.attrs["layers"]), **a)
 
 
+def _refuse_folder(path: Path, what: str) -> None:
+    """An ``IsADirectoryError`` naming ``path`` before anything is written, when it is a
+    folder (else the write fails late, naming a temporary file)."""
+    if path.is_dir():
+        raise IsADirectoryError(errno.EISDIR, f"{what} path {path} is a folder: give a file name in it,"
+                                f" e.g. {path / 'checkpoint.h5'}", str(path))
+
+
 def write_snapshot(sim: Simulation, path: PathLike) -> Path:
     """Write the full state of ``sim`` to an HDF5 file (not atomically: use
     :func:`save_checkpoint` for restart files).
@@ -649,10 +657,12 @@ def write_snapshot(sim: Simulation, path: PathLike) -> Path:
     Holds the arrays in internal order, time, step, dt, the parameters, the scene
     fingerprint, the wcmps and format versions and a SHA-256 checksum. Not included:
     ``sim.stats``, ``sim.energy_log`` and the callbacks. Returns the path. Raises
-    ``OSError`` (``errno.ENOSPC``) before writing when the folder has too little free space
+    ``IsADirectoryError`` when ``path`` is a folder, ``OSError`` (``errno.ENOSPC``) before
+    writing when the folder has too little free space
     for the file, and ``OSError`` when HDF5 fails to write it.
     """
     path = Path(path)
+    _refuse_folder(path, "snapshot")
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays, meta = _state_of(sim)
     _check_free_space(path, arrays, meta, in_place=True)  # before h5py writes: a full disk can crash it
@@ -845,12 +855,13 @@ def save_checkpoint(sim: Simulation, path: PathLike, *, keep_previous: bool = Fa
     kept as ``<stem>.prev.h5`` (hard link, so ``path`` never goes missing).
 
     Not saved: ``sim.stats``, ``sim.energy_log``, callbacks and their schedules.
-    Returns the path. Raises ``OSError`` (``errno.ENOSPC``) before writing anything when the
-    folder has less free space than the new file needs (about the size of the previous
+    Returns the path. Raises ``IsADirectoryError`` when ``path`` is a folder, and ``OSError``
+    (``errno.ENOSPC``) before writing anything when the folder has less free space than the new file needs (about the size of the previous
     checkpoint: HDF5 can crash the process when the disk fills up during a write), and
     ``OSError`` for a write that fails; no temporary file is left behind either way.
     """
     path = Path(path)
+    _refuse_folder(path, "checkpoint")
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays, meta = _state_of(sim)
     checksum = _checksum(arrays, meta)

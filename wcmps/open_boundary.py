@@ -137,7 +137,10 @@ class Inlet:
         if self.q is not None:
             u = np.full(nrow, self.q / (nrow * l0))
         elif callable(self.velocity):
-            u = np.asarray(self.velocity(eta), dtype=float)
+            raw = np.asarray(self.velocity(eta))
+            if raw.dtype.kind not in "iuf":  # text, booleans, complex numbers or objects
+                raise ParameterError(f"Inlet velocity profile must return real numbers, got dtype {raw.dtype}")
+            u = raw.astype(float)
             if u.shape != eta.shape:
                 raise ParameterError(f"Inlet velocity profile returned shape {u.shape}, expected {eta.shape}")
         else:
@@ -348,10 +351,12 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         if not isinstance(o, Outlet):
             raise ParameterError(f"outlets must hold Outlet objects, got {type(o).__name__}")
     l0 = params.spacing
-    if params.gravity[0] != 0.0:
-        raise ParameterError(f"open boundaries need gravity along -y, got gravity = {params.gravity}: the"
-                             " outlet's hydrostatic pressure and the inlet's rows assume it; tilt the geometry"
-                             " instead of gravity")
+    if params.gravity[0] != 0.0 or not params.gravity[1] < 0.0:
+        # gy >= 0 would make an imposed-level outlet's hydrostatic pressure 0 everywhere: the
+        # level would silently impose nothing
+        raise ParameterError(f"open boundaries need gravity along -y (gx = 0, gy < 0), got gravity ="
+                             f" {params.gravity}: the outlet's hydrostatic pressure and the inlet's rows assume"
+                             " it; tilt the geometry instead of gravity")
     if not isinstance(trim_fluid, (bool, np.bool_)):
         raise ParameterError(f"trim_fluid must be True or False, got {trim_fluid!r}")
     ps = scene.build(params.re_ratio, trim_fluid=bool(trim_fluid))
@@ -364,6 +369,17 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
     for inl in inlets:
         x_start = inl.buffer_start(params)
         ncol = int(round((inl.x - x_start) / l0))
+        # the domain box first, from the row count alone: a buffer length or depth far beyond
+        # the box would otherwise build (and test against the walls) its whole lattice before
+        # the error (gigabytes for a length of 1e6 m)
+        nrow = int(round(inl.depth / l0))
+        if nrow >= 1:  # else rows() below refuses the depth
+            top_row = inl.bed + ((nrow - 1) + 0.5) * l0 + 0.5 * l0  # bitwise rows()'s top below
+            if not (xmin < x_start and inl.x < xmax):
+                raise GeometryError(f"inlet at x = {inl.x:g} (buffer from {x_start:g}) lies outside the scene's domain")
+            if not (box[1] < inl.bed and top_row < box[3]):
+                raise GeometryError(f"inlet section y in [{inl.bed:g}, {top_row:g}] lies outside the scene's domain box"
+                                    f" y in ({box[1]:g}, {box[3]:g}): check its bed elevation and depth")
         ry, ru = inl.rows(l0)
         top = ry[-1] + 0.5 * l0
         tol = 1e-6 * l0
@@ -413,11 +429,6 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             if np.any(d < 0.5 * l0 * (1 - 1e-6)):
                 raise GeometryError(f"the inlet buffer at x in [{x_start:g}, {inl.x:g}], y in [{inl.bed:g}, {top:g}]"
                                     " crosses a wall: move the inlet or its bed elevation")
-        if not (xmin < x_start and inl.x < xmax):
-            raise GeometryError(f"inlet at x = {inl.x:g} (buffer from {x_start:g}) lies outside the scene's domain")
-        if not (box[1] < inl.bed and top < box[3]):
-            raise GeometryError(f"inlet section y in [{inl.bed:g}, {top:g}] lies outside the scene's domain box"
-                                f" y in ({box[1]:g}, {box[3]:g}): check its bed elevation and depth")
         inside = solids.behind(np.column_stack([X.ravel(), Y.ravel()]))
         if np.any(inside):
             i = int(np.nonzero(inside)[0][0])  # type: ignore[assignment]  # i is reused: an index here

@@ -326,6 +326,9 @@ class ProbeSet:
              func: Callable[["Simulation"], dict[str, float]]) -> "ProbeSet":
         if not isinstance(name, str) or not name or not name.replace("_", "").replace("-", "").isalnum():
             raise ParameterError(f"probe name must be a non-empty identifier (letters, digits, _ or -), got {name!r}")
+        if any(name == n for n, _, _ in self._probes):
+            raise ParameterError(f"probe name {name!r} is already used by another probe: pick another name (the"
+                                 " table's attrs['probes'] is keyed by name)")
         taken = set(self._columns) | {"time_s", "step"}
         clash = [c for c in columns if c in taken]
         if clash:

@@ -131,11 +131,12 @@ def check_thread_count(threads: int) -> None:
     inside the OpenMP runtime, which no error handler can catch. 0 (all processors) and
     any count up to that bound pass, so a result made with more threads than this machine
     has can still be reproduced here (oversubscribed, slower)."""
-    limit = MAX_THREADS_PER_CPU * available_cpus()
+    cpus = available_cpus()
+    limit = MAX_THREADS_PER_CPU * cpus
     if threads > limit:
         raise ParameterError(
             f"threads={threads} is more than {MAX_THREADS_PER_CPU} per processor this process may use"
-            f" ({available_cpus()}, so at most {limit}): a larger OpenMP team only slows the run, and one"
+            f" ({cpus}, so at most {limit}): a larger OpenMP team only slows the run, and one"
             f" the system cannot create aborts the process")
 
 
@@ -238,7 +239,9 @@ class State:
     [m/s], ``p`` [Pa], ``n`` (number density [-]), ``kind`` (int8 :class:`Kind` codes:
     fluid, wall, ghost and, with open boundaries, inflow and outflow) and ``surface``
     (int8, 1 = free-surface particle), all of the active particles (the open-boundary
-    store is not included).
+    store is not included). ``n`` and ``surface`` are what the last step's pressure pass
+    found (at that step's predicted positions): before the first step they read 0, not the
+    lattice's n0.
     """
 
     time: float

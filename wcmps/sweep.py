@@ -48,6 +48,7 @@ import inspect
 import itertools
 import json
 import math
+import numbers
 import os
 import platform
 import re
@@ -100,7 +101,8 @@ class CaseSpec:
             v = float(t)
         except (TypeError, ValueError):
             v = math.nan
-        if isinstance(t, bool) or not math.isfinite(v) or v < MIN_END_TIME:
+        # a number only: text such as "0.1" would convert, but is a typo in a case file
+        if not isinstance(t, numbers.Real) or isinstance(t, bool) or not math.isfinite(v) or v < MIN_END_TIME:
             raise ParameterError(f"case {self.name!r}: T_END must be a positive number of seconds"
                                  f" (at least {MIN_END_TIME:g}), got {t!r}")
         return v
