@@ -170,6 +170,8 @@ def test_bad_rectangles_scenes_walls_raise() -> None:
         Scene(spacing=1.0).add_fluid(Rectangle(0.2, 0.2, 0.3, 0.3)).build(3.1)
     with pytest.raises(GeometryError, match="5e7"):
         Scene(spacing=1e-6).add_fluid(Rectangle(0, 0, 1, 1)).build(3.1)
+    with pytest.raises(GeometryError, match="5e7"):  # (x - origin) / l0 overflows: was an OverflowError
+        Scene(spacing=5e-324).add_fluid(Rectangle(0, 0, 0.5, 0.1)).build(3.1)
     with pytest.raises(GeometryError, match="5e7 particles"):
         Scene(spacing=1e-6).add_fluid(Rectangle(0, 0, 1e-4, 1e-4)).add_wall([[0, 0], [100.0, 0]]).build(3.1)
     with pytest.raises(GeometryError, match="inside a wall.*Scene.build.*trim_fluid=True.*open_simulation"):

@@ -92,6 +92,11 @@ def _lattice(bounds: tuple[float, float, float, float], l0: float,
              origin: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
     x0, y0, x1, y1 = bounds
     ox, oy = origin
+    # the count in floating point first: at a spacing so small that (x - ox) / l0 overflows
+    # to inf, floor() below would raise OverflowError instead of the message
+    # (Python floats: NumPy scalars would warn of the overflow)
+    if not (float(x1 - x0) / l0 + 2) * (float(y1 - y0) / l0 + 2) <= 5e7:
+        raise GeometryError("fluid region holds more than 5e7 lattice points: increase the spacing")
     i0 = math.floor((x0 - ox) / l0) - 1
     i1 = math.ceil((x1 - ox) / l0) + 1
     j0 = math.floor((y0 - oy) / l0) - 1
