@@ -322,6 +322,57 @@ def test_an_interrupted_extended_sweep_leaves_a_table_of_the_files_as_they_are(
         assert d["index"] == row["index"]  # the renumbered file holds its new index
 
 
+@pytest.mark.parametrize("second", [["B", "A"], ["X", "A", "B"]])
+def test_a_resumed_sweep_keeps_every_result_when_names_are_alike(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, second: list[str]) -> None:
+    """An audit: file names were cut at 80 characters, so two tasks differing only in a late
+    parameter got the same name but for the index, and a resumed sweep that reordered or
+    extended the grid renamed the files one by one: a rename landed on a file still to move
+    and deleted it (the log said 2 of 2 done; one result was gone). Long names now end in a
+    hash of the whole, and the renumbering moves every file aside before it renames any."""
+    from wcmps import sweep as S
+
+    ran: list[dict] = []
+
+    def local(pending, rows, keys, **_kw):  # the tasks in this process instead of a cluster
+        for t in pending:
+            ran.append(t["params"])
+            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
+
+    monkeypatch.setattr(S, "_run_on_cluster", local)
+    base = {"resolution": 8, "smagorinsky_cs": 0.0, "artificial_viscosity": 0.0, "bulk_viscosity": 0.0,
+            "viscosity": 1e-6}
+    combo = {"A": {**base, "courant": 0.1}, "B": {**base, "courant": 0.2}, "X": {**base, "courant": 0.15}}
+    assert len(S._slug(combo["A"])) <= 80 and S._slug(combo["A"]) != S._slug(combo["B"])
+    out = tmp_path / "s"
+    kw = dict(t_end=0.002, out_dir=out, progress=False)
+    S.sweep("hydrostatic", combos=[combo["A"], combo["B"]], **kw)
+    ran.clear()
+    # the renumbering itself, names alike as they were (the slug's old cut at 80 characters)
+    monkeypatch.setattr(S, "_slug", lambda params: "same_name")
+    for f in out.glob("[0-9][0-9][0-9]_*.json"):
+        f.rename(out / f"{f.name[:4]}same_name.json")
+    table = S.sweep("hydrostatic", combos=[combo[k] for k in second], **kw)
+    assert ran == ([combo["X"]] if "X" in second else [])  # A and B reused, not rerun
+    files = sorted(p.name for p in out.glob("*.json"))
+    assert files == [f"{i:03d}_same_name.json" for i in range(len(second))]
+    assert not list(out.glob("*.moving"))
+    for i, k in enumerate(second):
+        d = json.loads((out / f"{i:03d}_same_name.json").read_text())
+        assert d["params"]["courant"] == combo[k]["courant"] and d["index"] == i and d["status"] == "ok"
+        assert table.loc[i, "courant"] == combo[k]["courant"]
+
+
+def test_a_renumbering_stopped_half_way_is_found_again(tmp_path: Path) -> None:
+    """A task file a resumed sweep had moved aside (``*.json.moving``) when it stopped is
+    still a finished task to the next resume."""
+    from wcmps import sweep as S
+
+    (tmp_path / "001_a.json.0x1y.json.moving").write_text(json.dumps({"format": "wcmps-sweep-task", "status": "ok"}))
+    (tmp_path / ".hidden.json.moving").write_text("{}")
+    assert [p.name for p in S._task_files(tmp_path)] == ["001_a.json.0x1y.json.moving"]
+
+
 def test_sweep_csv_holds_each_tasks_metrics(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """sweep.csv (and the table sweep() returns) had no measured values: the energies, the
     fluid count and the case's measure() were only in the per-task JSON files, so a

@@ -15,7 +15,8 @@ with one single-threaded worker process per core, and closed at the end; pass
 wcmps installed and see ``out_dir`` and any case file under the same paths, e.g. on a
 shared file system).
 
-Each task writes its own result file ``out_dir/<NNN>_<name=value_...>.json`` atomically
+Each task writes its own result file ``out_dir/<NNN>_<name=value_...>.json`` (the name part
+at most 80 characters, a longer one ending in a hash of the whole) atomically
 (a temporary file in ``out_dir``, then ``os.replace``), whatever its outcome, and
 returns its status. A failing task (a divergent parameter, an invalid value, a worker
 that died) is reported in its row of the returned table and in its file; the other
@@ -490,9 +491,14 @@ def combinations(grid: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
 
 # ============================================================================ one task
 def _slug(params: Mapping[str, Any]) -> str:
+    """The parameters as a file-name part: at most 80 characters, the tail of a longer one
+    replaced by a hash of the whole, so tasks that differ late in a long list of
+    parameters still get different names."""
     s = "_".join(f"{k}={v}" for k, v in params.items())
     s = re.sub(r"[^0-9A-Za-z=.+-]+", "_", s).strip("_")
-    return s[:80] or "default"
+    if len(s) > 80:
+        s = s[:71] + "-" + hashlib.sha256(s.encode()).hexdigest()[:8]
+    return s or "default"
 
 
 def _jsonable(o: Any) -> Any:
@@ -726,7 +732,8 @@ def case_code(spec: CaseSpec) -> str:
 def _task_files(out: Path) -> dict[Path, dict[str, Any]]:
     """The sweep task files in ``out`` (``NNN_<params>.json`` of format wcmps-sweep-task)."""
     found: dict[Path, dict[str, Any]] = {}
-    for q in sorted(out.glob("[0-9][0-9][0-9]_*.json")):
+    # (*.json.moving: a task file a resumed sweep was renumbering when it stopped)
+    for q in sorted([*out.glob("[0-9][0-9][0-9]_*.json"), *out.glob("[0-9][0-9][0-9]_*.json.moving")]):
         try:
             old = json.loads(q.read_text(encoding="utf-8"))
         except (OSError, ValueError):
@@ -841,6 +848,7 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
     pending = []
     renumbered = False
     done = {} if force else _task_files(out)  # finished task files, whatever index they were written under
+    moves: list[tuple[dict[str, Any], Path, dict[str, Any]]] = []
     for t in tasks:
         p = Path(t["path"])
         found = None
@@ -848,16 +856,29 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
             found = p
         else:  # a grid extended or reordered: the same task under another index
             found = next((q for q, old in done.items() if _same_task(old, t)), None)
-        if found is not None:
-            old = done.pop(found)
-            if found != p:
-                os.replace(found, p)  # renumbered with this sweep's order
-                old = {**old, "index": t["index"]}  # and the index it holds with it
-                write_json_atomic(p, old)
-                renumbered = True
-            rows[t["index"]] = _row(old, keys, p)
-            continue
-        pending.append(t)
+        if found is None:
+            pending.append(t)
+        elif found == p:
+            rows[t["index"]] = _row(done.pop(found), keys, p)
+        else:
+            moves.append((t, found, done.pop(found)))
+    # Renumbered with this sweep's order in two phases: every moving file aside first, then
+    # each to its new name. Moved one by one, a file could land on the name of one still to
+    # move (a reordered grid, or two names alike) and delete it.
+    staged = []
+    for t, found, old in moves:
+        fd, name = tempfile.mkstemp(prefix=Path(t["path"]).name + ".", suffix=".json.moving", dir=out)
+        os.close(fd)
+        aside = Path(name)  # a name of its own: a leftover .moving file is never overwritten
+        os.replace(found, aside)
+        staged.append((t, aside, old))
+    for t, aside, old in staged:
+        p = Path(t["path"])
+        os.replace(aside, p)
+        old = {**old, "index": t["index"]}  # and the index it holds with it
+        write_json_atomic(p, old)
+        renumbered = True
+        rows[t["index"]] = _row(old, keys, p)
     if log and len(pending) < len(tasks):
         log(f"{len(tasks) - len(pending)} of {len(tasks)} tasks already done in {out}, not rerun (force=True, or --force on the command line, reruns them)")
     if renumbered:  # the old sweep.csv names files that have moved: the tasks done so far, before any runs
