@@ -326,6 +326,40 @@ def test_schema_violation_raises_naming_file(tmp_path):
         build_report(res, tmp_path / "out", pdf=False)
 
 
+@pytest.mark.parametrize("edit, where", [
+    (lambda d: d.update(complete=False, missing=3), r"'missing' must be a list"),
+    (lambda d: d.update(complete="no"), r"'complete' must be true or false"),
+    (lambda d: d["provenance"].update(threads=[1, 2]), r"provenance\.threads must be a number"),
+    (lambda d: d["runs"][0].update(threads=[1, 2]), r"runs\[0\]\.threads must be a number"),
+])
+def test_fields_of_the_wrong_type_are_refused_before_any_figure(tmp_path, edit, where):
+    """An audit: these crashed with a TypeError (rc 3) once the figures were already drawn,
+    leaving the report folder half-updated."""
+    res = _write_results(tmp_path)
+    d = json.loads((res / "dam_break.json").read_text())
+    d.setdefault("provenance", {})
+    edit(d)
+    (res / "dam_break.json").write_text(json.dumps(d))
+    with pytest.raises(ReportError, match=r"dam_break\.json.*" + where):
+        build_report(res, tmp_path / "out", pdf=False)
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").rglob("*.png"))
+
+
+def test_integers_beyond_the_float_range_are_read_not_crashed_on(tmp_path):
+    """JSON allows an integer of any length: 10**400 raised OverflowError in float(), and one
+    of more than 4300 digits a ValueError from json.loads that the loader did not catch."""
+    assert rep.fmt_num(10**400) == "inf" and rep.fmt_num(-(10**400)) == "-inf"
+    res = _write_results(tmp_path)
+    d = json.loads((res / "dam_break.json").read_text())
+    d["targets"][0]["value"] = 10**400
+    (res / "dam_break.json").write_text(json.dumps(d))
+    build_report(res, tmp_path / "out", pdf=False)  # reads the threshold as inf
+    text = (res / "dam_break.json").read_text().replace(str(10**400), "1" * 5000)
+    (res / "dam_break.json").write_text(text)
+    with pytest.raises(ReportError, match=r"dam_break\.json: not readable as JSON"):
+        build_report(res, tmp_path / "out2", pdf=False)
+
+
 def test_missing_results_dir(tmp_path):
     with pytest.raises(ReportError, match="does not exist"):
         build_report(tmp_path / "nope", tmp_path / "out")

@@ -203,11 +203,21 @@ def is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+def _int_as_float(v: int) -> float:
+    """An int as a float; one beyond the float range (JSON allows any length) as +-inf."""
+    try:
+        return float(v)
+    except OverflowError:
+        return math.inf if v > 0 else -math.inf
+
+
 def as_float(v: Any) -> float | None:
     if isinstance(v, bool):
         return float(v)
-    if isinstance(v, (int, float)):
-        return float(v)
+    if isinstance(v, int):
+        return _int_as_float(v)
+    if isinstance(v, float):
+        return v
     return None
 
 
@@ -228,7 +238,7 @@ def fmt_num(v: Any, sig: int = 4) -> str:
     if isinstance(v, int):
         if abs(v) < 10**9:
             return str(v)
-        v = float(v)
+        v = _int_as_float(v)
     if isinstance(v, float):
         if math.isnan(v):
             return "NaN"
@@ -278,6 +288,10 @@ def _check_numlist(path: Path, where: str, v: Any) -> None:
             raise _fail(path, f"{where}[{i}] must be a number or null, got {x!r:.60}")
 
 
+def _number_or_null(v: Any) -> bool:
+    return v is None or is_number(v)
+
+
 def validate(path: Path, d: dict[str, Any]) -> None:
     """Raise ReportError naming the file and the problem if ``d`` does not follow
     the schema-1 layout closely enough to report on it."""
@@ -290,6 +304,12 @@ def validate(path: Path, d: dict[str, Any]) -> None:
             raise _fail(path, f"'{key}' must be a string")
     if "provenance" in d and d["provenance"] is not None:
         _check_type(path, "'provenance'", d["provenance"], (dict,), "an object")
+        if not _number_or_null(d["provenance"].get("threads")):
+            raise _fail(path, "provenance.threads must be a number or null")
+    if "complete" in d and not isinstance(d["complete"], bool):
+        raise _fail(path, "'complete' must be true or false")
+    if d.get("missing") is not None:
+        _check_type(path, "'missing'", d["missing"], (list,), "a list")
     if "runs" not in d:
         raise _fail(path, "'runs' is missing")
     _check_type(path, "'runs'", d["runs"], (list,), "a list")
@@ -297,6 +317,8 @@ def validate(path: Path, d: dict[str, Any]) -> None:
         _check_type(path, f"runs[{i}]", run, (dict,), "an object")
         if "label" in run and not isinstance(run["label"], (str, int, float)):
             raise _fail(path, f"runs[{i}].label must be a string")
+        if not _number_or_null(run.get("threads")):
+            raise _fail(path, f"runs[{i}].threads must be a number or null")
     for key in ("targets", "tables", "plots"):
         if d.get(key) is not None:
             _check_type(path, f"'{key}'", d[key], (list,), "a list")
@@ -410,6 +432,8 @@ def evaluate_target(t: Mapping[str, Any], runs: list[dict[str, Any]]) -> TargetR
     where = t.get("where") or "finest"
     label = t.get("label") or metric
     v = as_float(value)
+    if v is not None and math.isinf(v) and isinstance(value, int):
+        value = v  # an integer beyond the float range: carried on as the inf it reads as
 
     def na(note: str, measured: float | None = None, run_label: str | None = None):
         return TargetResult(label, metric, op, value, where, "n/a", measured, run_label, note)
@@ -495,6 +519,8 @@ def load_results(results_dir: str | Path,
         except json.JSONDecodeError as e:
             raise ReportError(f"{path}: malformed JSON at line {e.lineno}, column {e.colno}: "
                               f"{e.msg} (corrupt or truncated file?)") from None
+        except ValueError as e:  # an integer literal beyond Python's digit limit
+            raise ReportError(f"{path}: not readable as JSON ({e})") from None
         if not isinstance(d, dict):
             skipped.append((path.name, f"top level is a JSON {type(d).__name__}, not an object"))
             continue
@@ -531,7 +557,7 @@ def load_studies(folder: str | Path) -> tuple[list[Study], list[tuple[str, str]]
     for path in sorted(sdir.glob("*.json")):
         try:
             d = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        except (OSError, ValueError) as e:  # UnicodeDecodeError and JSONDecodeError among them
             skipped.append((path.name, f"not readable as JSON ({type(e).__name__})"))
             continue
         if not isinstance(d, dict):
