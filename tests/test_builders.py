@@ -287,6 +287,10 @@ def test_ogee_property_valid_any_head(hd, p_ratio, slope, up):
     (dict(downstream_slope=(0.0, 1.0)), "downstream_slope"),
     (dict(downstream_slope=-0.7), "downstream_slope"),
     (dict(downstream_slope=(0.7, float("nan"))), "downstream_slope"),
+    (dict(downstream_slope=1e-200), "downstream_slope H/V"),  # was OverflowError
+    (dict(downstream_slope=(1.0, 1e300)), "downstream_slope H/V"),
+    (dict(design_head=True), r"design_head \(Hd\) must be a real number"),  # booleans and text were read
+    (dict(design_head="2"), r"design_head \(Hd\) must be a real number"),
     (dict(upstream_length=0.0), "upstream_length"),
     (dict(upstream_length=0.02), "upstream_length"),
     (dict(downstream_length=-0.1), "downstream_length"),
@@ -297,6 +301,11 @@ def test_ogee_property_valid_any_head(hd, p_ratio, slope, up):
 def test_ogee_input_validation(kw, msg):
     with pytest.raises(ValueError, match=msg):
         ogee(**kw)
+
+
+def test_a_numpy_scalar_slope_is_its_number():
+    """np.array(0.7) raised TypeError: len() of unsized object."""
+    assert np.array_equal(ogee(downstream_slope=np.array(0.7)), ogee(downstream_slope=0.7))
 
 
 # ---------------------------------------------------------------------------

@@ -158,3 +158,13 @@ def test_compiled_lattice_constants_usual_values() -> None:
     # re <= l0: no neighbour inside re
     assert _core.lattice_constants(1.0, 1.0) == (0.0, 0.0)
     assert R.lattice_constants(1.0, 1.0) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("re, l0", [(1e4, 1.0), (1.0, 1e-300)])
+def test_reference_lattice_constants_refuse_a_ratio_beyond_any_run(re: float, l0: float) -> None:
+    """An audit: re/l0 = 1e4 summed over 4e8 points for minutes and gigabytes, and 1e300 raised
+    NumPy's 'Maximum allowed size exceeded'. The compiled core's own bound is re/l0 <= 8."""
+    with pytest.raises(ValueError, match="re / l0 .* is beyond"):
+        R.lattice_constants(re, l0)
+    n0, lam = R.lattice_constants(R.MAX_LATTICE_RATIO, 1.0)  # the bound itself still sums
+    assert n0 > 0 and lam > 0

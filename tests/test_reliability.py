@@ -939,3 +939,21 @@ def test_a_run_split_into_calls_is_bitwise_one_call(monkeypatch: pytest.MonkeyPa
     assert split.step == one.step
     for f in ("x", "y", "u", "v", "p"):
         assert np.array_equal(split.view(f), one.view(f))
+
+
+def test_a_run_that_would_take_endless_steps_warns_before_it_steps() -> None:
+    """viscosity=1e300 was accepted and gave dt ~ 5e-305 s: run(0.01) would never end, without
+    a word. Above LONG_RUN_STEPS at the current dt, run() warns first (as an error here)."""
+    from wcmps.simulation import LONG_RUN_STEPS
+
+    sim = Simulation(tank(), small_params(viscosity=1e300))
+    assert (0.01 - sim.time) / sim.dt > LONG_RUN_STEPS
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", WcmpsWarning)
+        with pytest.raises(WcmpsWarning, match="needs about .* steps .*viscous limit"):
+            sim.run(0.01)
+    assert sim.step == 0
+    sim.run(0.01, max_steps=2)  # a bounded call does not warn (warnings are errors in this suite)
+    assert sim.step == 2
+    ok = Simulation(tank(), small_params())
+    assert (T_END - ok.time) / ok.dt < LONG_RUN_STEPS  # the ordinary runs of this file stay below it

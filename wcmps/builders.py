@@ -88,6 +88,9 @@ _FloatPair = Sequence[float] | np.ndarray
 # validation helpers
 # ---------------------------------------------------------------------------
 def _finite(value, name: str) -> float:
+    # text and booleans are refused: float("2") and float(True) would read them as numbers
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -133,6 +136,8 @@ def _as_polyline(poly, name: str = "poly", min_points: int = 2) -> np.ndarray:
 
 def _slope_ratio(slope, name: str) -> float:
     """Return H/V for a slope given as ``(H, V)`` or as the number ``m`` of ``m H : 1 V``."""
+    if isinstance(slope, np.ndarray) and slope.ndim == 0:
+        slope = slope.item()  # a NumPy scalar array is its number
     if isinstance(slope, (tuple, list, np.ndarray)):
         if len(slope) != 2:
             raise ValueError(f"{name} must be (H, V) or a number m (m H : 1 V), got {slope!r}")
@@ -533,6 +538,10 @@ def wes_crest_elevation(x, design_head: float) -> np.ndarray:
     return hd * out
 
 
+#: the downstream face slopes H/V the WES crest builder accepts
+WES_SLOPE_RANGE = (1e-6, 1e6)
+
+
 def _wes_dimensionless(p_over_hd: float, slope_hv: float, up_over_hd: float,
                        apron_over_hd: float):
     """Key points of the WES crest for Hd = 1, apex at (0, 0)."""
@@ -548,6 +557,10 @@ def _wes_dimensionless(p_over_hd: float, slope_hv: float, up_over_hd: float,
         raise ValueError(
             f"upstream_length (measured from the crest apex) must exceed the distance "
             f"of the vertical face, {-face_x:.4f} Hd (got {up_over_hd:.4g} Hd)")
+    if not WES_SLOPE_RANGE[0] <= slope_hv <= WES_SLOPE_RANGE[1]:
+        # beyond it the tangent point's power overflows (or underflows to the apex)
+        raise ValueError(f"downstream_slope H/V = {slope_hv:.3g} is outside [{WES_SLOPE_RANGE[0]:g},"
+                         f" {WES_SLOPE_RANGE[1]:g}]: a spillway face between near-vertical and near-flat")
     s = 1.0 / slope_hv  # dy/dx of the face (V/H)
     # dy/dx of y = x^n / K is (n/K) x^(n-1) = s  ->  tangent point
     xt = (s * WES_K / WES_EXPONENT) ** (1.0 / (WES_EXPONENT - 1.0))

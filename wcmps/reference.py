@@ -105,17 +105,26 @@ def kernel(r: ArrayLike, re: float) -> NDArray[np.float64]:
     return np.where(ra < re, s * s * s, 0.0)
 
 
+#: the largest re / l0 :func:`lattice_constants` sums over (its cost grows as (re/l0)^2)
+MAX_LATTICE_RATIO = 100.0
+
+
 def lattice_constants(re: float, l0: float) -> tuple[float, float]:
     """``(n0, lambda)`` of a full square lattice of spacing ``l0``, origin excluded.
 
     ``n0 = sum_j W(|r_j|)`` and ``lambda = sum_j |r_j|^2 W(|r_j|) / sum_j W(|r_j|)``
     (Koshizuka & Oka 1996), the sums over all lattice points ``l0 (i, j) != 0``.
     ``lambda`` is dimensional (m^2); it is 0 when no lattice point lies within ``re``.
+    Raises ValueError for ``re / l0`` beyond :data:`MAX_LATTICE_RATIO`.
     """
     re = _check_radius(re)
     l0 = float(l0)
     if not (math.isfinite(l0) and l0 > 0.0):
         raise ValueError(f"l0 must be a positive finite number, got {l0!r}")
+    # the sum runs over (2 re/l0 + 3)^2 points: re/l0 = 1e4 took minutes and gigabytes
+    if not re / l0 <= MAX_LATTICE_RATIO:
+        raise ValueError(f"re / l0 = {re / l0:.3g} is beyond {MAX_LATTICE_RATIO} (the solver's re/l0 is at"
+                         " most 8): check the units of re and l0")
     m = int(math.ceil(re / l0)) + 1
     k = np.arange(-m, m + 1, dtype=np.float64)
     I, J = np.meshgrid(k, k, indexing="ij")

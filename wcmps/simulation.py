@@ -7,6 +7,7 @@ import math
 import os
 import sys
 import time as _time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Protocol
@@ -16,7 +17,7 @@ import pandas as pd
 
 from . import _core
 from .errors import GeometryError, InputArrayError, ParameterError, SimulationDiverged, WcmpsError
-from .params import PressureGradient, SolverParams, WallPressure
+from .params import PressureGradient, SolverParams, WallPressure, WcmpsWarning
 from .scene import Kind, ParticleSet, Scene
 
 __all__ = ["Simulation", "Every", "State", "RunStats", "DENSITY_BOUND"]
@@ -114,6 +115,10 @@ def _check_grid(cfg: "_core.Config") -> None:
 
 #: the most OpenMP threads a run may ask for per processor this process may use
 MAX_THREADS_PER_CPU = 8
+
+#: a run() whose end time needs more steps than this at the current dt warns first (the
+#: longest run of the ladder takes about 1e6)
+LONG_RUN_STEPS = 100_000_000
 
 
 def available_cpus() -> int:
@@ -561,6 +566,11 @@ class Simulation:
                 callback saw).
             WcmpsError: ``run()`` called from one of this simulation's callbacks (while it
                 runs).
+
+        Warns:
+            WcmpsWarning: without ``max_steps``, when ``t_end`` needs more than
+            :data:`LONG_RUN_STEPS` steps at the current dt (a viscosity or sound speed far
+            beyond the flow's would otherwise make an effectively endless run without a word).
         """
         t_end = _real_param("t_end", t_end)
         if not math.isfinite(t_end):
@@ -577,6 +587,16 @@ class Simulation:
                              " again after it returns")
         for check in self._pre_run_checks:
             check(t_end)
+        if max_steps is None and t_end > self.time and self.dt > 0.0:
+            need = (t_end - self.time) / self.dt
+            if need > LONG_RUN_STEPS:
+                prm = self.params
+                nu = prm.viscosity + prm.artificial_viscosity * prm.sound_speed * prm.spacing
+                visc = f"{0.125 * prm.spacing ** 2 / nu:.3g} s" if nu > 0.0 else "none"
+                warnings.warn(f"reaching t_end = {t_end:g} s from t = {self.time:g} s needs about {need:.2g} steps at"
+                              f" the current dt = {self.dt:.3g} s (viscous limit 0.125 l0^2 / nu: {visc}; sound speed"
+                              f" {prm.sound_speed:g} m/s): check the viscosity and the sound speed, or pass max_steps",
+                              WcmpsWarning, stacklevel=2)
         if progress is None:
             progress = sys.stderr.isatty()
         bar = None
