@@ -168,3 +168,12 @@ def test_reference_lattice_constants_refuse_a_ratio_beyond_any_run(re: float, l0
         R.lattice_constants(re, l0)
     n0, lam = R.lattice_constants(R.MAX_LATTICE_RATIO, 1.0)  # the bound itself still sums
     assert n0 > 0 and lam > 0
+
+
+def test_reference_kernel_keeps_nan_and_refuses_a_negative_distance() -> None:
+    """An audit: kernel(nan) read 0 (a distance nobody knows as no neighbour) and kernel(-1, 1)
+    read 8, outside the kernel's range [0, 1]."""
+    w = R.kernel(np.array([0.0, np.nan, 0.5, 2.0]), 1.0)
+    assert w[0] == 1.0 and math.isnan(w[1]) and w[2] == 0.125 and w[3] == 0.0
+    with pytest.raises(ValueError, match="distances r must be >= 0"):
+        R.kernel(-1.0, 1.0)

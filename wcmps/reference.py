@@ -97,12 +97,17 @@ def kernel(r: ArrayLike, re: float) -> NDArray[np.float64]:
         re: effective radius (> 0).
 
     Returns:
-        The weights, same shape as ``r``.
+        The weights, same shape as ``r``; NaN where ``r`` is NaN.
+
+    Raises:
+        ValueError: a negative distance (W would exceed 1: a sign error in the caller).
     """
     re = _check_radius(re)
     ra = np.asarray(r, dtype=np.float64)
+    if np.any(ra < 0.0):
+        raise ValueError(f"distances r must be >= 0, got a minimum of {float(np.nanmin(ra)):g}")
     s = 1.0 - ra / re
-    return np.where(ra < re, s * s * s, 0.0)
+    return np.where(ra < re, s * s * s, np.where(np.isnan(ra), np.nan, 0.0))
 
 
 #: the largest re / l0 :func:`lattice_constants` sums over (its cost grows as (re/l0)^2)
