@@ -417,3 +417,43 @@ def test_sweep_csv_holds_each_tasks_metrics(tmp_path: Path, monkeypatch: pytest.
         assert row["level_m"] == pytest.approx(d["metrics"]["level_m"])
         assert row["fluid_particles"] == d["metrics"]["fluid_particles"] == row["resolution"] ** 2
         assert row["metric_status"] == 1.0
+
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(grid=[("courant", [0.1])]), "grid must be a mapping"),
+    (dict(grid="courant"), "grid must be a mapping"),
+    (dict(grid={1: [0.1]}), "grid keys must be parameter names"),
+    (dict(combos={"courant": 0.1}), "combos must be a list of parameter mappings"),
+    (dict(combos=[("courant", 0.1)]), "each combination must be a mapping"),
+    (dict(combos=[{2: 0.1}]), "each combination must be a mapping"),
+])
+def test_a_grid_or_combos_of_the_wrong_shape_is_refused_with_a_message(tmp_path: Path, kw: dict, msg: str) -> None:
+    """An audit: these raised bare TypeError / ValueError from itertools, dict() or sorted()."""
+    from wcmps.sweep import sweep
+
+    with pytest.raises(ParameterError, match=msg):
+        sweep("hydrostatic", t_end=0.01, out_dir=tmp_path / "s", progress=False, **kw)
+    assert not (tmp_path / "s").exists()
+
+
+def test_a_failing_measure_keeps_the_built_in_metrics(tmp_path: Path) -> None:
+    """An audit: when a case's measure() raised, the task was marked error (right) but its
+    built-in metrics (energies, speed, fluid count) of the run that did finish were lost."""
+    from wcmps.sweep import run_task
+
+    f = tmp_path / "tank.py"
+    f.write_text(textwrap.dedent("""
+        from wcmps import Rectangle, Scene, SolverParams
+        scene = Scene(spacing=0.05)
+        scene.add_box(0.0, 0.0, 0.5, 0.4)
+        scene.add_fluid(Rectangle(0.0, 0.0, 0.5, 0.25))
+        params = SolverParams(spacing=0.05, velocity_scale=1.6)
+        T_END = 0.01
+
+        def measure(sim):
+            raise RuntimeError("probe broke")
+    """))
+    res = run_task({"case": str(f), "index": 0, "params": {}, "t_end": 0.01, "max_steps": None, "threads": 1,
+                    "path": str(tmp_path / "000_default.json")})
+    assert res["status"] == "error" and "measure() failed: RuntimeError: probe broke" in res["error"]
+    assert res["metrics"]["fluid_particles"] == 50 and res["metrics"]["potential_energy_J_per_m"] > 0

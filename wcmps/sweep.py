@@ -481,9 +481,15 @@ def _split_top(text: str) -> list[str]:
 
 
 def combinations(grid: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
-    """All combinations of a parameter grid (the Cartesian product, first key slowest)."""
+    """All combinations of a parameter grid (the Cartesian product, first key slowest).
+    Raises ParameterError for a grid that is not a mapping of parameter names to lists."""
+    if not isinstance(grid, Mapping):
+        raise ParameterError(f"the grid must be a mapping of parameter names to lists of values, e.g."
+                             f" {{'courant': [0.1, 0.2]}}, got {type(grid).__name__}")
     keys = list(grid)
     for k in keys:
+        if not isinstance(k, str):
+            raise ParameterError(f"grid keys must be parameter names (strings), got {k!r}")
         if isinstance(grid[k], (str, bytes)) or not isinstance(grid[k], Iterable):
             raise ParameterError(f"grid values of {k!r} must be a list of values")
     return [dict(zip(keys, vals)) for vals in itertools.product(*(list(grid[k]) for k in keys))]
@@ -626,7 +632,11 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         res["steps"] = sim.step
         res["particle_steps_per_s"] = sim.stats.particle_steps_per_s
         try:
-            res["metrics"] = _metrics(sim, spec.measure if spec is not None else None)
+            res["metrics"] = _metrics(sim, None)
+            measure = spec.measure if spec is not None else None
+            if measure is not None:
+                # the case's own metrics on top; if they fail, the built-in ones are kept
+                res["metrics"].update(dict(measure(sim)))
         except Exception as exc:  # noqa: BLE001
             if res["status"] == STATUS_OK:
                 res["status"] = STATUS_ERROR
@@ -802,6 +812,12 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
     spec = load_case(case)  # fail early, in the caller, on an unknown case
     case_id = spec.name if spec.source == "rung" else spec.source
     todo = combinations(grid) if grid else []
+    if combos is not None and (isinstance(combos, (str, bytes, Mapping)) or not isinstance(combos, Iterable)):
+        raise ParameterError(f"combos must be a list of parameter mappings, got {type(combos).__name__}"
+                             " (wrap a single combination in [...])")
+    for c in combos or []:
+        if not isinstance(c, Mapping) or not all(isinstance(k, str) for k in c):
+            raise ParameterError(f"each combination must be a mapping of parameter names to values, got {c!r:.80}")
     todo += [dict(c) for c in (combos or [])]
     if not todo:
         raise ParameterError("the sweep is empty: give a grid (--param NAME=V1,V2) or combinations")
