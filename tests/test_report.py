@@ -733,3 +733,29 @@ def test_the_margin_is_the_signed_distance_to_the_threshold() -> None:
     assert target_margin(t("<=", 0.05, 0.1129, "MISS")) == "-126 %"
     for no in (t("==", 1, 1), t(">", 0.0, 0.46), t("<=", 0.05, None, "n/a"), t("<=", 0.05, float("nan"), "n/a")):
         assert target_margin(no) == ""
+
+
+def test_a_rung_this_installation_lacks_gets_its_stored_command(tmp_path):
+    """An audit: a results file of a rung not installed here was told to regenerate with
+    `wcmps validate <rung>`, a command that cannot work; the stored command is shown."""
+    res = _write_results(tmp_path)
+    d = json.loads((res / "ogee.json").read_text())
+    d.update(rung="not_a_rung_here", level="default", command="python make_not_a_rung.py --all")
+    (res / "not_a_rung_here.json").write_text(json.dumps(d))
+    md = build_report(res, tmp_path / "out", pdf=False).markdown.read_text(encoding="utf-8")
+    block = md.split("`not_a_rung_here`", 2)[-1]
+    assert "python make_not_a_rung.py --all" in block
+    assert "wcmps validate not_a_rung_here" not in md
+
+
+def test_a_figure_that_fails_to_write_leaves_no_part_file(tmp_path, monkeypatch):
+    from PIL import Image
+
+    def boom(self, fp, *a, **kw):
+        Path(fp).write_bytes(b"partial")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(Image.Image, "save", boom)
+    res = _write_results(tmp_path)
+    build_report(res, tmp_path / "out", pdf=False)  # a figure that fails is reported in the text
+    assert not list((tmp_path / "out").rglob("*.part"))

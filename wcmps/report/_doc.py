@@ -552,7 +552,7 @@ def runs_table(r: Rung) -> Table:
 def regenerate_command_for(r: Rung) -> str:
     """The command that rewrites this results file where the report read it (its level, and
     ``--results`` unless the folder is the level's default); the stored command for a file
-    of an unknown level."""
+    of an unknown level or of a rung this installation does not have."""
     try:
         from ..validation import Level, regenerate_command
     except ImportError:  # the report loaded on its own (no compiled core): the stored command
@@ -563,8 +563,8 @@ def regenerate_command_for(r: Rung) -> str:
         from ..validation import rung_module
 
         keep = bool(getattr(rung_module(r.rung), "CACHE_PORTABLE", False))
-    except Exception:  # noqa: BLE001 - a rung not installed here: the usual command
-        keep = False
+    except Exception:  # noqa: BLE001 - a rung not installed here: `wcmps validate` cannot make it
+        return r.command
     return regenerate_command(r.rung, r.level, r.path.parent, force=not keep)
 
 

@@ -107,8 +107,12 @@ def _save(fig: Figure, out: Path) -> Path:
     canvas = _agg(fig)
     w, h = canvas.get_width_height()
     img = PILImage.frombuffer("RGBA", (w, h), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
-    img.convert("RGB").save(tmp, format="PNG", dpi=(DPI, DPI), compress_level=6)
-    tmp.replace(out)
+    try:
+        img.convert("RGB").save(tmp, format="PNG", dpi=(DPI, DPI), compress_level=6)
+        tmp.replace(out)
+    except BaseException:
+        tmp.unlink(missing_ok=True)  # a failed write leaves no .part file behind
+        raise
     return out
 
 
