@@ -520,3 +520,20 @@ def test_integral_float_counts_still_accepted():
 def test_runaway_sizes_are_refused_before_allocating(call):
     with pytest.raises(ValueError, match="segments"):
         call()
+
+
+
+def test_degenerate_builder_calls_get_a_message() -> None:
+    """An audit: a full-circle arc without max_segment came back as one vertex, a None list
+    of segments raised a bare TypeError, and a graph whose arc length the oversampled grid
+    misses (oscillations finer than it) reached a RuntimeError marked as unreachable."""
+    with pytest.raises(ValueError, match="needs max_segment or n"):
+        B.arc((0, 0), 1.0, 0.0, 2 * np.pi)
+    with pytest.raises(ValueError, match="needs max_segment or n"):
+        B.polyline_from_segments((0, 0), [("arc", 1.0, 2 * np.pi)])
+    assert len(B.arc((0, 0), 1.0, 0.0, 2 * np.pi, n=8)) == 9
+    assert len(B.arc((0, 0), 1.0, 0.0, 0.5 * np.pi)) == 2  # below pi the chord stays the default
+    with pytest.raises(ValueError, match="segments must be a list"):
+        B.polyline_from_segments((0, 0), None)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="raise oversample"):
+        B.function_graph(lambda x: 0.01 * np.sin(2e4 * x), 0.0, 1.0, 0.01)

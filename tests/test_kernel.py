@@ -177,3 +177,22 @@ def test_reference_kernel_keeps_nan_and_refuses_a_negative_distance() -> None:
     assert w[0] == 1.0 and math.isnan(w[1]) and w[2] == 0.125 and w[3] == 0.0
     with pytest.raises(ValueError, match="distances r must be >= 0"):
         R.kernel(-1.0, 1.0)
+
+
+def test_reference_operators_refuse_a_zero_constant_with_a_message() -> None:
+    """An audit: n0 = 0, lam = 0, rho = 0 or gamma = 0 raised a bare ZeroDivisionError, and a
+    text roughness a TypeError."""
+    x, y = np.meshgrid(np.arange(5.0), np.arange(5.0))
+    x, y, f = x.ravel(), y.ravel(), x.ravel() * 2.0
+    calls = {
+        "n0": lambda: R.gradient(x, y, f, 3.1, 0.0),
+        "lam": lambda: R.laplacian(x, y, f, 3.1, 10.0, 0.0),
+        "rho": lambda: R.pressure_acceleration(x, y, f, 3.1, 10.0, 0.0),
+        "gamma": lambda: R.tait_pressure([1.0], 1.0, 1000.0, 20.0, 0.0),
+        "ks": lambda: R.wall_friction_acceleration(x, y, f, f, y == 0, 3.1, 1.0, "rough"),  # type: ignore[arg-type]
+    }
+    for name, call in calls.items():
+        with pytest.raises(ValueError, match=f"{name} must be a positive finite number"):
+            call()
+    with pytest.raises(ValueError, match="n0 must be"):
+        R.divergence(x, y, f, f, 3.1, True)  # type: ignore[arg-type]

@@ -153,8 +153,10 @@ def _slope_ratio(slope, name: str) -> float:
 
 
 MAX_PIECES = 5_000_000
-"""The most segments one builder call makes: far more than a wall at any spacing a 2D run
-can afford, and it keeps an extreme argument (a slope of 1e6 H : 1 V) from filling memory."""
+"""The most segments one primitive (a line, an arc, a function graph, one resampled segment)
+makes: far more than a wall at any spacing a 2D run can afford, and it keeps an extreme
+argument (a slope of 1e6 H : 1 V) from filling memory. A builder that joins several
+primitives (the WES crest) can return a few times this many."""
 
 
 def _count(value, name: str, minimum: int) -> int:
@@ -214,7 +216,8 @@ def arc(center: _FloatPair, radius: float, theta0: float, theta1: float,
     clockwise otherwise. Both end points are included; consecutive vertices are at most
     ``max_segment`` apart (chord length ``2 R sin(dt/2)``) and there are at least ``n``
     segments (default 1). Without ``max_segment`` and ``n`` the arc is a single chord
-    (its two end points): give ``max_segment`` (e.g. the particle spacing) for a curve.
+    (its two end points; refused for a sweep of pi or more): give ``max_segment`` (e.g. the
+    particle spacing) for a curve.
     """
     c = _point(center, "center")
     r = _positive(radius, "radius")
@@ -225,6 +228,10 @@ def arc(center: _FloatPair, radius: float, theta0: float, theta1: float,
     if n is not None:
         n = _count(n, "n", 1)
     sweep = abs(t1 - t0)
+    if max_segment is None and n is None and sweep >= math.pi:
+        # a single chord of a half circle or more is no curve (of a full circle, one point)
+        raise ValueError(f"an arc sweeping {sweep:.4g} rad (at least pi) needs max_segment or n: its single"
+                         " chord would not be a curve")
     pieces = _check_pieces(max(n or 1, 1), "the arc")
     if max_segment is not None and sweep > 0.0:
         if max_segment >= 2.0 * r:
@@ -267,8 +274,11 @@ def function_graph(f: Callable[[np.ndarray], np.ndarray], x0: float, x1: float,
         pts = np.column_stack([xk, np.asarray(f(xk), dtype=float)])
         if np.max(np.hypot(*np.diff(pts, axis=0).T)) <= ms:
             return pts
-        pieces = int(math.ceil(pieces * 1.05)) + 1
-    raise RuntimeError("function_graph: could not satisfy max_segment")  # pragma: no cover
+        pieces = _check_pieces(int(math.ceil(pieces * 1.05)) + 1, "the function graph")
+    # the arc length measured on the oversampled grid missed how fast f varies (a cusp, or
+    # oscillations finer than the grid): the chords stay longer than max_segment
+    raise ValueError(f"function_graph: f varies faster than its {oversample}-point sampling of [x0, x1] can"
+                     " measure (a cusp or fine oscillations): raise oversample, or split the graph there")
 
 
 def concat(*pieces, tol: float | None = None) -> np.ndarray:
@@ -352,6 +362,8 @@ def polyline_from_segments(start: _FloatPair, segments: Iterable[Sequence], *,
     h = _finite(heading, "heading")
     if max_segment is not None:
         max_segment = _positive(max_segment, "max_segment")
+    if isinstance(segments, (str, bytes)) or not isinstance(segments, Iterable):
+        raise ValueError(f"segments must be a list of tuples like ('to', (x, y)), got {segments!r:.60}")
     pieces: list[np.ndarray] = [cur[None, :]]
     for k, seg in enumerate(segments):
         if not isinstance(seg, (tuple, list)) or not seg:

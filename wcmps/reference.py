@@ -82,6 +82,20 @@ def _check_field(name: str, f: ArrayLike, n: int) -> NDArray[np.float64]:
     return fa
 
 
+def _positive(name: str, value: float) -> float:
+    """A positive finite number (text and booleans refused): the constants the operators
+    divide by, so a 0 gives a message instead of a ZeroDivisionError."""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}") from None
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return v
+
+
 def _check_radius(re: float) -> float:
     r = float(re)
     if not (math.isfinite(r) and r > 0.0):
@@ -220,7 +234,7 @@ def gradient(x: ArrayLike, y: ArrayLike, f: ArrayLike, re: float,
     i, j, dx, dy, r2, w = _pair_geometry(xa, ya, re)
     with np.errstate(divide="ignore", invalid="ignore"):
         a = (fa[j] - fa[i]) * w / r2
-    c = DIM / float(n0)
+    c = DIM / _positive("n0", n0)
     n = xa.size
     return c * _row_sum(i, a * dx, n), c * _row_sum(i, a * dy, n)
 
@@ -232,7 +246,7 @@ def laplacian(x: ArrayLike, y: ArrayLike, f: ArrayLike, re: float, n0: float,
     fa = _check_field("f", f, xa.size)
     re = _check_radius(re)
     i, j, _, _, _, w = _pair_geometry(xa, ya, re)
-    c = 2.0 * DIM / (float(lam) * float(n0))
+    c = 2.0 * DIM / (_positive("lam", lam) * _positive("n0", n0))
     return c * _row_sum(i, (fa[j] - fa[i]) * w, xa.size)
 
 
@@ -264,7 +278,7 @@ def pressure_acceleration(x: ArrayLike, y: ArrayLike, p: ArrayLike, re: float, n
         raise ValueError(f"variant must be 'standard', 'min' or 'symmetric', got {variant!r}")
     with np.errstate(divide="ignore", invalid="ignore"):
         a = (pa[j] - pref[i]) * w / r2
-    c = -DIM / (float(n0) * float(rho))
+    c = -DIM / (_positive("n0", n0) * _positive("rho", rho))
     return c * _row_sum(i, a * dx, n), c * _row_sum(i, a * dy, n)
 
 
@@ -294,6 +308,7 @@ def divergence(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: ArrayLike, re: float
     xa, ya = _check_points(x, y)
     ua, va = _check_field("u", u, xa.size), _check_field("v", v, xa.size)
     keep = _mask("neighbours", neighbours, xa.size)
+    n0 = _positive("n0", n0)
     return _divergence_of_pairs(*_pair_geometry(xa, ya, _check_radius(re)), ua, va, keep, xa.size, n0)  # type: ignore[call-arg]  # _pair_geometry's (i, j, dx, dy, r2, w) fill the first parameters
 
 
@@ -317,6 +332,7 @@ def bulk_viscous_acceleration(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: Array
     xa, ya = _check_points(x, y)
     ua, va = _check_field("u", u, xa.size), _check_field("v", v, xa.size)
     water_m = _mask("water", water, xa.size)
+    n0 = _positive("n0", n0)
     i, j, dx, dy, r2, w = pg = _pair_geometry(xa, ya, _check_radius(re))  # one pair search for both sums
     div = np.where(water_m, _divergence_of_pairs(*pg, ua, va, water_m, xa.size, n0), 0.0)  # type: ignore[call-arg]  # as above
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -334,6 +350,7 @@ def tait_pressure(n: ArrayLike, n0: float, rho: float, c0: float, gamma: float,
         clip: set negative pressures to 0 (tension-free fluid).
     """
     na = np.asarray(n, dtype=np.float64)
+    rho, c0, gamma, n0 = (_positive(k, v) for k, v in (("rho", rho), ("c0", c0), ("gamma", gamma), ("n0", n0)))
     p = float(rho) * float(c0) ** 2 / float(gamma) * ((na / float(n0)) ** float(gamma) - 1.0)
     if clip:
         p = np.where(p < 0.0, 0.0, p)
@@ -366,8 +383,7 @@ def wall_friction_acceleration(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: Arra
     ua, va = _check_field("u", u, xa.size), _check_field("v", v, xa.size)
     wm = _mask("wall", wall, xa.size)
     rad = _check_radius(re)
-    if not (math.isfinite(ks) and ks > 0 and math.isfinite(l0) and l0 > 0):
-        raise ValueError(f"ks and l0 must be positive and finite, got {ks!r}, {l0!r}")
+    ks, l0 = _positive("ks", ks), _positive("l0", l0)
     ax, ay = np.zeros(xa.size), np.zeros(xa.size)
     wi = np.flatnonzero(wm)
     for i in np.flatnonzero(~wm):
