@@ -504,8 +504,8 @@ class Simulation:
         time at the start of the next :meth:`run` (at the current time), then at each
         scheduled step or time. Raises ParameterError when ``every`` is not an
         :class:`Every` or ``func`` is not callable. A ``dt`` period too short for the
-        simulated time to resolve (below about 2e-14 t) raises ParameterError when the
-        run reaches it, with the state kept."""
+        simulated time to resolve (at most a billionth of the step, or below about 2e-14 t)
+        raises ParameterError when the run reaches it, with the state kept."""
         if not isinstance(every, Every):
             raise ParameterError(f"the schedule must be an Every (Every(steps=...) or Every(dt=...)), got {every!r}")
         if not callable(func):
@@ -555,7 +555,8 @@ class Simulation:
         Raises:
             ParameterError: ``t_end`` not a finite number >= 0, ``max_steps`` not an integer
                 >= 0; a schedule the simulated time cannot step to (an ``Every(dt=...)``
-                period below about 2e-14 t), raised when reached, never an endless loop;
+                period of at most a billionth of the step or below about 2e-14 t), raised
+                when reached, never an endless loop;
                 a pre-run check that fails (an open-boundary store too small for the
                 inflow up to ``t_end``); a step too short to move the simulated time (its
                 float resolution: a state set at a huge time).
