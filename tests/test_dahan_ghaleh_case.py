@@ -86,3 +86,46 @@ def test_setup_puts_the_reservoir_at_the_1d_level_and_rejects_a_bad_scale() -> N
     assert float(sim.view("x")[f].max()) < geo.stations(geo.DEFAULT)["crest_end"] < x_lip
     with pytest.raises(ValueError, match="scale"):
         case.setup(scale=0.5)
+
+
+def _jet_curve(label: str, k: float) -> dict:
+    return {"label": label, "x": [0.0, 1.0], "y": [k, k + 1.0], "style": "line"}
+
+
+def test_the_jet_figure_splits_into_the_resolution_study_and_the_discharges() -> None:
+    """27 curves in one panel (three per run, two references per discharge) were unreadable:
+    the figure is regrouped into the 600 m3/s resolution study and the three discharges at
+    the spacing they share, every curve the old figure's own."""
+    runs = ["Q=600 dx=0.4", "Q=600 dx=0.3", "Q=600 dx=0.1", "Q=600 dx=0.3 1:100", "Q=461 dx=0.3", "Q=904 dx=0.3"]
+    curves = [_jet_curve(f"{r} {n}", i) for i, r in enumerate(runs) for n in ("lower", "upper", "centreline")]
+    curves += [_jet_curve(f"Q={q} {n} (1D lip state)", q) for q in (461, 600, 904)
+               for n in ("USBR", "ballistic lower")]
+    old = {"id": "jet", "kind": "line", "title": case.JET_TITLE_ALL, "xlabel": "x", "ylabel": "y", "curves": curves,
+           "hlines": [{"y": -4.0, "label": "pool floor"}]}
+    other = {"id": "sigma", "kind": "line", "curves": []}
+    out = case.split_jet_plot([other, old])
+    assert [p["id"] for p in out] == ["sigma", "jet", "jet_discharge"]
+    labels = {p["id"]: [c["label"] for c in p["curves"]] for p in out[1:]}
+    assert labels["jet"] == ["Q=600 dx=0.4 centreline", "Q=600 dx=0.3 centreline", "Q=600 dx=0.1 centreline",
+                             "Q=600 dx=0.3 1:100 centreline", "Q=600 dx=0.1 lower", "Q=600 dx=0.1 upper",
+                             "Q=600 USBR (1D lip state)", "Q=600 ballistic lower (1D lip state)"]
+    assert labels["jet_discharge"][:4] == ["Q=461 dx=0.3 lower", "Q=461 dx=0.3 upper", "Q=461 USBR (1D lip state)",
+                                           "Q=461 ballistic lower (1D lip state)"]
+    assert len(labels["jet_discharge"]) == 12 and "0.3 m" in out[2]["title"]
+    assert all(p["hlines"] == old["hlines"] and p["kind"] == "line" for p in out[1:])
+    by_label = {c["label"]: c for c in curves}
+    assert all(c is by_label[c["label"]] for p in out[1:] for c in p["curves"])  # regrouped, not recomputed
+    assert case.split_jet_plot(out) == out  # already split: unchanged
+    one = case.split_jet_plot([dict(old, curves=[c for c in curves if c["label"].startswith("Q=600 dx=0.4")
+                                                  or c["label"].startswith("Q=600 USBR")])])
+    assert [p["id"] for p in one] == ["jet"]  # one discharge (the quick level): no discharge panel
+    with pytest.raises(ValueError, match="unexpected curve"):
+        case.split_jet_plot([dict(old, curves=curves + [_jet_curve("something else", 0)])])
+
+
+def test_rederive_splits_a_stored_jet_figure() -> None:
+    result = {"plots": [{"id": "jet", "kind": "line", "title": case.JET_TITLE_ALL,
+                         "curves": [_jet_curve("Q=600 dx=0.4 lower", 0), _jet_curve("Q=600 dx=0.4 upper", 1),
+                                    _jet_curve("Q=600 dx=0.4 centreline", 2)]}]}
+    out = case.rederive(result)
+    assert out is result and result["plots"][0]["title"] != case.JET_TITLE_ALL

@@ -84,6 +84,7 @@ Runtime (2 cores)
 from __future__ import annotations
 
 import math
+import re
 import time
 import warnings
 from pathlib import Path
@@ -482,6 +483,75 @@ def _jet_table(runs: list[dict[str, Any]], ref: dict[str, Any] | None) -> dict[s
             "rows": rows, "note": note}
 
 
+JET_TITLE_ALL = "Jet nappes from the lip (time-averaged)"
+"""The title of the one jet figure of every run, before :func:`split_jet_plot`."""
+
+_JET_LABEL = re.compile(r"^Q=(?P<q>[0-9.]+) dx=(?P<dx>[0-9.]+)(?P<model> 1:[0-9.]+)? (?P<nappe>lower|upper|centreline)$")
+_JET_REF = re.compile(r"^Q=(?P<q>[0-9.]+) (USBR|ballistic lower) \(1D lip state\)$")
+
+
+def split_jet_plot(plots: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The jet figure of every run (lower, upper nappe and centreline of each, the USBR and
+    ballistic curves of each discharge: 27 curves at the full level) in two:
+
+    - ``jet``: the resolution study at 600 m3/s, the centreline of every 600 m3/s run (the
+      1:100 twin's in prototype units), both nappes of the finest prototype run, and the
+      600 m3/s USBR and ballistic curves;
+    - ``jet_discharge`` (with more than one discharge): both nappes of each discharge at the
+      finest spacing every discharge was run at, with each discharge's USBR and ballistic
+      curves.
+
+    The curves are the figure's own, regrouped: no number changes. A list without the one
+    jet figure (already split) is returned as it is."""
+    i = next((k for k, p in enumerate(plots) if p.get("id") == "jet" and p.get("title") == JET_TITLE_ALL), None)
+    if i is None:
+        return plots
+    old = plots[i]
+    runs: dict[str, dict[str, Any]] = {}  # run label -> {"q", "dx", "model", nappe -> curve}
+    refs: dict[float, list[dict[str, Any]]] = {}
+    for c in old["curves"]:
+        m = _JET_LABEL.match(c["label"])
+        if m:
+            key = c["label"].rsplit(" ", 1)[0]
+            runs.setdefault(key, {"q": float(m["q"]), "dx": float(m["dx"]), "model": bool(m["model"])})[m["nappe"]] = c
+            continue
+        m = _JET_REF.match(c["label"])
+        if not m:
+            raise ValueError(f"jet figure: unexpected curve {c['label']!r}")
+        refs.setdefault(float(m["q"]), []).append(c)
+    base = {k: v for k, v in old.items() if k not in ("id", "title", "curves")}
+    at600 = [r for r in runs.values() if r["q"] == 600.0]
+    proto600 = [r for r in at600 if not r["model"]]
+    curves = [r["centreline"] for r in at600]
+    if proto600:
+        finest = min(proto600, key=lambda r: r["dx"])
+        curves += [finest["lower"], finest["upper"]]
+    out = [{"id": "jet", "title": "Jet nappes from the lip at 600 m3/s: centrelines at every spacing, both nappes "
+                                  "at the finest (time-averaged)", **base, "curves": curves + refs.get(600.0, [])}]
+    discharges = sorted({r["q"] for r in runs.values()})
+    shared = set.intersection(*({r["dx"] for r in runs.values() if r["q"] == q and not r["model"]}
+                                for q in discharges)) if discharges else set()
+    if len(discharges) > 1 and shared:
+        dx = min(shared)
+        curves = []
+        for q in discharges:
+            r = next(r for r in runs.values() if r["q"] == q and r["dx"] == dx and not r["model"])
+            curves += [r["lower"], r["upper"]] + refs.get(q, [])
+        out.append({"id": "jet_discharge", "title": f"Jet nappes from the lip by discharge, spacing {dx:g} m "
+                                                    "(time-averaged)", **base, "curves": curves})
+    return plots[:i] + out + plots[i + 1:]
+
+
+def rederive(result: dict[str, Any]) -> dict[str, Any]:
+    """A stored result of the code before the jet figure was split, with it split
+    (:func:`split_jet_plot`: its curves regrouped, no number changed), so that the result
+    can be carried over without a rerun (``scripts/carry_over_equivalent.py --rederive``
+    checks on the quick level that this gives what a rerun gives, bitwise). Changes
+    ``result`` in place and returns it."""
+    result["plots"] = split_jet_plot(result.get("plots", []))
+    return result
+
+
 def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | None = None,
         cache: RunCache | None = None) -> dict[str, Any]:
     """The rung at a level. With a ``cache`` (``wcmps validate`` gives one), each finished run
@@ -569,7 +639,7 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
          "xlabel": "chainage [m]", "ylabel": "p [kPa]", "curves": bed_curves, "hlines": [{"y": 0.0, "label": "0"}]},
         {"id": "sigma", "kind": "line", "title": "Cavitation index along the chainage", "xlabel": "chainage [m]",
          "ylabel": "sigma [-]", "curves": sig_curves, "hlines": [{"y": 1.8, "label": "sigma = 1.8"}]},
-        {"id": "jet", "kind": "line", "title": "Jet nappes from the lip (time-averaged)",
+        {"id": "jet", "kind": "line", "title": JET_TITLE_ALL,
          "xlabel": "x - x_lip [m]", "ylabel": "elevation - lip [m]", "curves": jet_curves,
          "hlines": [{"y": geo.DEFAULT.pool_floor_elevation - geo.DEFAULT.lip_elevation, "label": "pool floor"}]},
     ]
@@ -608,5 +678,5 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                    "columns": ["name", "value", "unit", "source or reasoning"],
                    "rows": [[a.name, f"{a.value:.6g}" if isinstance(a.value, float) else str(a.value), a.unit,
                              a.source_or_reasoning] for a in geo.ASSUMPTIONS]})
-    return {"runs": runs, "plots": plots, "tables": tables,
+    return {"runs": runs, "plots": split_jet_plot(plots), "tables": tables,
             "pareto": {"error_metric": "rows_worst_error", "cost_metric": "wall_s"}}
