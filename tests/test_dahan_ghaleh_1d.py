@@ -440,3 +440,17 @@ def test_start_and_drop_options():
     rough = hyd.one_d_check(10.0, n_manning=0.018)
     assert rough["bucket_velocity"] < base["bucket_velocity"]
     assert rough["jet_length"] < base["jet_length"]
+
+
+def test_jet_and_weir_helpers_refuse_impossible_input_and_keep_nan() -> None:
+    """An audit: weir_head(-1) returned a complex number, jet_ballistic(0, ...) divided by zero
+    and a landing level above the path's apex raised 'math domain error'."""
+    with pytest.raises(ValueError, match="q >= 0"):
+        hyd.weir_head(-1.0)
+    assert math.isnan(hyd.weir_head(math.nan))
+    with pytest.raises(ValueError, match="V > 0"):
+        hyd.jet_ballistic(0.0, 0.5, 4.0)
+    assert math.isnan(hyd.jet_ballistic(math.nan, 0.5, 4.0)["length"])
+    assert math.isnan(hyd.jet_ballistic(5.0, 0.5, -100.0)["length"])  # the pool floor above the apex
+    j = hyd.jet_ballistic(10.0, 0.5, 4.0)
+    assert j["length"] > j["x_top"] > 0.0

@@ -88,7 +88,11 @@ SPEC_LIP_VELOCITY = 16.54  #: jet velocity at the lip at 600 m3/s, m/s (paper)
 # Elementary relations
 # ---------------------------------------------------------------------------------------
 def weir_head(q: float, C: float = WEIR_C) -> float:
-    """Head over the broad crest from ``q = C H^1.5`` (m)."""
+    """Head over the broad crest from ``q = C H^1.5`` (m); NaN for a NaN ``q``. Raises
+    ValueError for a negative ``q`` or a ``C`` that is not positive (a negative number to
+    the power 2/3 is a complex one in Python)."""
+    if q < 0.0 or not C > 0.0:
+        raise ValueError(f"weir_head needs q >= 0 and C > 0, got q = {q!r}, C = {C!r}")
     return (q / C) ** (2.0 / 3.0)
 
 
@@ -267,8 +271,10 @@ def gvf_profile(q: float, geom=None, n_manning: float = 0.014, *, start: str = "
 # Jets
 # ---------------------------------------------------------------------------------------
 def _landing(A: float, tan_t: float, y0: float, drop: float) -> float:
-    """Positive root x of ``y0 + x tan - x^2/A = -drop``."""
-    return 0.5 * A * (tan_t + math.sqrt(tan_t * tan_t + 4.0 * (drop + y0) / A))
+    """Positive root x of ``y0 + x tan - x^2/A = -drop``; NaN when the path never comes
+    down to that level (its apex below it)."""
+    disc = tan_t * tan_t + 4.0 * (drop + y0) / A
+    return 0.5 * A * (tan_t + math.sqrt(disc)) if disc >= 0.0 else math.nan
 
 
 def jet_usbr(d: float, V: float, theta: float, drop: float, K: float = USBR_K,
@@ -287,7 +293,10 @@ def jet_ballistic(V: float, theta: float, drop: float, x0: float = 0.0, y0: floa
                   g: float = G) -> dict:
     """Frictionless ballistic path leaving (x0, y0) (relative to the lip point) at speed V
     and angle theta. Returns length (x of the landing at y = -drop, from the lip), height
-    (max y above the lip), x_top."""
+    (max y above the lip), x_top. Raises ValueError for a speed that is not positive
+    (NaN passes through as NaN)."""
+    if V <= 0.0:
+        raise ValueError(f"jet_ballistic needs a take-off speed V > 0, got {V!r}")
     A = 2.0 * V * V * math.cos(theta) ** 2 / g
     t = math.tan(theta)
     return {"length": x0 + _landing(A, t, y0, drop), "height": y0 + 0.25 * A * t * t,
