@@ -52,7 +52,7 @@ META = {"description": __doc__.split("\n\n")[0].replace("\n", " "),   # as the o
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--spacing", type=float, nargs="+", required=True, help="particle spacings l0 [m]")
     ap.add_argument("--head", type=float, default=HEAD,
                     help="the case's head h (Bos' head for the inlet discharge) [m] (default: the rung's 0.06)")

@@ -269,6 +269,12 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--rung applies to record (carry takes the rungs its record holds)")
     if (a.description or a.rederive) and a.phase != "carry":
         ap.error("--description and --rederive apply to carry")
+    if a.threads < 1:  # 0 would mean "all processors" to validate(): not a count to repeat
+        ap.error(f"--threads must be a thread count >= 1 (the same in both phases), got {a.threads}")
+    if not a.results.is_dir() or not any(a.results.glob("*.json")):
+        ap.error(f"--results {a.results} is not a folder of stored results (*.json)")
+    if a.phase == "carry" and a.record is not None and not a.record.is_file():
+        ap.error(f"--record {a.record} does not exist: run the record phase first")
     if a.phase == "record":
         return record(a.results, a.work, a.threads, repo, a.rungs, a.revision)
     if a.record is None:

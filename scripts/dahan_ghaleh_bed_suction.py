@@ -71,11 +71,13 @@ def _reach_minima(ch: np.ndarray, pb: np.ndarray, wet: np.ndarray) -> dict[str, 
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--spacing", type=float, nargs="+", required=True, help="prototype particle spacings [m]")
     ap.add_argument("--threads", type=int, default=1, help="OpenMP threads (default 1)")
     ap.add_argument("--out", type=Path, default=Path("reports/studies/dahan_ghaleh_bed_suction.json"))
     a = ap.parse_args(argv)
+    if a.threads < 1:
+        ap.error(f"--threads must be >= 1, got {a.threads}")
     if any(not (math.isfinite(s) and s > 0) for s in a.spacing):
         ap.error("spacings must be positive")
     for s in a.spacing:

@@ -191,7 +191,7 @@ def _derived(rec: dict[str, Any]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--spacing", type=float, nargs="+", help="prototype particle spacings [m]")
     ap.add_argument("--threads", type=int, default=1, help="OpenMP threads (default 1)")
     ap.add_argument("--out", type=Path, default=Path("reports/studies/dahan_ghaleh_jet_energy.json"))
@@ -202,6 +202,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--refresh", action="store_true",
                     help="recompute the derived fields of the records in --out (no runs)")
     a = ap.parse_args(argv)
+    if a.threads < 1:
+        ap.error(f"--threads must be >= 1, got {a.threads}")
     if any(not (math.isfinite(s) and s > 0) for s in a.spacing or []):
         ap.error("spacings must be positive")
     if not (math.isfinite(a.manning) and a.manning >= 0):

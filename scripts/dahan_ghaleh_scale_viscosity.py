@@ -122,7 +122,7 @@ def _write(out: Path, records: list[dict[str, Any]], results: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--case", nargs="+", choices=sorted(CASES), help="which runs")
     ap.add_argument("--merge", nargs="+", type=Path, help="combine these outputs into --out (no runs)")
     ap.add_argument("--results", type=Path, default=Path("results/dahan_ghaleh.json"),

@@ -47,7 +47,7 @@ KEYS = ("label", "spacing", "particles", "steps", "wall_s", "threads", "stable",
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--spacing", type=float, nargs="+", required=True, help="prototype particle spacings [m]")
     ap.add_argument("--manning", type=float, default=0.014,
                     help="Manning n of the walls (default 0.014; 0 = smooth walls, the rung's)")
@@ -56,6 +56,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=1, help="OpenMP threads (default 1)")
     ap.add_argument("--out", type=Path, default=Path("reports/studies/dahan_ghaleh_wall_roughness.json"))
     a = ap.parse_args(argv)
+    if a.threads < 1:
+        ap.error(f"--threads must be >= 1, got {a.threads}")
     if any(not (math.isfinite(s) and s > 0) for s in a.spacing):
         ap.error("spacings must be positive")
     if not (math.isfinite(a.manning) and a.manning >= 0):

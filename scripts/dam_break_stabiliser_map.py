@@ -35,7 +35,7 @@ def _f(x: Any, spec: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--shifting", type=float, default=0.0, help="particle shifting kappa (ladder default 0.01)")
     ap.add_argument("--bulk", type=float, default=None, help="bulk viscosity alpha_b (default: the ladder's)")
     ap.add_argument("--threads", type=int, default=1, help="OpenMP threads (default 1)")
@@ -43,6 +43,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="the rung's map to compare with")
     ap.add_argument("--out", type=Path, default=None)
     a = ap.parse_args(argv)
+    if a.threads < 1:
+        ap.error(f"--threads must be >= 1, got {a.threads}")
     changes = {"shifting": a.shifting}
     if a.bulk is not None:
         changes["bulk_viscosity"] = a.bulk

@@ -37,7 +37,7 @@ KEYS = ("stable", "front_error_mm", "front_error_mm_shifted", "front_shift_T", "
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--resolution", type=int, nargs="+", required=True, help="a / l0 of each run")
     ap.add_argument("--smagorinsky", type=float, default=0.15, help="Smagorinsky constant Cs (default 0.15, the paper's)")
     ap.add_argument("--wall-roughness", type=float, default=0.0,

@@ -73,7 +73,7 @@ def crossing_run(resolution: int, duration: float, threads: int) -> dict[str, An
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--resolution", type=int, default=40, help="H / l0 (default 40, the rung's long run)")
     ap.add_argument("--duration", type=float, default=50.0, help="run length in sqrt(H/g) (default 50)")
     ap.add_argument("--threads", type=int, default=2, help="OpenMP threads (default 2, as the stored rung)")

@@ -21,6 +21,7 @@ Run with the package installed from this tree:
 """
 from __future__ import annotations
 
+import argparse
 import datetime as dt
 import json
 import subprocess
@@ -77,5 +78,17 @@ def main(results: Path) -> int:
     return 0
 
 
+def _cli(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0].replace("\n", " "))
+    ap.add_argument("results", metavar="RESULTS_DIR", type=Path,
+                    help="the results folder whose *.json files are carried over (rewritten in place)")
+    a = ap.parse_args(argv)
+    if not a.results.is_dir():
+        ap.error(f"{a.results} is not a folder")
+    if not any(a.results.glob("*.json")):
+        ap.error(f"{a.results} holds no results (*.json)")
+    return main(a.results)
+
+
 if __name__ == "__main__":
-    sys.exit(main(Path(sys.argv[1] if len(sys.argv) > 1 else "results")))
+    sys.exit(_cli())

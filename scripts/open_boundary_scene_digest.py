@@ -13,6 +13,7 @@ the day's last code).
 """
 from __future__ import annotations
 
+import argparse
 import hashlib
 import json
 import sys
@@ -73,5 +74,14 @@ def main(out_file: str) -> int:
     return 0
 
 
+def _cli(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0].replace("\n", " "))
+    ap.add_argument("out_file", metavar="OUT_FILE", help="the JSON file to write (one digest per run)")
+    a = ap.parse_args(argv)
+    if a.out_file.startswith("-"):
+        ap.error(f"OUT_FILE {a.out_file!r} looks like an option: name a file")
+    return main(a.out_file)
+
+
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1]))
+    sys.exit(_cli())

@@ -52,7 +52,7 @@ def run_case(name: str, threads: int, overrides: dict[str, Any] | None = None) -
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--only", nargs="+", choices=sorted(oc.CASES), help="cases to run (default: all four)")
     ap.add_argument("--threads", type=int, default=2, help="OpenMP threads (default 2)")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",

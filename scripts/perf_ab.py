@@ -33,9 +33,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=60)
     ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args(argv)
+
+    def counts(text: str, what: str) -> list[int]:
+        try:
+            vals = [int(s) for s in text.split(",")]
+        except ValueError:
+            ap.error(f"--{what} must be comma-separated integers, got {text!r}")
+        if not vals or min(vals) < 1:
+            ap.error(f"--{what} must all be >= 1, got {text!r}")
+        return vals
+
+    sizes, threads = counts(a.sizes, "sizes"), counts(a.threads, "threads")
+    if a.steps < 1 or a.repeats < 1:
+        ap.error(f"--steps and --repeats must be >= 1, got {a.steps} and {a.repeats}")
     out: dict[str, float] = {}
-    for n in (int(s) for s in a.sizes.split(",")):
-        for th in (int(t) for t in a.threads.split(",")):
+    for n in sizes:
+        for th in threads:
             r, _ = measure(n, a.re_ratio, th, steps=a.steps, repeats=a.repeats)
             out[f"{n}/{th}"] = round(1e9 / r["particle_steps_per_s"], 1)
     print(json.dumps({"label": a.label, "core": _core.core_source_hash[:12], "ns_per_active_particle_step": out}))
