@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -144,16 +145,26 @@ def run(sim: Simulation, t_end: float = T_END, *, progress: bool | None = None) 
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("--spacing", type=float, default=0.01, help="particle spacing l0 [m] (default 0.01)")
     ap.add_argument("--t-end", type=float, default=T_END, help=f"simulated time [s] (default {T_END:g})")
+    ap.add_argument("--threads", type=int, default=0, help="OpenMP threads (default 0: all processors)")
     ap.add_argument("--png", default="embankment_weir.png", help="figure to write")
     a = ap.parse_args(argv)
+    # before the run, not after it: the averaging window (the last 40 %) needs a run long
+    # enough to have one, and the figure a folder to go to
+    if not a.t_end > 0.0:
+        ap.error(f"--t-end must be > 0, got {a.t_end:g}")
+    if not Path(a.png).resolve().parent.is_dir():
+        ap.error(f"--png {a.png}: its folder does not exist")
     import matplotlib.pyplot as plt
 
-    from wcmps import plot
+    from wcmps import ParameterError, plot
 
-    sim = setup(a.spacing)
+    try:
+        sim = setup(a.spacing, threads=a.threads)
+    except ParameterError as exc:
+        ap.error(str(exc))
     r, series = run(sim, a.t_end)
     print(f"l0 = {r.spacing:g} m, {r.particles} particles, {r.steps} steps, {r.wall_s:.0f} s")
     print(f"q inlet {r.q_inlet:.4f} m2/s, q over the crest {r.q_crest:.4f} m2/s; head {1e3 * r.head:.1f} mm"

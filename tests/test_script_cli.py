@@ -48,3 +48,17 @@ def test_bad_arguments_are_a_usage_error_before_any_work(tmp_path: Path, args: l
     assert r.returncode == 2, (r.returncode, r.stderr[-500:])
     assert message in r.stderr and "Traceback" not in r.stderr
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--spacing", "-1"], "spacing must be a positive finite number"),
+    (["--t-end", "0"], "--t-end must be > 0"),
+    (["--png", "no_such_folder/w.png"], "its folder does not exist"),
+])
+def test_the_weir_example_refuses_bad_options_before_it_runs(tmp_path: Path, args: list[str], message: str) -> None:
+    """An audit: a bad --png folder failed only after the whole run, --spacing -1 in a
+    traceback, and --t-end 0 printed 'drift +nan'."""
+    example = Path(__file__).resolve().parents[1] / "examples" / "embankment_weir.py"
+    r = _run(tmp_path, str(example), *args)
+    assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr, r.stderr[-400:]
+    assert not any(tmp_path.iterdir())
