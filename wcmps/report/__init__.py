@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from ._files import part_file
 from ._load import (LoadedResults, ReportError, Rung, Study, TargetResult, as_float, fmt_num,
                     load_results, load_studies)
 
@@ -189,9 +190,8 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
                           regenerate=regenerate_command(results_dir, out_dir, notes_file if notes else None,
                                                         bool(notes and notes.strip())))
     md_path = out / "validation.md"
-    tmp = md_path.with_name(md_path.name + ".part")
-    tmp.write_text(render_markdown(blocks), encoding="utf-8")
-    os.replace(tmp, md_path)
+    with part_file(md_path) as tmp:
+        tmp.write_text(render_markdown(blocks), encoding="utf-8")
 
     pdf_path: Path | None = None
     if pdf:

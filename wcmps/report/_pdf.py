@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import html
 import io
-import os
 import re
 from xml.sax.saxutils import escape as xml_escape
 from pathlib import Path
@@ -25,6 +24,7 @@ from reportlab.platypus.tableofcontents import TableOfContents
 
 from ._doc import (Block, Bullets, Code, Figure, Heading, PageBreak, Para, Table,
                    TitlePage)
+from ._files import part_file
 
 PAGE_W, PAGE_H = A4
 MARGIN_L = MARGIN_R = 20 * mm
@@ -599,7 +599,6 @@ def render_pdf(blocks: list[Block], out: Path, footer: str) -> Path:
     if toc_draft is not None and toc_final is not None:
         toc_final._entries = list(toc_draft._entries)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".part")
-    _Doc(str(tmp), footer, **meta).multiBuild(final, maxPasses=8)
-    os.replace(tmp, out)
+    with part_file(out) as tmp:
+        _Doc(str(tmp), footer, **meta).multiBuild(final, maxPasses=8)
     return out

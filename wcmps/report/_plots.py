@@ -16,6 +16,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from ._files import part_file
+
 DPI = 150
 WIDTH_IN = 6.4          # about the PDF frame width (17 cm) so fonts keep their size
 LINE_HEIGHT_IN = 3.7
@@ -101,18 +103,13 @@ def _save(fig: Figure, out: Path) -> Path:
     from PIL import Image as PILImage
 
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".part")
     fig.patch.set_facecolor("white")
     _draw(fig)
     canvas = _agg(fig)
     w, h = canvas.get_width_height()
     img = PILImage.frombuffer("RGBA", (w, h), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
-    try:
+    with part_file(out) as tmp:
         img.convert("RGB").save(tmp, format="PNG", dpi=(DPI, DPI), compress_level=6)
-        tmp.replace(out)
-    except BaseException:
-        tmp.unlink(missing_ok=True)  # a failed write leaves no .part file behind
-        raise
     return out
 
 
