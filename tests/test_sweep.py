@@ -187,20 +187,29 @@ def test_a_stored_task_is_reused_only_under_the_same_code(tmp_path: Path) -> Non
     assert not _same_task({k: v for k, v in res.items() if k != "code"}, task)  # a file from before: rerun
 
 
+def _tasks_in_this_process(monkeypatch: pytest.MonkeyPatch) -> list[dict]:
+    """Run a sweep's pending tasks in this process instead of on a Dask cluster; returns the
+    list the tasks' parameters are appended to as they run."""
+    from wcmps import sweep as S
+
+    ran: list[dict] = []
+
+    def local(pending, rows, keys, **_kw):
+        for t in pending:
+            ran.append(t["params"])
+            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
+
+    monkeypatch.setattr(S, "_run_on_cluster", local)
+    return ran
+
+
 def test_an_extended_grid_reuses_the_tasks_it_already_has(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """An audit: courant=0.2,0.3 then 0.1,0.2,0.3 reran all three (reuse looked only at the
     file of the task's new index) and left 000_courant=0.2 beside 001_courant=0.2. A done
     task is now found under any index and renumbered."""
     from wcmps import sweep as S
 
-    ran: list[dict] = []
-
-    def local(pending, rows, keys, **_kw):  # the tasks in this process instead of a cluster
-        for t in pending:
-            ran.append(t["params"])
-            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
-
-    monkeypatch.setattr(S, "_run_on_cluster", local)
+    ran = _tasks_in_this_process(monkeypatch)
     out = tmp_path / "s"
     kw = dict(t_end=0.002, out_dir=out, progress=False)
     S.sweep("hydrostatic", {"resolution": [8], "courant": [0.2, 0.3]}, **kw)
@@ -332,14 +341,7 @@ def test_a_resumed_sweep_keeps_every_result_when_names_are_alike(
     hash of the whole, and the renumbering moves every file aside before it renames any."""
     from wcmps import sweep as S
 
-    ran: list[dict] = []
-
-    def local(pending, rows, keys, **_kw):  # the tasks in this process instead of a cluster
-        for t in pending:
-            ran.append(t["params"])
-            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
-
-    monkeypatch.setattr(S, "_run_on_cluster", local)
+    ran = _tasks_in_this_process(monkeypatch)
     base = {"resolution": 8, "smagorinsky_cs": 0.0, "artificial_viscosity": 0.0, "bulk_viscosity": 0.0,
             "viscosity": 1e-6}
     combo = {"A": {**base, "courant": 0.1}, "B": {**base, "courant": 0.2}, "X": {**base, "courant": 0.15}}
@@ -383,11 +385,7 @@ def test_sweep_csv_holds_each_tasks_metrics(tmp_path: Path, monkeypatch: pytest.
 
     from wcmps import sweep as S
 
-    def local(pending, rows, keys, **_kw):  # the tasks in this process instead of a cluster
-        for t in pending:
-            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
-
-    monkeypatch.setattr(S, "_run_on_cluster", local)
+    _tasks_in_this_process(monkeypatch)
     case = tmp_path / "tank.py"
     case.write_text(textwrap.dedent("""
         from wcmps import Rectangle, Scene, Simulation

@@ -564,18 +564,15 @@ def write_json_atomic(path: str | os.PathLike[str], data: Mapping[str, Any]) -> 
     return p
 
 
-def _metrics(sim: Any, measure: Callable[[Any], Mapping[str, Any]] | None) -> dict[str, Any]:
+def _metrics(sim: Any) -> dict[str, Any]:
+    """The metrics every task records (a case's ``measure()`` adds its own in run_task)."""
     from .scene import Kind
 
     k = sim.view("kind") == Kind.FLUID
     e = sim.energies()
     sp = np.hypot(sim.view("u")[k], sim.view("v")[k])
-    out: dict[str, Any] = {"kinetic_energy_J_per_m": e["kinetic"], "potential_energy_J_per_m": e["potential"],
-                           "max_speed_m_per_s": float(sp.max()) if len(sp) else math.nan,
-                           "fluid_particles": int(k.sum())}
-    if measure is not None:
-        out.update(dict(measure(sim)))
-    return out
+    return {"kinetic_energy_J_per_m": e["kinetic"], "potential_energy_J_per_m": e["potential"],
+            "max_speed_m_per_s": float(sp.max()) if len(sp) else math.nan, "fluid_particles": int(k.sum())}
 
 
 def _provenance() -> dict[str, Any]:
@@ -632,7 +629,7 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         res["steps"] = sim.step
         res["particle_steps_per_s"] = sim.stats.particle_steps_per_s
         try:
-            res["metrics"] = _metrics(sim, None)
+            res["metrics"] = _metrics(sim)
             measure = spec.measure if spec is not None else None
             if measure is not None:
                 # the case's own metrics on top; if they fail, the built-in ones are kept
