@@ -126,13 +126,24 @@ class Inlet:
         h = _finite("Inlet.depth", depth, positive=True)
         return cls(x=x, bed=bed, depth=h, velocity=q / h, buffer_length=buffer_length, q=q)
 
-    def rows(self, l0: float) -> tuple[np.ndarray, np.ndarray]:
-        """Lattice rows (y_k) and their velocities u_k at spacing l0. Raises ParameterError
-        for a depth of half a spacing or less (no row) or a bad velocity profile."""
+    def row_count(self, l0: float) -> int:
+        """The number of lattice rows at spacing l0 (the depth rounded to whole spacings).
+        Raises ParameterError for a depth of half a spacing or less (no row)."""
         nrow = int(round(self.depth / l0))
         if nrow < 1:
             raise ParameterError(f"Inlet depth {self.depth:g} m is at most half the spacing l0 = {l0:g} m: it rounds"
                                  " to no lattice row; give a depth of at least one spacing or refine the spacing")
+        return nrow
+
+    def top(self, l0: float) -> float:
+        """The top of the inflow rows at spacing l0 [m]: half a spacing above the highest
+        row of :meth:`rows` (computed from the row count alone, as rows() places it)."""
+        return self.bed + ((self.row_count(l0) - 1) + 0.5) * l0 + 0.5 * l0
+
+    def rows(self, l0: float) -> tuple[np.ndarray, np.ndarray]:
+        """Lattice rows (y_k) and their velocities u_k at spacing l0. Raises ParameterError
+        for a depth of half a spacing or less (no row) or a bad velocity profile."""
+        nrow = self.row_count(l0)
         eta = (np.arange(nrow) + 0.5) * l0
         if self.q is not None:
             u = np.full(nrow, self.q / (nrow * l0))
@@ -372,16 +383,13 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         # the domain box first, from the row count alone: a buffer length or depth far beyond
         # the box would otherwise build (and test against the walls) its whole lattice before
         # the error (gigabytes for a length of 1e6 m)
-        nrow = int(round(inl.depth / l0))
-        if nrow >= 1:  # else rows() below refuses the depth
-            top_row = inl.bed + ((nrow - 1) + 0.5) * l0 + 0.5 * l0  # bitwise rows()'s top below
-            if not (xmin < x_start and inl.x < xmax):
-                raise GeometryError(f"inlet at x = {inl.x:g} (buffer from {x_start:g}) lies outside the scene's domain")
-            if not (box[1] < inl.bed and top_row < box[3]):
-                raise GeometryError(f"inlet section y in [{inl.bed:g}, {top_row:g}] lies outside the scene's domain box"
-                                    f" y in ({box[1]:g}, {box[3]:g}): check its bed elevation and depth")
+        top = inl.top(l0)
+        if not (xmin < x_start and inl.x < xmax):
+            raise GeometryError(f"inlet at x = {inl.x:g} (buffer from {x_start:g}) lies outside the scene's domain")
+        if not (box[1] < inl.bed and top < box[3]):
+            raise GeometryError(f"inlet section y in [{inl.bed:g}, {top:g}] lies outside the scene's domain box"
+                                f" y in ({box[1]:g}, {box[3]:g}): check its bed elevation and depth")
         ry, ru = inl.rows(l0)
-        top = ry[-1] + 0.5 * l0
         tol = 1e-6 * l0
         u_in = float(np.max(ru))
         if not u_in < c0:
