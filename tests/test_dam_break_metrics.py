@@ -81,6 +81,23 @@ def test_compare_mean_absolute_relative_deviation():
     assert math.isnan(case.compare(t[:1], v[:1], tr, vr)["mard"])
 
 
+def test_compare_leaves_out_the_release_point():
+    # a reference that starts with the initial state (T = 0, Z = 1, as the Koshizuka & Oka
+    # curve does) must not add a zero deviation that every run gets by construction
+    t = np.linspace(0.0, 3.0, 301)
+    v = 1.0 + t
+    tr = np.array([0.0, 1.0, 2.0])
+    vr = np.array([1.0, 2.2, 3.3])
+    c = case.compare(t, v, tr, vr)
+    assert c["n"] == 2
+    assert c["mard"] == pytest.approx(0.1 / 1.1, rel=1e-9)
+    # also with a shift that puts the simulated start before it
+    assert case.compare(t, v, tr, vr, shift=-0.5)["n"] == 2
+    # the rung's Koshizuka & Oka reference does start there
+    T, _ = case.load_reference("ko_front")
+    assert T[0] == 0.0
+
+
 def test_best_shift_recovers_a_known_lag():
     t = np.linspace(0.0, 4.0, 401)
     f = lambda s: 1.0 + 0.2 * s * s  # noqa: E731

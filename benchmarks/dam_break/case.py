@@ -39,7 +39,8 @@ Errors (no time shift)
     front_abs_dev_mm the same comparison as a mean absolute distance, in millimetres.
     height_error_mm  mean |H_sim - H_ref| / H_ref over the Table 6 points within the run.
     front_error_ko   as front_error_mm against the Koshizuka & Oka (1996) curve (PySPH's
-                     digitisation; Z < 4).
+                     digitisation; Z < 4; its T = 0, Z = 1 point, the initial state, is left
+                     out, as in every comparison: see ``compare``).
     front_error_mm_shifted  labelled extra: front_error_mm with the sim time shifted by
                      the best shift ``front_shift_T`` in [-0.5, 1.0] (experiments lag).
     front_error_rise, height_error_rise  the run's error minus the smallest error of the
@@ -90,7 +91,8 @@ DESCRIPTION = (
     "- front_error_mm, height_error_mm, front_error_ko: mean absolute relative deviation "
     "(a fraction, 0.05 = 5 %; 'mm' = Martin & Moyce, not millimetres) of Z against Table 2 "
     "(points with Z < 4, before the front reaches the right wall), of H against Table 6 and of "
-    "Z against the Koshizuka & Oka (1996) curve, all WITHOUT any time shift. "
+    "Z against the Koshizuka & Oka (1996) curve (reference points at T = 0, the initial "
+    "state, left out), all WITHOUT any time shift. "
     "front_abs_dev_mm / height_abs_dev_mm / front_abs_dev_ko_mm: the same comparisons as a "
     "mean absolute distance in millimetres. front_error_mm_shifted is a labelled extra: the "
     "front error after the best time shift front_shift_T (experiments lag early on because "
@@ -282,7 +284,10 @@ def compare(t_sim: np.ndarray, v_sim: np.ndarray, t_ref: np.ndarray, v_ref: np.n
             v_max: float | None = None, shift: float = 0.0) -> dict[str, float]:
     """Deviation of a simulated series from reference points, sim linearly interpolated at
     the reference times (sim time + ``shift``). Reference points outside the simulated time
-    range, or with ``v_ref >= v_max``, are left out.
+    range, or with ``v_ref >= v_max``, are left out, and so are those at or before the
+    release (``t_ref <= 0``): a reference gives the initial state there (the Koshizuka & Oka
+    curve and the Lethe transcription start with T = 0, Z = 1), which every run matches by
+    construction, so it would add a zero deviation that measures nothing.
 
     Returns ``mard`` (mean |v_sim - v_ref| / |v_ref|), ``mad`` (mean |v_sim - v_ref|), ``n``.
     """
@@ -294,7 +299,7 @@ def compare(t_sim: np.ndarray, v_sim: np.ndarray, t_ref: np.ndarray, v_ref: np.n
     vr = np.asarray(v_ref, float)
     if ts.size < 2:
         return {"mard": math.nan, "mad": math.nan, "n": 0}
-    sel = (tr >= ts[0] - 1e-12) & (tr <= ts[-1] + 1e-12) & (vr != 0)
+    sel = (tr > 0.0) & (tr >= ts[0] - 1e-12) & (tr <= ts[-1] + 1e-12) & (vr != 0)
     if v_max is not None:
         sel &= vr < v_max
     if not np.any(sel):
