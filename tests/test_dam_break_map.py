@@ -66,3 +66,13 @@ def test_the_quick_level_description_says_what_it_runs() -> None:
     quick = dbm.description(Level.QUICK)
     assert "60 runs" not in quick and "a/l0 = 40" not in quick and "T = 6" not in quick
     assert f"{len(g['points'])} of the grid's 60 points" in quick and f"a/l0 = {g['resolution']}" in quick
+
+
+def test_rederive_drops_the_comparisons_a_point_cannot_recompute() -> None:
+    """A map stored before 2026-12-25 carried the Koshizuka & Oka and Lethe errors (which
+    counted their T = 0 point); a point keeps no series, so they are dropped, and nothing else."""
+    run = {"label": "C=0.2", "stable": 1, "front_error_mm": 0.1, "front_error_ko": 0.09,
+           "front_abs_dev_ko_mm": 4.0, "front_error_lethe": 0.08}
+    out = m.rederive({"runs": [dict(run)]})
+    assert out["runs"] == [{"label": "C=0.2", "stable": 1, "front_error_mm": 0.1}]
+    assert set(m.db.RELEASE_POINT_FIELDS) == {"front_error_ko", "front_abs_dev_ko_mm", "front_error_lethe"}

@@ -218,8 +218,9 @@ def test_rederive_adds_energy_rise_from_the_stored_energy_curve() -> None:
     """A result of the code before energy_rise gets it from its own stored E/E0 curve (the
     series run() computes it from); a run that has it keeps it, one without a curve is an error."""
     e = [1.0, 0.97, 0.90, 0.912, None, 0.88]
+    front = {"x": [0.0, 1.0, 2.0], "y": [1.0, 1.5, 2.5]}
     result = {"runs": [{"label": "a/l0=20"}, {"label": "a/l0=40", "energy_rise": 0.5}],
-              "plots": [{"id": "front", "curves": [{"label": "a/l0=20", "y": [1.0, 2.0]}]},
+              "plots": [{"id": "front", "curves": [{"label": "a/l0=20", **front}, {"label": "a/l0=40", **front}]},
                         {"id": "energy", "curves": [{"label": "a/l0=20", "y": e[:4]},
                                                     {"label": "a/l0=40", "y": e}]}]}
     out = case.rederive(result)
@@ -230,3 +231,40 @@ def test_rederive_adds_energy_rise_from_the_stored_energy_curve() -> None:
         case.rederive({"runs": [{"label": "a/l0=80"}], "plots": result["plots"]})
     nan_run = case.rederive({"runs": [{"label": "a/l0=40"}], "plots": result["plots"]})
     assert math.isnan(nan_run["runs"][0]["energy_rise"])  # a gap (None) in the curve: not a number
+
+
+def test_rederive_recomputes_the_release_point_comparisons_from_the_stored_front() -> None:
+    """The Koshizuka & Oka and Lethe errors of a result of the code that counted their T = 0
+    point come from the run's own stored front curve; the stabiliser-comparison records (no
+    series) lose them, and so does their table."""
+    T = np.arange(0.0, 3.05, 0.05)
+    Z = 1.0 + 0.35 * T * T                     # a front a little ahead of the experiments
+    old = case.front_errors(T, Z)
+    ko = case.load_reference("ko_front")
+    sel = (ko[1] < case.Z_WALL) & (ko[0] <= T[-1])
+    # the old reading: the same mean with the T = 0 point's zero in it
+    n = int(sel.sum())
+    assert n >= 3 and ko[0][0] == 0.0
+    stale = old["front_error_ko"] * (n - 1) / n
+    stab = {"resolution": 40, "T_end": 6.0,
+            "runs": [{"shifting": 0.01, "artificial_viscosity": 0.0, "bulk_viscosity": 0.05, "walls": "no-slip",
+                      "pressure_gradient": "min", "stable": 1, "diverged_T": None, "front_error_mm": 0.1,
+                      "front_error_ko": 0.09, "height_error_mm": 0.03, "wall_p_hf_rms_rel": 0.3,
+                      "wall_p_peak_rel": 5.0, "wall_s": 1.0}]}
+    old_table = {"title": "Stabiliser comparison, a/l0 = 40, to T = 6", "columns": ["front error KO"], "rows": []}
+    result = {"runs": [{"label": "a/l0=20", "energy_rise": 0.0, "front_error_ko": stale, "front_error_mm": old["front_error_mm"]}],
+              "plots": [{"id": "front", "curves": [{"label": "a/l0=20", "x": T.tolist(), "y": Z.tolist()}]}],
+              "stabiliser_comparison": stab, "tables": [{"title": "Stability map"}, old_table]}
+    out = case.rederive(result)
+    r = out["runs"][0]
+    for k in case.RELEASE_POINT_FIELDS:
+        assert r[k] == old[k]
+    assert r["front_error_ko"] > stale
+    assert r["front_error_mm"] == old["front_error_mm"]       # Table 2 has no T = 0 point: untouched
+    assert "front_error_ko" not in out["stabiliser_comparison"]["runs"][0]
+    assert out["tables"][0] == {"title": "Stability map"}
+    assert out["tables"][1] == case._stabiliser_table(out["stabiliser_comparison"])
+    assert not any("KO" in c for c in out["tables"][1]["columns"])
+    # a run without its front curve cannot be brought up to date
+    with pytest.raises(ValueError, match="no stored front curve"):
+        case.rederive({"runs": [{"label": "a/l0=80", "energy_rise": 0.0}], "plots": []})

@@ -387,21 +387,73 @@ def energy_rise(e: np.ndarray) -> float:
     return float(np.max(e - np.minimum.accumulate(e)))
 
 
+def front_errors(T: np.ndarray, Z: np.ndarray) -> dict[str, float]:
+    """The surge front Z(T) against the three front references (no time shift, points with
+    Z < 4), plus the labelled best-shift extra: the ``front_*`` fields of a run record."""
+    err: dict[str, float] = {}
+    tr, zr = load_reference("mm_front")
+    c = compare(T, Z, tr, zr, v_max=Z_WALL)
+    err["front_error_mm"], err["front_abs_dev_mm"] = c["mard"], c["mad"] * A * 1e3
+    err["front_points_mm"] = c["n"]
+    shift, mard = best_shift(T, Z, tr, zr, v_max=Z_WALL)
+    err["front_error_mm_shifted"], err["front_shift_T"] = mard, shift
+    c = compare(T, Z, *load_reference("mm_front_lethe"), v_max=Z_WALL)
+    err["front_error_lethe"] = c["mard"]
+    c = compare(T, Z, *load_reference("ko_front"), v_max=Z_WALL)
+    err["front_error_ko"], err["front_abs_dev_ko_mm"] = c["mard"], c["mad"] * A * 1e3
+    return err
+
+
+# The comparisons that changed on 2026-12-25, when ``compare`` stopped counting a reference
+# point at the release (T = 0, the initial state): only the Koshizuka & Oka curve and the
+# Lethe transcription have one. The resolution runs store their whole front curve, so these
+# are recomputed from it; the stability-map and stabiliser-comparison records store no
+# series and no longer carry them (their front error is the Martin & Moyce one).
+RELEASE_POINT_FIELDS = ("front_error_lethe", "front_error_ko", "front_abs_dev_ko_mm")
+
+
+def _stored_curves(result: dict[str, Any], plot_id: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """A stored figure's curves by label, as float arrays (a stored null is NaN)."""
+    def arr(v: list[Any]) -> np.ndarray:
+        return np.array([math.nan if y is None else y for y in v], dtype=float)
+    return {c["label"]: (arr(c.get("x", [])), arr(c["y"])) for p in result.get("plots", []) if p.get("id") == plot_id
+            for c in p.get("curves", [])}
+
+
 def rederive(result: dict[str, Any]) -> dict[str, Any]:
-    """A stored result of the code before ``energy_rise`` with that field added to each run,
-    computed from the run's stored energy curve (``plots`` id ``energy``: the whole E/E0
-    series at every observation, the very series :func:`run` computes it from), so that the
-    result can be carried over without a rerun (``scripts/carry_over_equivalent.py
-    --rederive`` checks on the quick level that this gives what a rerun gives, bitwise).
-    Changes ``result`` in place and returns it; a run that has the field keeps it."""
-    curves = {c["label"]: c["y"] for p in result.get("plots", []) if p.get("id") == "energy"
-              for c in p.get("curves", [])}
+    """A stored result of older code brought to the current definitions from what it
+    stores, so that it can be carried over without a rerun (``scripts/carry_over_equivalent.py
+    --rederive`` checks on the quick level that this gives what a rerun gives, bitwise):
+
+    - ``energy_rise`` (added 2026-12-24) from each run's energy curve (``plots`` id ``energy``:
+      the whole E/E0 series at every observation, the very series :func:`run` computes it from);
+      a run that has it keeps it;
+    - :data:`RELEASE_POINT_FIELDS` (2026-12-25) from each run's front curve (``plots`` id
+      ``front``, every observation: the T and Z :func:`run_one` compares), and dropped from the
+      stabiliser-comparison records and its table, which store no series.
+
+    Changes ``result`` in place and returns it."""
+    energy = _stored_curves(result, "energy")
+    front = _stored_curves(result, "front")
     for r in result.get("runs", []):
+        label = r.get("label")
         if "energy_rise" not in r:
-            if r.get("label") not in curves:
-                raise ValueError(f"run {r.get('label')!r}: no stored energy curve to derive energy_rise from")
-            r["energy_rise"] = energy_rise(np.array([math.nan if y is None else y for y in curves[r["label"]]],
-                                                    dtype=float))
+            if label not in energy:
+                raise ValueError(f"run {label!r}: no stored energy curve to derive energy_rise from")
+            r["energy_rise"] = energy_rise(energy[label][1])
+        if label not in front:
+            raise ValueError(f"run {label!r}: no stored front curve to derive {', '.join(RELEASE_POINT_FIELDS)} from")
+        err = front_errors(*front[label])
+        r.update({k: err[k] for k in RELEASE_POINT_FIELDS})
+    stab = result.get("stabiliser_comparison")
+    if isinstance(stab, dict):
+        for row in stab.get("runs", []):
+            for k in RELEASE_POINT_FIELDS:
+                row.pop(k, None)
+        tables = result.get("tables", [])
+        for i, t in enumerate(tables):
+            if str(t.get("title", "")).startswith(_STABILISER_TITLE):
+                tables[i] = _stabiliser_table(stab)
     return result
 
 
@@ -448,17 +500,7 @@ def run_one(resolution: int, t_end_T: float, *, threads: int = 0, progress: bool
     Z, H = o[:, 1] / A, o[:, 2] / (2.0 * A)
     E = o[:, 3] + o[:, 4]
     E0 = E[0] if E.size and E[0] > 0 else math.nan
-    err: dict[str, float] = {}
-    tr, zr = load_reference("mm_front")
-    c = compare(T, Z, tr, zr, v_max=Z_WALL)
-    err["front_error_mm"], err["front_abs_dev_mm"] = c["mard"], c["mad"] * A * 1e3
-    err["front_points_mm"] = c["n"]
-    shift, mard = best_shift(T, Z, tr, zr, v_max=Z_WALL)
-    err["front_error_mm_shifted"], err["front_shift_T"] = mard, shift
-    c = compare(T, Z, *load_reference("mm_front_lethe"), v_max=Z_WALL)
-    err["front_error_lethe"] = c["mard"]
-    c = compare(T, Z, *load_reference("ko_front"), v_max=Z_WALL)
-    err["front_error_ko"], err["front_abs_dev_ko_mm"] = c["mard"], c["mad"] * A * 1e3
+    err: dict[str, float] = front_errors(T, Z)
     c = compare(tau, H, *load_reference("mm_height"))
     err["height_error_mm"], err["height_abs_dev_mm"] = c["mard"], c["mad"] * 2.0 * A * 1e3
     err["height_points_mm"] = c["n"]
@@ -524,7 +566,9 @@ def _write_json_atomic(path: Path, data: Any) -> None:
 
 
 # ----------------------------------------------------------------------------- studies
-_MAP_KEYS = ("stable", "diverged_T", "diverged_reason", "front_error_mm", "front_error_ko", "height_error_mm",
+# what a stability-map or stabiliser-comparison record keeps of its run (no series: the
+# front error is the Martin & Moyce one; see RELEASE_POINT_FIELDS)
+_MAP_KEYS = ("stable", "diverged_T", "diverged_reason", "front_error_mm", "height_error_mm",
              "wall_p_hf_rms_rel", "wall_p_peak_rel", "energy_growth", "steps", "wall_s", "particles")
 
 
@@ -586,6 +630,27 @@ def _fmt(v: Any, nd: int = 3) -> Any:
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return None
     return round(float(v), nd) if isinstance(v, float) else v
+
+
+
+def _verdict(m: dict[str, Any]) -> str:
+    return "stable" if m["stable"] else f"diverged at T={m['diverged_T']:.2f}"
+
+
+_STABILISER_TITLE = "Stabiliser comparison"
+
+
+def _stabiliser_table(stab: dict[str, Any]) -> dict[str, Any]:
+    """The report table of :func:`stabiliser_comparison`'s records."""
+    return {"title": f"{_STABILISER_TITLE}, a/l0 = {stab['resolution']}, to T = {stab['T_end']:g}",
+            "columns": ["shifting", "artificial viscosity", "bulk viscosity", "walls", "gradient", "result",
+                        "front error M&M", "height error M&M", "wall p noise / rho g 2a", "peak p / rho g 2a", "wall s"],
+            "rows": [[m["shifting"], m["artificial_viscosity"], m["bulk_viscosity"], m["walls"], m["pressure_gradient"],
+                      _verdict(m), _fmt(m["front_error_mm"], 4), _fmt(m["height_error_mm"], 4),
+                      _fmt(m["wall_p_hf_rms_rel"], 4), _fmt(m["wall_p_peak_rel"], 3), _fmt(m["wall_s"], 1)]
+                     for m in stab["runs"]],
+            "note": "Errors without time shift (against Martin & Moyce); a diverged run's errors cover the part it "
+                    "simulated."}
 
 
 # ----------------------------------------------------------------------------- the rung
@@ -684,27 +749,17 @@ def run(level: Level, *, results_dir: Path, threads: int = 0, progress: bool | N
                       "curves": curves})
 
     # ---------------------------------------------------------------- tables
-    def verdict(m: dict[str, Any]) -> str:
-        return "stable" if m["stable"] else f"diverged at T={m['diverged_T']:.2f}"
-
     nst = sum(1 for m in mrows if m["stable"])
     tables = [
         {"title": f"Stability map, a/l0 = {smap['resolution']}, to T = {smap['T_end']:g}"
                   f"{' (REDUCED grid)' if smap['reduced'] else ''}",
          "columns": ["Courant", "c0/U", "re/l0", "result", "front error M&M", "wall p noise / rho g 2a",
                      "peak p / rho g 2a", "steps", "wall s"],
-         "rows": [[m["courant"], m["c0_over_U"], m["re_over_l0"], verdict(m) + (" (default)" if m["default"] else ""),
+         "rows": [[m["courant"], m["c0_over_U"], m["re_over_l0"], _verdict(m) + (" (default)" if m["default"] else ""),
                    _fmt(m["front_error_mm"], 4), _fmt(m["wall_p_hf_rms_rel"], 4), _fmt(m["wall_p_peak_rel"], 3),
                    m["steps"], _fmt(m["wall_s"], 1)] for m in mrows],
          "note": f"{nst} of {len(mrows)} runs stable. " + smap["note"] + ". Also in dam_break_stability.json."},
-        {"title": f"Stabiliser comparison, a/l0 = {stab['resolution']}, to T = {stab['T_end']:g}",
-         "columns": ["shifting", "artificial viscosity", "bulk viscosity", "walls", "gradient", "result", "front error M&M",
-                     "front error KO", "height error M&M", "wall p noise / rho g 2a", "peak p / rho g 2a", "wall s"],
-         "rows": [[m["shifting"], m["artificial_viscosity"], m["bulk_viscosity"], m["walls"], m["pressure_gradient"], verdict(m),
-                   _fmt(m["front_error_mm"], 4),
-                   _fmt(m["front_error_ko"], 4), _fmt(m["height_error_mm"], 4), _fmt(m["wall_p_hf_rms_rel"], 4),
-                   _fmt(m["wall_p_peak_rel"], 3), _fmt(m["wall_s"], 1)] for m in stab["runs"]],
-         "note": "Errors without time shift; a diverged run's errors cover the part it simulated."},
+        _stabiliser_table(stab),
     ]
     runs = []
     by_res = sorted(full_runs, key=lambda r_: r_["resolution"])

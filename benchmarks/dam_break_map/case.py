@@ -17,8 +17,8 @@ Measurements (per point, from ``dam_break.run_one``)
     stable, diverged_T, diverged_reason   whether the run reached T = 6; if not, when and why
                      the divergence guard stopped it (the solver's SimulationDiverged reason)
     front_error_mm   mean relative deviation of the surge front from Martin & Moyce Table 2
-                     (no time shift), height_error_mm against Table 6, front_error_ko against
-                     the Koshizuka & Oka curve
+                     (no time shift), height_error_mm against Table 6 (no Koshizuka & Oka or
+                     Lethe comparison: see ``dam_break.RELEASE_POINT_FIELDS``)
     wall_p_hf_rms_rel  RMS of the high-frequency part of the right-wall probe / (rho g 2a):
                      the pressure noise
     wall_p_peak_rel, energy_growth, steps, wall_s, particles  as in the dam_break rung
@@ -131,10 +131,23 @@ def _spec(point: tuple[float, float, float], resolution: int, t_end: float) -> d
 
 
 def run_point(spec: dict[str, Any]) -> dict[str, Any]:
-    """One grid point on one thread: the dam_break run's public record (no series)."""
+    """One grid point on one thread: the dam_break run's public record (no series), less the
+    comparisons a stability record does not carry (``dam_break.RELEASE_POINT_FIELDS``)."""
     r = db.run_one(spec["resolution"], spec["T_end"], threads=1, progress=False, courant=spec["courant"],
                    sound_speed_factor=spec["sound_speed_factor"], re_ratio=spec["re_ratio"])
-    return {k: v for k, v in r.items() if not k.startswith("_")}
+    return {k: v for k, v in r.items() if not k.startswith("_") and k not in db.RELEASE_POINT_FIELDS}
+
+
+def rederive(result: dict[str, Any]) -> dict[str, Any]:
+    """A stored map of the code before 2026-12-25 as the current code writes it from the same
+    runs: its records lose ``dam_break.RELEASE_POINT_FIELDS``, which counted the reference's
+    release point and cannot be recomputed without a series (``scripts/carry_over_equivalent.py
+    --rederive`` checks on the quick level that this gives what a rerun gives, bitwise).
+    Changes ``result`` in place and returns it."""
+    for r in result.get("runs", []):
+        for k in db.RELEASE_POINT_FIELDS:
+            r.pop(k, None)
+    return result
 
 
 def _neighbours(point: tuple[float, float, float]) -> list[tuple[float, float, float]]:
