@@ -174,6 +174,10 @@ def test_bad_rectangles_scenes_walls_raise() -> None:
         Scene(spacing=5e-324).add_fluid(Rectangle(0, 0, 0.5, 0.1)).build(3.1)
     with pytest.raises(GeometryError, match="5e7 particles"):
         Scene(spacing=1e-6).add_fluid(Rectangle(0, 0, 1e-4, 1e-4)).add_wall([[0, 0], [100.0, 0]]).build(3.1)
+    for huge in (1e300, 1e160, 2e9):  # squared distances overflowed in SciPy's tree (1e160) or nearly
+        with pytest.raises(GeometryError, match="at most 1e\\+09 m"):
+            Scene(spacing=huge)
+    assert Scene(spacing=1e9).spacing == 1e9
     with pytest.raises(GeometryError, match="inside a wall.*Scene.build.*trim_fluid=True.*open_simulation"):
         Scene(spacing=0.01).add_box(0, 0, 1, 1).add_fluid(Rectangle(-0.5, 0, 0.5, 0.5)).build(3.1)
     with pytest.raises(GeometryError, match="fluid_side='right'"):  # a bed drawn right to left faces down

@@ -13,8 +13,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .errors import GeometryError
-from .geometry import (FluidShape, Polygon, Polyline, Rectangle, _points_in_polygon, as_points, signed_distance_to_polyline,
-                       _vertex_turns)
+from .geometry import (MAX_COORDINATE, FluidShape, Polygon, Polyline, Rectangle, _points_in_polygon, as_points,
+                       signed_distance_to_polyline, _vertex_turns)
 
 __all__ = ["Kind", "Scene", "ParticleSet"]
 
@@ -100,7 +100,8 @@ class Scene:
             hold 2 re around each inlet buffer.
 
     Raises:
-        GeometryError: spacing not a positive finite number, or a bad domain.
+        GeometryError: spacing not a positive finite number (at most 1e9 m, the bound on
+            coordinates), or a bad domain.
         InputArrayError: origin not a pair of finite numbers.
     """
 
@@ -112,6 +113,8 @@ class Scene:
             raise GeometryError(f"spacing must be a positive number, got {spacing!r}") from None
         if not math.isfinite(l0) or l0 <= 0.0:
             raise GeometryError(f"spacing must be a positive finite number, got {spacing!r}")
+        if l0 > MAX_COORDINATE:
+            raise GeometryError(f"spacing must be at most {MAX_COORDINATE:g} m, the bound on coordinates, got {spacing!r}")
         self.spacing = l0
         o = as_points([origin], "origin")[0]
         self.origin = (float(o[0]), float(o[1]))
