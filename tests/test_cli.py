@@ -664,6 +664,56 @@ def test_a_restart_without_run_json_warns_that_the_schedule_is_unknown(tmp_path:
     assert "the schedule of the run this continues is unknown" in capsys.readouterr().err
 
 
+def test_a_restart_says_when_run_json_holds_intervals_it_cannot_read(tmp_path: Path,
+                                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "o"
+    base = ["run", SILL, "--param", "resolution=5", "--threads", "1", "--no-progress", "--out", str(out)]
+    assert main([*base, "--t-end", "0.01", "--checkpoint-every", "0.005", "--output-every", "0.002"]) == 0
+    d = json.loads((out / "run.json").read_text())
+    d.update(output_every="abc", checkpoint_every=-5)
+    (out / "run.json").write_text(json.dumps(d))
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.02", "--restart", "--checkpoint-every", "0.005"]) == 0
+    err = capsys.readouterr().err
+    assert "holds no valid output_every ('abc'): this run uses the default for it" in err
+    assert "checkpoint_every" not in err  # given on the command line: nothing to say about it
+
+
+def test_sys_exit_in_a_case_is_a_failure_not_success(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """sys.exit(0) in setup() or in a callback once ended `wcmps run` (and a sweep) with
+    exit status 0 and no word."""
+    in_setup = tmp_path / "exit_setup.py"
+    in_setup.write_text("import sys\ndef setup(spacing=0.05):\n    sys.exit(0)\n")
+    assert main(["run", str(in_setup), "--t-end", "0.01", "--no-output", "--no-progress"]) == 2
+    assert "setup() called sys.exit(0)" in capsys.readouterr().err
+    in_callback = tmp_path / "exit_callback.py"
+    in_callback.write_text(TANK_CASE.replace("    T_END = 0.01", "") + textwrap.dedent("""
+        import sys
+        from wcmps import Every, Simulation
+        def setup():
+            sim = Simulation(scene, params)
+            sim.add_callback(Every(steps=3), lambda s: sys.exit(0) if s.step >= 3 else None)
+            return sim
+    """))
+    out = tmp_path / "o"
+    assert main(["run", str(in_callback), "--t-end", "0.01", "--out", str(out), "--no-progress"]) == 3
+    assert "a callback called sys.exit(0) at step 3" in capsys.readouterr().err
+    assert json.loads((out / "run.json").read_text())["status"] == "error"
+    from wcmps.sweep import run_task
+    res = run_task({"case": str(in_callback), "index": 0, "params": {}, "t_end": 0.01, "max_steps": None,
+                    "threads": 1, "path": str(tmp_path / "task.json")})
+    assert res["status"] == "error" and "sys.exit(0)" in res["error"] and res["steps"] == 3
+
+
+def test_checkpoint_interval_is_bounded_like_the_output_interval(tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["run", SILL, "--param", "resolution=5", "--t-end", "0.02", "--checkpoint-every", "1e-7",
+                 "--no-output", "--out", str(tmp_path / "o")])
+    assert code == 2
+    assert "--checkpoint-every 1e-07 s would write 2e+05 checkpoints" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
 def test_a_restart_refuses_to_write_over_frames_that_no_pvd_lists(tmp_path: Path,
                                                                   capsys: pytest.CaptureFixture[str]) -> None:
     """With particles.pvd moved away (as the corrupt-pvd message said to), a restart wrote

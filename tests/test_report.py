@@ -331,6 +331,8 @@ def test_schema_violation_raises_naming_file(tmp_path):
     (lambda d: d.update(complete="no"), r"'complete' must be true or false"),
     (lambda d: d["provenance"].update(threads=[1, 2]), r"provenance\.threads must be a number"),
     (lambda d: d["runs"][0].update(threads=[1, 2]), r"runs\[0\]\.threads must be a number"),
+    (lambda d: d["targets"][0].update(op=[]), r"targets\[0\]\.op \[\] is not one of"),  # was: unhashable type
+    (lambda d: d["targets"][0].update(op={}), r"targets\[0\]\.op \{\} is not one of"),
 ])
 def test_fields_of_the_wrong_type_are_refused_before_any_figure(tmp_path, edit, where):
     """An audit: these crashed with a TypeError (rc 3) once the figures were already drawn,

@@ -202,7 +202,7 @@ def current_hashes(results_dir: Path) -> dict[str, str]:
             rung, level = d["rung"], d["level"]
         except (OSError, ValueError, KeyError, TypeError):
             continue
-        if rung in avail:
+        if isinstance(rung, str) and rung in avail:  # anything else the report's own check refuses
             try:
                 out[rung] = input_hash(rung, level)
             except Exception:  # noqa: BLE001 - a rung that cannot hash is simply not marked
@@ -462,6 +462,12 @@ def _previous_schedule(out: Path, output_every: float | None,
         return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0 \
             else None
 
+    bad = [k for k, given in (("output_every", output_every), ("checkpoint_every", checkpoint_every))
+           if not given and prev.get(k) is not None and interval(k) is None]
+    if bad:  # a hand-edited or damaged file: say so, as for a missing one
+        print(f"wcmps: warning: {path} holds no valid {' or '.join(bad)}"
+              f" ({', '.join(repr(prev.get(k)) for k in bad)}): this run uses the default for it"
+              " (give the interval on the command line)", file=sys.stderr)
     taken = []
     if not output_every and (output_every := interval("output_every")):
         taken.append(f"--output-every {output_every:g}")
@@ -569,6 +575,10 @@ def cmd_run(args: argparse.Namespace) -> int:
             if t_end / every > MAX_OUTPUTS:
                 raise CliError(f"--output-every {every:g} s would write {t_end / every:.3g} VTU files to t = {t_end:g} s"
                                f" (at most {MAX_OUTPUTS}): give a larger interval", EXIT_USAGE)
+        if checkpoint_every and t_end / checkpoint_every > MAX_OUTPUTS:
+            raise CliError(f"--checkpoint-every {checkpoint_every:g} s would write {t_end / checkpoint_every:.3g}"
+                           f" checkpoints to t = {t_end:g} s (at most {MAX_OUTPUTS}): give a larger interval",
+                           EXIT_USAGE)
         if args.restart and (out / "checkpoint.h5").exists() and not (out / "checkpoint.h5").is_file():
             raise CliError(f"{out / 'checkpoint.h5'} is not a file: it cannot be a checkpoint to restart from",
                            EXIT_USAGE)
@@ -686,6 +696,10 @@ def cmd_run(args: argparse.Namespace) -> int:
             message = "terminated (SIGTERM)" if isinstance(exc, _Terminated) else "interrupted"
         except OSError as exc:  # an output or checkpoint written during the run
             status, message, code = "output-error", f"cannot write output to {out}: {exc}", EXIT_OUTPUT
+        except SystemExit as exc:  # a callback of the case called sys.exit(): a failed run, not wcmps's exit status
+            status, code = "error", EXIT_FAILED
+            message = (f"a callback called sys.exit({exc.code!r}) at step {sim.step}, t = {sim.time:g} s: a case stops"
+                       " a run by raising an exception (or with --max-steps / --t-end)")
         except BaseException as exc:  # a wcmps error or a bug: run.json says so, main() reports it
             if vtu is not None:
                 with contextlib.suppress(OSError):

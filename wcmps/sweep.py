@@ -361,6 +361,9 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
             raise type(exc)(f"case {spec.name!r} with {given}: {exc}") from exc
         except WcmpsError:
             raise
+        except SystemExit as exc:  # not the exit status of wcmps (0 would read as success)
+            raise ParameterError(f"case {spec.name!r}: setup({given}) called sys.exit({exc.code!r}): setup() returns"
+                                 " a Simulation or raises an exception") from None
         except Exception as exc:
             hint = (": check the spelling of the parameter names (setup() arguments or SolverParams fields)"
                     if isinstance(exc, TypeError) and "unexpected keyword argument" in str(exc) else "")
@@ -623,6 +626,9 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
     except Exception as exc:  # noqa: BLE001 - reported per task, the sweep goes on
         res["status"] = STATUS_ERROR
         res["error"] = f"{type(exc).__name__}: {exc}" if not isinstance(exc, WcmpsError) else str(exc)
+    except SystemExit as exc:  # a callback of the case: this task failed, the sweep goes on
+        res["status"] = STATUS_ERROR
+        res["error"] = f"the case called sys.exit({exc.code!r}) during the run"
     res["wall_s"] = _time.perf_counter() - w0
     if sim is not None:
         res["time"] = sim.time

@@ -327,7 +327,7 @@ def validate(path: Path, d: dict[str, Any]) -> None:
         _check_type(path, w, t, (dict,), "an object")
         if not isinstance(t.get("metric"), str):
             raise _fail(path, f"{w}.metric must be a string")
-        if t.get("op") not in OPS:
+        if not isinstance(t.get("op"), str) or t.get("op") not in OPS:
             raise _fail(path, f"{w}.op {t.get('op')!r} is not one of {', '.join(OPS)}")
         if "value" not in t or not (is_number(t["value"]) or isinstance(t["value"], bool)):
             raise _fail(path, f"{w}.value must be a number")
