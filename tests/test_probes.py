@@ -140,6 +140,12 @@ def test_probe_validation(tank: tuple[Simulation, pd.DataFrame]) -> None:
         water_level(sim, 0.1, width=-1.0)
     with pytest.raises(InputArrayError, match="finite"):
         section(sim, math.inf)
+    # a strip narrower than one spacing can fall between two particle columns: NaN under water
+    with pytest.raises(ParameterError, match="below l0/2"):
+        water_level(sim, 0.5 * W, width=0.2 * L0)
+    with pytest.raises(ParameterError, match="below l0/2"):
+        section(sim, 0.5 * W, width=0.2 * L0)
+    assert np.isfinite(water_level(sim, [0.5 * W + k * 0.25 * L0 for k in range(5)], width=0.5 * L0)).all()
     with pytest.raises(ParameterError, match="real number"):
         section(sim, "left")  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="supports p, u, v"):

@@ -283,6 +283,13 @@ def test_bad_particle_sets_raise() -> None:
     ({"threads": np.bool_(True)}, "threads"), ({"free_slip": 1}, "free_slip"), ({"free_slip": "no"}, "free_slip"),
     ({"free_slip": None}, "free_slip"), ({"clip_negative_pressure": 0}, "clip_negative_pressure"),
     ({"clip_negative_pressure": "False"}, "clip_negative_pressure"),
+    # a number given as a text or a flag is a typo, not a number
+    ({"spacing": "0.02"}, "spacing must be a number"), ({"courant": "0.3"}, "courant must be a number"),
+    ({"c0": True}, "c0 must be a number"), ({"viscosity": np.bool_(False)}, "viscosity must be a number"),
+    ({"gravity": (0.0, "-9.81")}, "gravity must be a number"),
+    # a derived sound speed that overflows: refused here, not by the core
+    ({"c0": None, "velocity_scale": 1e308}, "overflows"),
+    ({"c0": None, "velocity_scale": 10.0, "sound_speed_factor": 1e308}, "overflows"),
 ])
 def test_bad_parameters_raise(kw, match) -> None:
     with pytest.raises(ParameterError, match=match):
@@ -961,3 +968,33 @@ def test_a_run_that_would_take_endless_steps_warns_before_it_steps() -> None:
     assert sim.step == 2
     ok = Simulation(tank(), small_params())
     assert (T_END - ok.time) / ok.dt < LONG_RUN_STEPS  # the ordinary runs of this file stay below it
+
+
+def test_a_callback_period_far_below_the_step_warns_as_a_long_run() -> None:
+    """Every(dt=1e-9) shortens every step to 1e-9 s: run(1.0) meant 1e9 steps without a word."""
+    sim = Simulation(tank(), small_params())
+    sim.add_callback(Every(dt=1e-9), lambda s: None)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", WcmpsWarning)
+        with pytest.raises(WcmpsWarning, match=r"needs about 1e\+09 steps a callback schedule Every\(dt=1e-09\)"):
+            sim.run(1.0)
+    assert sim.step == 0
+
+
+def test_flags_given_as_text_are_refused() -> None:
+    sim = Simulation(tank(), small_params())
+    for bad in ("no", 1, "False"):
+        with pytest.raises(ParameterError, match="progress must be True, False or None"):
+            sim.run(0.001, progress=bad)  # type: ignore[arg-type]
+        with pytest.raises(GeometryError, match="trim_fluid must be True or False"):
+            tank().build(3.1, trim_fluid=bad)  # type: ignore[arg-type]
+    assert sim.step == 0
+
+
+def test_a_fluid_region_far_from_the_origin_has_its_area() -> None:
+    """The shoelace sum cancelled at 1e8 m (coordinates up to 1e9 m are allowed): a 0.2 m
+    square there read 'zero area'."""
+    for x0 in (1e8, 9e8):
+        Polygon(np.array([[x0, x0], [x0 + 0.2, x0], [x0 + 0.2, x0 + 0.2], [x0, x0 + 0.2]]))
+    with pytest.raises(GeometryError, match="zero area"):
+        Polygon(np.array([[1e8, 1e8], [1e8 + 0.1, 1e8], [1e8 + 0.2, 1e8]]))

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 import wcmps
 from wcmps import Every, Kind
 from wcmps.defaults import default_params
-from wcmps.errors import ParameterError
+from wcmps.errors import InputArrayError, ParameterError
 from wcmps.open_boundary import Inlet, Outlet, open_simulation
 from wcmps.section_flux import SectionFlux
 
@@ -33,6 +33,31 @@ def test_crossings_count_net_particles_through_a_section() -> None:
     assert list(c.dataframe().columns) == ["time_s", "net_crossings", "volume_m2_per_m"]
     with pytest.raises(ParameterError, match="time order"):
         c.update(0.1, np.array([3]), np.array([1.0]), np.zeros(1), k[:1], 0.01)
+
+
+def test_section_flux_update_checks_its_arrays() -> None:
+    c = SectionFlux(1.0)
+    k = np.full(3, F)
+    ids, x, y = np.array([1, 2, 3]), np.array([0.5, 0.9, 1.2]), np.zeros(3)
+    with pytest.raises(InputArrayError, match="one length"):
+        c.update(0.0, ids, x[:2], y, k, 0.01)
+    with pytest.raises(InputArrayError, match="one length"):
+        c.update(0.0, ids[:, None], x, y, k, 0.01)
+    with pytest.raises(InputArrayError, match="ids must be an array of integers"):
+        c.update(0.0, ids.astype(float), x, y, k, 0.01)
+    with pytest.raises(InputArrayError, match="kind must be an array of integers"):
+        c.update(0.0, ids, x, y, [True, True, True], 0.01)  # type: ignore[arg-type]
+    with pytest.raises(InputArrayError, match="share an id"):
+        c.update(0.0, np.array([1, 2, 1]), x, y, k, 0.01)
+    for bad in (-5.0, math.nan, "0.01"):
+        with pytest.raises(ParameterError, match="spacing"):
+            c.update(0.0, ids, x, y, k, bad)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="SectionFlux t"):
+        c.update(math.nan, ids, x, y, k, 0.01)
+    assert c.times.size == 0  # nothing refused was recorded
+    # plain lists of the right kinds are arrays too
+    assert c.update(0.0, [1, 2, 3], [0.5, 0.9, 1.2], [0.0] * 3, [int(F)] * 3, 0.01) == 0  # type: ignore[arg-type]
+    assert c.update(0.1, [1, 2, 3], [1.5, 0.9, 1.2], [0.0] * 3, [int(F)] * 3, 0.01) == 1  # type: ignore[arg-type]
 
 
 def test_section_flux_input_is_checked() -> None:

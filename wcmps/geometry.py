@@ -162,7 +162,8 @@ class Polygon:
             raise GeometryError("a polygon needs at least 3 distinct vertices")
         if _self_intersects(v):
             raise GeometryError("polygon is self-intersecting: give its vertices in boundary order")
-        area = 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+        d = v - v[0]  # about the first vertex: far from the origin the shoelace sum cancels
+        area = 0.5 * float(np.sum(d[:, 0] * np.roll(d[:, 1], -1) - np.roll(d[:, 0], -1) * d[:, 1]))
         if abs(area) <= 1e-14 * max(1.0, float(np.ptp(v[:, 0]) * np.ptp(v[:, 1]))):
             raise GeometryError("polygon has zero area (collinear or degenerate vertices): give at least"
                                 " three vertices that enclose a region")

@@ -55,21 +55,26 @@ class PressureGradient(str, enum.Enum):
     SYMMETRIC = "symmetric"
 
 
-def _finite_positive(name: str, value: float) -> float:
+def _number(name: str, value: object) -> float:
+    """``value`` as a float; a bool or a text is refused (``float("0.3")`` and
+    ``float(True)`` would pass a typo or a flag as a number)."""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise ParameterError(f"{name} must be a number, got {value!r}")
     try:
-        v = float(value)
+        return float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise ParameterError(f"{name} must be a number, got {value!r}") from None
+
+
+def _finite_positive(name: str, value: float) -> float:
+    v = _number(name, value)
     if not math.isfinite(v) or v <= 0.0:
         raise ParameterError(f"{name} must be a positive finite number, got {value!r}")
     return v
 
 
 def _finite(name: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    v = _number(name, value)
     if not math.isfinite(v):
         raise ParameterError(f"{name} must be finite, got {value!r}")
     return v
@@ -157,7 +162,9 @@ class SolverParams:
     free_slip); gravity a pair of finite numbers; gravity_ramp, fixed_dt >= 0; wall_pressure_floor <= 0 (< 0 only with EXTRAPOLATED or DYNAMIC wall
     pressure); threads an integer in [0, MAX_THREADS] (a numpy integer is taken as the int); c0 or
     velocity_scale given; the flags clip_negative_pressure and free_slip True or False
-    (a numpy bool is taken as the bool; 0, 1 or a string is refused).
+    (a numpy bool is taken as the bool; 0, 1 or a string is refused); a derived c0
+    (sound_speed_factor x velocity_scale) finite. A number given as a bool or a string is
+    refused.
     """
 
     spacing: float
@@ -301,6 +308,9 @@ class SolverParams:
                 )
         if self.velocity_bound is not None:
             set_(self, "velocity_bound", _finite_positive("velocity_bound", self.velocity_bound))
+        if self.c0 is None and not math.isfinite(self.sound_speed):
+            raise ParameterError(f"c0 = sound_speed_factor x velocity_scale = {self.sound_speed_factor:g} x"
+                                 f" {self.velocity_scale:g} overflows to {self.sound_speed}: give smaller values")
 
     @property
     def sound_speed(self) -> float:

@@ -163,13 +163,26 @@ def pressure_at(sim: "Simulation", points: object, *, min_support: float = 0.2,
     return out
 
 
+def _half_width(sim: "Simulation", width: float | None) -> float:
+    """A probe strip's half-width: ``width``, or l0 when None. ParameterError below l0/2:
+    a strip narrower than one spacing can fall between two particle columns (NaN under
+    water) and its discharge jumps by whole columns."""
+    l0 = sim.params.spacing
+    half = _number("width", width, positive=True, allow_none=True) or l0
+    if half < 0.5 * l0 * (1 - 1e-9):
+        raise ParameterError(f"width = {half:g} m (a half-width) is below l0/2 = {0.5 * l0:g} m: the strip can miss"
+                             " every particle column; use l0 (the default) or more")
+    return float(half)
+
+
 def water_level(sim: "Simulation", x: object, *, width: float | None = None) -> np.ndarray:
     """Free-surface elevation [m] at abscissae x (a number or 1-D array; returns an array
     of the same length): the top of the highest FLUID particle with |x_i - x| <= width
-    (a half-width; default l0), plus l0/2, spray included. NaN where there is none."""
+    (a half-width; default l0, at least l0/2), plus l0/2, spray included. NaN where there
+    is none."""
     sim = _check_sim(sim)
     xs = _coords(x, "water_level x")
-    half = _number("width", width, positive=True, allow_none=True) or sim.params.spacing
+    half = _half_width(sim, width)
     f = fluid_arrays(sim)
     out = np.full(len(xs), np.nan)
     for m, xv in enumerate(xs):
@@ -199,7 +212,7 @@ def _section_clear_of_boundaries(sim: "Simulation", x: float, half: float) -> No
 def section(sim: "Simulation", x: float, *, bed: float | None = None, width: float | None = None) -> dict[str, float]:
     """Discharge per metre, depth and mean velocity through the vertical section at x, as
     a dict ``{"q": [m2/s], "depth": [m], "velocity": [m/s]}``, from the FLUID particles
-    with |x_i - x| <= width (a half-width; default l0).
+    with |x_i - x| <= width (a half-width; default l0, at least l0/2).
 
     q = sum(u_i) l0^2 / (2 width); depth from ``bed`` (default: the lowest of those
     particles minus l0/2) to the top one plus l0/2; velocity = q / depth. All NaN when
@@ -209,7 +222,7 @@ def section(sim: "Simulation", x: float, *, bed: float | None = None, width: flo
     section (x + width > the outlet's x: fluid there is removed or in the outflow buffer)
     would read part of the discharge: it raises ParameterError naming the boundary
     (put the section at least ``width`` downstream of the inlet, upstream of the outlet).
-    Raises ParameterError / InputArrayError for a bad x, bed or width.
+    Raises ParameterError / InputArrayError for a bad x, bed or width (below l0/2 too).
 
     A sample of q sees the particle lattice at one phase: when the flow moves a whole
     number of spacings between samples (fast flow, fixed sample interval) every sample
@@ -221,8 +234,8 @@ def section(sim: "Simulation", x: float, *, bed: float | None = None, width: flo
     xv = _number("section x", x)
     b_in = _number("bed", bed, allow_none=True)
     l0 = sim.params.spacing
-    half = _number("width", width, positive=True, allow_none=True) or l0
-    _section_clear_of_boundaries(sim, xv, half)  # type: ignore[arg-type]  # `or l0` makes it a float
+    half = _half_width(sim, width)
+    _section_clear_of_boundaries(sim, xv, half)  # type: ignore[arg-type]  # xv is a number (allow_none is not set)
     f = fluid_arrays(sim)
     sel = np.abs(f["x"] - xv) <= half
     if not np.any(sel):

@@ -195,7 +195,7 @@ class Scene:
         fluid regions are merged; a shared particle takes the velocity of the region
         added first.
 
-        Raises GeometryError: re_ratio not in [1, 8]; no fluid region, or no fluid
+        Raises GeometryError: re_ratio not in [1, 8]; trim_fluid not a bool; no fluid region, or no fluid
         particle at this spacing (or none left after trimming); a wall with fewer layers
         than needed; a wall face with no particle behind it (a solid thinner than about
         one spacing); fluid behind a wall or within l0/2 of a wall or ghost particle
@@ -210,6 +210,8 @@ class Scene:
             raise GeometryError(f"re_ratio must be a number (re/l0, 2.1 to 4.0 usual), got {re_ratio!r}") from None
         if not (math.isfinite(rr) and 1.0 <= rr <= 8.0):
             raise GeometryError(f"re_ratio must be in [1, 8] (re/l0, 2.1 to 4.0 usual), got {re_ratio!r}")
+        if not isinstance(trim_fluid, (bool, np.bool_)):
+            raise GeometryError(f"trim_fluid must be True or False, got {trim_fluid!r}")
         need = max(2, math.ceil(rr - 1e-9))
         if not self.fluids:
             raise GeometryError("the scene has no fluid: add a fluid region with add_fluid()")

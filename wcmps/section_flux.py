@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
-from .errors import ParameterError
+from .errors import InputArrayError, ParameterError
 from .open_boundary import _finite
 from .scene import Kind
 
@@ -92,24 +92,41 @@ class SectionFlux:
 
     def update(self, t: float, ids: np.ndarray, x: np.ndarray, y: np.ndarray, kind: np.ndarray,
                spacing: float) -> int:
-        """Add a sample from raw particle arrays; returns the running net count."""
+        """Add a sample from raw particle arrays (1-D, one entry per particle: integer ids,
+        each water particle's unique; x, y [m]; integer kind codes) at time t [s], with the
+        spacing l0 [m]; returns the running net count. Raises InputArrayError for arrays
+        of other shapes or types, ParameterError for a bad t or spacing or a sample out of
+        time order."""
+        t = _finite("SectionFlux t", t)
+        spacing = _finite("SectionFlux spacing", spacing, positive=True)
         if self._t and not t >= self._t[-1]:
             raise ParameterError(f"SectionFlux samples must come in time order (got t = {t} after {self._t[-1]})")
-        w = (kind == Kind.FLUID) | (kind == Kind.OUTFLOW)
+        ids_a, x_a, y_a, kind_a = (np.asarray(a) for a in (ids, x, y, kind))
+        if any(a.ndim != 1 for a in (ids_a, x_a, y_a, kind_a)) or not len(ids_a) == len(x_a) == len(y_a) == len(kind_a):
+            raise InputArrayError("SectionFlux.update needs 1-D ids, x, y and kind of one length, got shapes"
+                                  f" {ids_a.shape}, {x_a.shape}, {y_a.shape}, {kind_a.shape}")
+        for name, a, integer in (("ids", ids_a, True), ("kind", kind_a, True), ("x", x_a, False), ("y", y_a, False)):
+            if not (np.issubdtype(a.dtype, np.integer) if integer else np.issubdtype(a.dtype, np.number)) \
+                    or np.issubdtype(a.dtype, np.bool_) or np.issubdtype(a.dtype, np.complexfloating):
+                kind_txt = "integers" if integer else "real numbers"
+                raise InputArrayError(f"SectionFlux.update: {name} must be an array of {kind_txt}, got dtype {a.dtype}")
+        w = (kind_a == Kind.FLUID) | (kind_a == Kind.OUTFLOW)
         if self.y_min is not None:
-            w &= y >= self.y_min
+            w &= y_a >= self.y_min
         if self.y_max is not None:
-            w &= y <= self.y_max
-        i = np.asarray(ids)[w].astype(np.int64)
+            w &= y_a <= self.y_max
+        i = ids_a[w].astype(np.int64)
         order = np.argsort(i, kind="stable")
         i = i[order]
-        side = np.asarray(x)[w][order] >= self.x
+        if len(i) > 1 and np.any(i[1:] == i[:-1]):
+            raise InputArrayError("SectionFlux.update: two water particles share an id")
+        side = x_a[w][order] >= self.x
         _, ia, ib = np.intersect1d(self._ids, i, assume_unique=True, return_indices=True)
         self._net += int(np.count_nonzero(~self._side[ia] & side[ib])) - int(np.count_nonzero(self._side[ia] & ~side[ib]))
         self._ids, self._side = i, side
         self._t.append(float(t))
         self._n.append(self._net)
-        self.spacing = float(spacing)
+        self.spacing = spacing
         return self._net
 
     @property

@@ -554,7 +554,7 @@ class Simulation:
 
         Raises:
             ParameterError: ``t_end`` not a finite number >= 0, ``max_steps`` not an integer
-                >= 0; a schedule the simulated time cannot step to (an ``Every(dt=...)``
+                >= 0, ``progress`` not a bool or None; a schedule the simulated time cannot step to (an ``Every(dt=...)``
                 period of at most a billionth of the step or below about 2e-14 t), raised
                 when reached, never an endless loop;
                 a pre-run check that fails (an open-boundary store too small for the
@@ -570,8 +570,10 @@ class Simulation:
 
         Warns:
             WcmpsWarning: without ``max_steps``, when ``t_end`` needs more than
-            :data:`LONG_RUN_STEPS` steps at the current dt (a viscosity or sound speed far
-            beyond the flow's would otherwise make an effectively endless run without a word).
+            :data:`LONG_RUN_STEPS` steps at the current dt, or at the period of an
+            ``Every(dt=...)`` schedule shorter than it (a viscosity or sound speed far
+            beyond the flow's, or a tiny sampling period, would otherwise make an
+            effectively endless run without a word).
         """
         t_end = _real_param("t_end", t_end)
         if not math.isfinite(t_end):
@@ -588,16 +590,27 @@ class Simulation:
                              " again after it returns")
         for check in self._pre_run_checks:
             check(t_end)
+        if progress is not None and not isinstance(progress, (bool, np.bool_)):
+            raise ParameterError(f"progress must be True, False or None (a bar on a terminal), got {progress!r}")
         if max_steps is None and t_end > self.time and self.dt > 0.0:
-            need = (t_end - self.time) / self.dt
+            # an Every(dt=...) schedule shorter than the solver's step makes every step that short
+            # (one the simulated time cannot resolve is an error when reached, not a long run)
+            floor = max(1e-9 * self.dt, 2e-14 * max(abs(self.time), abs(t_end)))
+            periods = [s.every.dt for s in self._scheduled if s.every.dt is not None and s.every.dt > floor]
+            shortest = min(periods, default=math.inf)
+            need = (t_end - self.time) / min(self.dt, shortest)
             if need > LONG_RUN_STEPS:
-                prm = self.params
-                nu = prm.viscosity + prm.artificial_viscosity * prm.sound_speed * prm.spacing
-                visc = f"{0.125 * prm.spacing ** 2 / nu:.3g} s" if nu > 0.0 else "none"
-                warnings.warn(f"reaching t_end = {t_end:g} s from t = {self.time:g} s needs about {need:.2g} steps at"
-                              f" the current dt = {self.dt:.3g} s (viscous limit 0.125 l0^2 / nu: {visc}; sound speed"
-                              f" {prm.sound_speed:g} m/s): check the viscosity and the sound speed, or pass max_steps",
-                              WcmpsWarning, stacklevel=2)
+                if shortest < self.dt:
+                    why = (f"a callback schedule Every(dt={shortest:.3g}) shorter than the solver's dt = {self.dt:.3g} s"
+                           " shortens every step to it: use a longer period, or Every(steps=...)")
+                else:
+                    prm = self.params
+                    nu = prm.viscosity + prm.artificial_viscosity * prm.sound_speed * prm.spacing
+                    visc = f"{0.125 * prm.spacing ** 2 / nu:.3g} s" if nu > 0.0 else "none"
+                    why = (f"at the current dt = {self.dt:.3g} s (viscous limit 0.125 l0^2 / nu: {visc}; sound speed"
+                           f" {prm.sound_speed:g} m/s): check the viscosity and the sound speed")
+                warnings.warn(f"reaching t_end = {t_end:g} s from t = {self.time:g} s needs about {need:.2g} steps"
+                              f" {why}, or pass max_steps", WcmpsWarning, stacklevel=2)
         if progress is None:
             progress = sys.stderr.isatty()
         bar = None
