@@ -705,6 +705,20 @@ def test_sys_exit_in_a_case_is_a_failure_not_success(tmp_path: Path, capsys: pyt
     assert res["status"] == "error" and "sys.exit(0)" in res["error"] and res["steps"] == 3
 
 
+def test_a_case_already_past_the_end_time_says_it_takes_no_step(tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    case = tmp_path / "ran.py"
+    case.write_text(TANK_CASE + textwrap.dedent("""
+        from wcmps import Simulation
+        def setup():
+            sim = Simulation(scene, params)
+            sim.run(0.01)
+            return sim
+    """))
+    assert main(["run", str(case), "--t-end", "0.005", "--no-output", "--no-progress"]) == 0
+    assert "not before --t-end 0.005 s: this run takes no step" in capsys.readouterr().err
+
+
 def test_checkpoint_interval_is_bounded_like_the_output_interval(tmp_path: Path,
                                                                   capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["run", SILL, "--param", "resolution=5", "--t-end", "0.02", "--checkpoint-every", "1e-7",

@@ -747,3 +747,28 @@ def test_a_vtu_frame_carries_its_simulated_time(running: Simulation, tmp_path: P
     m = meshio.read(p)
     np.testing.assert_array_equal(m.point_data["pressure"], st.p)
     np.testing.assert_array_equal(m.points[:, 0], st.x)
+
+
+def test_flags_given_as_text_are_refused(running: Simulation, tmp_path: Path) -> None:
+    """A text such as "no" is truthy: fluid_only="no" wrote fluid only, keep_previous="no" kept."""
+    from wcmps.errors import ParameterError
+
+    for bad in ("no", 0, None):
+        with pytest.raises(ParameterError, match="fluid_only must be True or False"):
+            io.write_vtu(running, tmp_path / "a.vtu", fluid_only=bad)  # type: ignore[arg-type]
+        with pytest.raises(ParameterError, match="keep_previous must be True or False"):
+            io.save_checkpoint(running, tmp_path / "c.h5", keep_previous=bad)  # type: ignore[arg-type]
+        with pytest.raises(ParameterError, match="keep_previous must be True or False"):
+            io.CheckpointEvery(tmp_path / "c.h5", Every(steps=10), keep_previous=bad)  # type: ignore[arg-type]
+        with pytest.raises(ParameterError, match="append must be True or False"):
+            io.VtuOutput(tmp_path / "v", Every(steps=10), append=bad)  # type: ignore[arg-type]
+    assert not any(tmp_path.glob("*.vtu")) and not any(tmp_path.glob("*.h5"))
+    io.write_vtu(running, tmp_path / "a.vtu", fluid_only=np.bool_(True))  # a numpy bool is a bool
+
+
+def test_a_snapshot_rebuilt_with_too_many_threads_blames_the_argument(running: Simulation, tmp_path: Path) -> None:
+    from wcmps.errors import ParameterError
+
+    path = io.save_checkpoint(running, tmp_path / "c.h5")
+    with pytest.raises(ParameterError, match="threads must be an integer from 0"):
+        io.simulation_from_snapshot(path, threads=10**6)

@@ -589,6 +589,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         sim = make_simulation(spec, overrides, threads=args.threads)
     except WcmpsError as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
+    if not args.restart and sim.time >= t_end:  # a setup() that ran its simulation already: nothing to step
+        print(f"wcmps: warning: the case's simulation is at t = {sim.time:g} s, not before --t-end {t_end:g} s:"
+              " this run takes no step (give a later --t-end)", file=sys.stderr)
     if not args.no_output or checkpoint_every or args.png:
         _writable_dir(out)  # before the run: a folder that cannot be written fails now, not after it
     for name, wanted in (("checkpoint.h5", bool(checkpoint_every)), ("run.json", True)):

@@ -82,6 +82,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Union
 import numpy as np
 
 from .errors import CheckpointError, ParameterError
+from .params import MAX_THREADS
 from .scene import Kind
 from .simulation import Every, Simulation, State
 
@@ -124,6 +125,14 @@ _RESULT_NEUTRAL_PARAMS = frozenset({"threads"})
 
 
 # ============================================================================ VTU / PVD
+
+def _flag(name: str, value: object) -> bool:
+    """A keyword flag: True or False (a numpy bool is taken as the bool). A text such as
+    "no" would otherwise be truthy and do the opposite of what it says."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
 def _point_arrays(obj: Any) -> dict[str, np.ndarray]:
     """id-sorted x, y, u, v, p, n, kind, surface, id of a Simulation, State or snapshot."""
     if isinstance(obj, Simulation):
@@ -155,6 +164,7 @@ def write_vtu(sim_or_state: Simulation | State | Mapping[str, Any], path: PathLi
     """
     import meshio
 
+    fluid_only = _flag("fluid_only", fluid_only)
     a = _point_arrays(sim_or_state)
     if fluid_only:
         keep = a["kind"] == Kind.FLUID
@@ -372,8 +382,9 @@ class VtuOutput:
 
     def __init__(self, directory: PathLike, every: Every | None = None, *, name: str = "particles",
                  fluid_only: bool = False, append: bool = False) -> None:
-        if not name or any(c in name for c in "/\\"):
+        if not isinstance(name, str) or not name or any(c in name for c in "/\\"):
             raise ParameterError(f"name must be a plain file name stem, got {name!r}")
+        fluid_only, append = _flag("fluid_only", fluid_only), _flag("append", append)
         self.directory = Path(directory)
         self.directory.mkdir(parents=True, exist_ok=True)
         self.every = every
@@ -860,6 +871,7 @@ def save_checkpoint(sim: Simulation, path: PathLike, *, keep_previous: bool = Fa
     checkpoint: HDF5 can crash the process when the disk fills up during a write), and
     ``OSError`` for a write that fails; no temporary file is left behind either way.
     """
+    keep_previous, verify = _flag("keep_previous", keep_previous), _flag("verify", verify)
     path = Path(path)
     _refuse_folder(path, "checkpoint")
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -1037,8 +1049,8 @@ def simulation_from_snapshot(path: PathLike, *, threads: int | None = None, **si
     if "capacity" in sim_kwargs:
         raise ParameterError("simulation_from_snapshot uses the stored capacity: do not pass capacity")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
-                                or threads < 0):
-        raise ParameterError(f"threads must be an integer >= 0 (0 = all processors), got {threads!r}")
+                                or not 0 <= threads <= MAX_THREADS):
+        raise ParameterError(f"threads must be an integer from 0 (all processors) to {MAX_THREADS}, got {threads!r}")
 
     snap = read_snapshot(path)
     if snap["initial_particles"] is None:
@@ -1092,6 +1104,7 @@ class CheckpointEvery:
 
     def __init__(self, path: PathLike = "checkpoint.h5", every: Every | None = None, *,
                  keep_previous: bool = False) -> None:
+        keep_previous = _flag("keep_previous", keep_previous)
         p = Path(path)
         if p.is_dir() or str(path).endswith(("/", os.sep)) or (p.suffix == "" and not p.exists()):
             p = p / "checkpoint.h5"
