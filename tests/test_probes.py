@@ -219,7 +219,7 @@ def test_a_probe_outside_the_domain_box_is_refused_when_attached_or_first_sample
     sim = Simulation(scene, default_params(L0, velocity_scale=3.0, threads=1))
     x0, y0, x1, y1 = sim.particles.bounds
     for probe in (ProbeSet().level("far", 1e9), ProbeSet().section("left", x0 - 0.01),
-                  ProbeSet().pressure("high", [0.3, y1 + 0.01])):
+                  ProbeSet().pressure("high", [0.3, y1 + 0.01]), ProbeSet().front(bed_y=1e6)):
         with pytest.raises(ParameterError, match="outside the simulation's domain box"):
             probe.attach(sim, Every(dt=0.1))
         with pytest.raises(ParameterError, match="outside the simulation's domain box"):

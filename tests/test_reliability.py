@@ -991,6 +991,21 @@ def test_flags_given_as_text_are_refused() -> None:
     assert sim.step == 0
 
 
+def test_arguments_of_the_wrong_type_name_themselves() -> None:
+    with pytest.raises(ParameterError, match="on_divergence must be a folder path or None"):
+        Simulation(tank(), small_params(), on_divergence=5)  # type: ignore[arg-type]
+    sim = Simulation(tank(), small_params())
+    with pytest.raises(KeyError, match="named by a string"):
+        sim.view(3)  # type: ignore[arg-type]
+
+
+def test_an_arc_of_a_radius_near_the_float_limit_is_refused_by_its_piece_bound() -> None:
+    from wcmps.builders import arc
+
+    with pytest.raises(ValueError, match="more than"):  # was ZeroDivisionError: 2 r overflowed
+        arc((0.0, 0.0), 1e308, 0.0, 1.0, max_segment=1.0)
+
+
 def test_a_fluid_region_far_from_the_origin_has_its_area() -> None:
     """The shoelace sum cancelled at 1e8 m (coordinates up to 1e9 m are allowed): a 0.2 m
     square there read 'zero area'."""

@@ -114,7 +114,7 @@ def test_roughness_from_manning_and_the_parameter_checks() -> None:
     assert roughness_from_manning(0.014) == pytest.approx((8.25 * math.sqrt(9.81) * 0.014) ** 6)
     assert 2.0e-3 < roughness_from_manning(0.014) < 2.5e-3  # finished concrete: about 2 mm
     assert roughness_from_manning(0.014, gravity=9.81 / 4) == pytest.approx(roughness_from_manning(0.014) / 64)
-    for bad in (0.0, -0.01, math.nan, math.inf, None):
+    for bad in (0.0, -0.01, math.nan, math.inf, None, 1e300, "0.014"):  # 1e300 overflowed (OverflowError)
         with pytest.raises(ParameterError, match="Manning"):
             roughness_from_manning(bad)  # type: ignore[arg-type]
     for bad in (-1e-4, 2 * L0, math.nan, math.inf):

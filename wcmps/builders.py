@@ -237,8 +237,8 @@ def arc(center: _FloatPair, radius: float, theta0: float, theta1: float,
         if max_segment >= 2.0 * r:
             need = sweep / math.pi
         else:
-            dt = 2.0 * math.asin(max_segment / (2.0 * r))
-            need = sweep / dt * (1.0 - 1e-12)
+            dt = 2.0 * math.asin(max_segment / r / 2.0)  # not / (2 r): 2 r overflows for r near 1e308
+            need = sweep / dt * (1.0 - 1e-12) if dt > 0.0 else math.inf
         if not need <= MAX_PIECES:
             _check_pieces(int(min(need, 1e300)) + 1, f"an arc of radius {r:.6g} m sweeping {sweep:.6g} rad")
         pieces = max(pieces, int(math.ceil(need)))

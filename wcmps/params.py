@@ -356,4 +356,8 @@ def roughness_from_manning(n: float, *, gravity: float = 9.81) -> float:
     positive finite number."""
     nv = _finite_positive("Manning n", n)
     gv = _finite_positive("gravity", gravity)
-    return (MANNING_STRICKLER * math.sqrt(gv) * nv) ** 6
+    try:
+        return (MANNING_STRICKLER * math.sqrt(gv) * nv) ** 6
+    except OverflowError:  # n of about 1e50 or more: no channel's
+        raise ParameterError(f"Manning n = {n!r} gives a roughness beyond floating point: n is about 0.01-0.1"
+                             " s/m^(1/3)") from None

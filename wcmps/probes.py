@@ -409,8 +409,10 @@ class ProbeSet:
         for name, spec, _ in self._probes:
             x = spec.get("x", spec.get("point", (None,))[0])
             y = spec.get("point", (None, None))[1]
+            if y is None:
+                y = spec.get("bed_y")  # a front's bed elevation
             if (x is not None and not x0 <= x <= x1) or (y is not None and not y0 <= y <= y1):
-                where = f"x = {x:g}" if y is None else f"({x:g}, {y:g})"
+                where = (f"x = {x:g}" if y is None else f"bed_y = {y:g}" if x is None else f"({x:g}, {y:g})")
                 raise ParameterError(f"probe {name!r} at {where} lies outside the simulation's domain box"
                                      f" ({x0:g}, {y0:g}, {x1:g}, {y1:g}): it would read NaN at every sample")
 

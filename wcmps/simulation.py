@@ -361,6 +361,8 @@ class Simulation:
                                      f" got {density_bound!r}")
             density_bound = db
         self.density_bound = density_bound
+        if on_divergence is not None and not isinstance(on_divergence, (str, os.PathLike)):
+            raise ParameterError(f"on_divergence must be a folder path or None, got {on_divergence!r}")
         self.on_divergence = None if on_divergence is None else Path(on_divergence)
         self.divergence: SimulationDiverged | None = None
         self.params = params
@@ -481,6 +483,9 @@ class Simulation:
         load_checkpoint, a divergence). Raises KeyError for an unknown field or for
         ``nut`` when it is not allocated.
         """
+        if not isinstance(name, str):
+            raise KeyError(f"a particle field is named by a string (x, y, u, v, p, n, kind, surface, id, xb, yb,"
+                           f" nut), got {name!r}")
         try:
             v = self._core.view(name)
         except KeyError:
