@@ -23,6 +23,15 @@ COMBOS = [
     {"resolution": 8, "courant": 1.5},          # invalid: ParameterError inside the task
 ]
 
+TANK_CASE = textwrap.dedent("""
+    from wcmps import Rectangle, Scene, SolverParams
+    scene = Scene(spacing=0.05)
+    scene.add_box(0.0, 0.0, 0.5, 0.4)
+    scene.add_fluid(Rectangle(0.0, 0.0, 0.5, 0.25))
+    params = SolverParams(spacing=0.05, velocity_scale=1.6)
+""")
+"""A case file with a module-level scene and params (50 fluid particles; no T_END)."""
+
 
 def test_parse_and_combinations() -> None:
     assert parse_value("3") == 3 and parse_value("0.2") == 0.2 and parse_value("1e-3") == 1e-3
@@ -47,14 +56,7 @@ def test_make_simulation_routes_parameters(tmp_path: Path) -> None:
         load_case(tmp_path / "missing.py")
     # a case file with module-level scene + params: overrides go to SolverParams
     f = tmp_path / "tank.py"
-    f.write_text(textwrap.dedent("""
-        from wcmps import Rectangle, Scene, SolverParams
-        scene = Scene(spacing=0.05)
-        scene.add_box(0.0, 0.0, 0.5, 0.4)
-        scene.add_fluid(Rectangle(0.0, 0.0, 0.5, 0.25))
-        params = SolverParams(spacing=0.05, velocity_scale=1.6)
-        T_END = 0.02
-    """))
+    f.write_text(TANK_CASE + "T_END = 0.02\n")
     spec = load_case(f)
     assert spec.t_end == 0.02
     sim = make_simulation(spec, {"courant": 0.25}, threads=1)
@@ -440,12 +442,7 @@ def test_a_failing_measure_keeps_the_built_in_metrics(tmp_path: Path) -> None:
     from wcmps.sweep import run_task
 
     f = tmp_path / "tank.py"
-    f.write_text(textwrap.dedent("""
-        from wcmps import Rectangle, Scene, SolverParams
-        scene = Scene(spacing=0.05)
-        scene.add_box(0.0, 0.0, 0.5, 0.4)
-        scene.add_fluid(Rectangle(0.0, 0.0, 0.5, 0.25))
-        params = SolverParams(spacing=0.05, velocity_scale=1.6)
+    f.write_text(TANK_CASE + textwrap.dedent("""
         T_END = 0.01
 
         def measure(sim):
