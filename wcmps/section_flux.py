@@ -105,11 +105,10 @@ class SectionFlux:
         if any(a.ndim != 1 for a in (ids_a, x_a, y_a, kind_a)) or not len(ids_a) == len(x_a) == len(y_a) == len(kind_a):
             raise InputArrayError("SectionFlux.update needs 1-D ids, x, y and kind of one length, got shapes"
                                   f" {ids_a.shape}, {x_a.shape}, {y_a.shape}, {kind_a.shape}")
-        for name, a, integer in (("ids", ids_a, True), ("kind", kind_a, True), ("x", x_a, False), ("y", y_a, False)):
-            if not (np.issubdtype(a.dtype, np.integer) if integer else np.issubdtype(a.dtype, np.number)) \
-                    or np.issubdtype(a.dtype, np.bool_) or np.issubdtype(a.dtype, np.complexfloating):
-                kind_txt = "integers" if integer else "real numbers"
-                raise InputArrayError(f"SectionFlux.update: {name} must be an array of {kind_txt}, got dtype {a.dtype}")
+        for name, a, kinds, what in (("ids", ids_a, "iu", "integers"), ("kind", kind_a, "iu", "integers"),
+                                     ("x", x_a, "iuf", "real numbers"), ("y", y_a, "iuf", "real numbers")):
+            if a.dtype.kind not in kinds:  # bool ("b"), complex ("c") and text fall outside
+                raise InputArrayError(f"SectionFlux.update: {name} must be an array of {what}, got dtype {a.dtype}")
         w = (kind_a == Kind.FLUID) | (kind_a == Kind.OUTFLOW)
         if self.y_min is not None:
             w &= y_a >= self.y_min
