@@ -717,9 +717,9 @@ def test_an_inlet_bed_above_the_real_bed_is_warned_of_and_a_0d_array_is_a_number
         open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.3)])
         inlet = Inlet.from_discharge(x=0.0, bed=np.array(0.0), depth=np.array(0.05), discharge=np.array(0.015))
     assert inlet.discharge(L0) == pytest.approx(0.015)
-    with pytest.raises(ParameterError, match="must be a number"):
+    with pytest.raises(ParameterError, match="must be a real number"):
         Inlet.from_discharge(x=0.0, bed=0.0, depth=0.05, discharge=np.array([0.015]))
-    with pytest.raises(ParameterError, match="must be a number"):
+    with pytest.raises(ParameterError, match="must be a real number"):
         Inlet(x=0.0, bed=0.0, depth=0.05, velocity=np.bool_(True))
 
 

@@ -284,9 +284,12 @@ def test_bad_particle_sets_raise() -> None:
     ({"free_slip": None}, "free_slip"), ({"clip_negative_pressure": 0}, "clip_negative_pressure"),
     ({"clip_negative_pressure": "False"}, "clip_negative_pressure"),
     # a number given as a text or a flag is a typo, not a number
-    ({"spacing": "0.02"}, "spacing must be a number"), ({"courant": "0.3"}, "courant must be a number"),
-    ({"c0": True}, "c0 must be a number"), ({"viscosity": np.bool_(False)}, "viscosity must be a number"),
-    ({"gravity": (0.0, "-9.81")}, "gravity must be a number"),
+    ({"spacing": "0.02"}, "spacing must be a real number"), ({"courant": "0.3"}, "courant must be a real number"),
+    ({"c0": True}, "c0 must be a real number"), ({"viscosity": np.bool_(False)}, "viscosity must be a real number"),
+    ({"gravity": (0.0, "-9.81")}, "gravity must be a real number"),
+    # NumPy's complex scalars drop their imaginary part with only a warning; an array is not a scalar
+    ({"courant": np.complex64(0.3)}, "courant must be a real number"),
+    ({"spacing": np.array([0.02])}, "spacing must be a real number, got an array of shape"),
     # a derived sound speed that overflows: refused here, not by the core
     ({"c0": None, "velocity_scale": 1e308}, "overflows"),
     ({"c0": None, "velocity_scale": 10.0, "sound_speed_factor": 1e308}, "overflows"),
@@ -989,6 +992,35 @@ def test_flags_given_as_text_are_refused() -> None:
         with pytest.raises(GeometryError, match="trim_fluid must be True or False"):
             tank().build(3.1, trim_fluid=bad)  # type: ignore[arg-type]
     assert sim.step == 0
+
+
+def test_a_flag_a_complex_or_an_array_is_not_a_number_anywhere() -> None:
+    # One check (params.real_number) for the scalars of geometry, run, probes and the open
+    # boundaries; np.bool_ and NumPy complex scalars used to pass some of them (float() reads
+    # np.True_ as 1 and drops a complex part with only a warning).
+    from wcmps import Inlet
+    from wcmps.probes import section, water_level
+
+    for bad in (np.True_, np.complex64(0.1), np.array([0.1]), None):
+        with pytest.raises(GeometryError, match="rectangle corner must be a real number"):
+            Rectangle(0.0, 0.0, bad, 0.1)  # type: ignore[arg-type]
+        with pytest.raises(ParameterError, match="Inlet.depth must be a real number"):
+            Inlet(x=0.0, bed=0.0, depth=bad, velocity=0.3)  # type: ignore[arg-type]
+    sim = Simulation(tank(), small_params())
+    for bad in (np.True_, np.complex64(0.1), np.array([0.1]), "0.1"):
+        with pytest.raises(ParameterError, match="t_end must be a real number"):
+            sim.run(bad)  # type: ignore[arg-type]
+        with pytest.raises(ParameterError, match="section x must be a real number"):
+            section(sim, bad)  # type: ignore[arg-type]
+        with pytest.raises(ParameterError, match="width must be a real number"):
+            water_level(sim, 0.1, width=bad)  # type: ignore[arg-type]
+    assert sim.step == 0
+    # what is a number stays one: NumPy scalars and 0-d arrays
+    r = Rectangle(0.0, 0.0, np.float32(0.5), np.array(0.25))
+    assert (r.x1, r.y1) == (0.5, 0.25) and type(r.y1) is float
+    assert Inlet(x=np.int64(0), bed=0.0, depth=np.array(0.05), velocity=np.float64(0.3)).depth == 0.05
+    sim.run(np.float64(0.001), max_steps=2)
+    assert np.isfinite(section(sim, np.array(0.1))["depth"])
 
 
 def test_arguments_of_the_wrong_type_name_themselves() -> None:

@@ -16,6 +16,7 @@ from typing import Literal, Sequence
 import numpy as np
 
 from .errors import GeometryError, InputArrayError
+from .params import real_number
 
 __all__ = [
     "Rectangle",
@@ -50,13 +51,7 @@ MAX_COORDINATE = 1e9
 
 
 def _real(value: object, name: str) -> float:
-    """A real number (bool, str, complex and None are rejected) as float."""
-    if isinstance(value, (bool, str, bytes, complex)) or value is None:
-        raise GeometryError(f"{name} must be a real number, got {value!r}")
-    try:
-        return float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise GeometryError(f"{name} must be a real number, got {value!r}") from None
+    return real_number(name, value, GeometryError)
 
 
 def _velocity(value: object) -> tuple[float, float]:

@@ -43,7 +43,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .errors import GeometryError, ParameterError
-from .params import SolverParams, WcmpsWarning
+from .params import SolverParams, WcmpsWarning, real_number
 from .scene import Kind, ParticleSet, Scene, behind_nearest_wall, join_walls
 from .simulation import Simulation
 
@@ -53,11 +53,7 @@ VelocityProfile = Callable[[np.ndarray], np.ndarray]
 
 
 def _finite(name: str, v: object, *, positive: bool = False) -> float:
-    if isinstance(v, np.ndarray) and v.ndim == 0:  # a 0-d array (np.array(0.08)) is a number
-        v = v[()]
-    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise ParameterError(f"{name} must be a number, got {v!r}")
-    f = float(v)
+    f = real_number(name, v)  # a 0-d array (np.array(0.08)) is a number
     if not math.isfinite(f):
         raise ParameterError(f"{name} must be finite, got {v!r}")
     if positive and f <= 0:

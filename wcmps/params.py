@@ -55,26 +55,41 @@ class PressureGradient(str, enum.Enum):
     SYMMETRIC = "symmetric"
 
 
-def _number(name: str, value: object) -> float:
-    """``value`` as a float; a bool or a text is refused (``float("0.3")`` and
-    ``float(True)`` would pass a typo or a flag as a number)."""
-    if isinstance(value, (bool, np.bool_, str, bytes)):
-        raise ParameterError(f"{name} must be a number, got {value!r}")
+#: What ``float()`` would read as a number but is not one: a flag (``float(True)`` is 1), a
+#: text (``float("0.3")`` would pass a typo), a complex number (NumPy's complex scalars drop
+#: their imaginary part with only a warning).
+_NOT_REAL = (bool, np.bool_, str, bytes, complex, np.complexfloating)
+
+
+def real_number(name: str, value: object, error: type[Exception] = ParameterError) -> float:
+    """``value`` as a float, or ``error`` saying that ``name`` must be a real number.
+
+    The package's one check of a scalar input (``geometry``, ``simulation``, ``probes`` and
+    ``open_boundary`` call it; ``builders`` and ``reference`` load without the package, by
+    path, and keep their own). Refused: None, a bool, a text, a complex number and an array
+    of more than one dimension; a 0-d array is read as its element. Finiteness and range are
+    the caller's, with its own message."""
+    if isinstance(value, np.ndarray):
+        if value.ndim != 0:
+            raise error(f"{name} must be a real number, got an array of shape {value.shape}")
+        value = value[()]
+    if value is None or isinstance(value, _NOT_REAL):
+        raise error(f"{name} must be a real number, got {value!r}")
     try:
         return float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+        raise error(f"{name} must be a real number, got {value!r}") from None
 
 
 def _finite_positive(name: str, value: float) -> float:
-    v = _number(name, value)
+    v = real_number(name, value)
     if not math.isfinite(v) or v <= 0.0:
         raise ParameterError(f"{name} must be a positive finite number, got {value!r}")
     return v
 
 
 def _finite(name: str, value: float) -> float:
-    v = _number(name, value)
+    v = real_number(name, value)
     if not math.isfinite(v):
         raise ParameterError(f"{name} must be finite, got {value!r}")
     return v

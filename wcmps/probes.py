@@ -24,6 +24,7 @@ import pandas as pd
 from scipy.spatial import cKDTree
 
 from .errors import InputArrayError, ParameterError
+from .params import real_number
 from .scene import Kind
 
 if TYPE_CHECKING:
@@ -51,12 +52,7 @@ def _number(name: str, value: object, *, positive: bool = False, allow_none: boo
             lo: float | None = None, hi: float | None = None) -> float | None:
     if value is None and allow_none:
         return None
-    if isinstance(value, (bool, str, bytes, complex)) or value is None:
-        raise ParameterError(f"{name} must be a real number, got {value!r}")
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+    v = real_number(name, value)
     if not math.isfinite(v):
         raise InputArrayError(f"{name} must be finite, got {value!r}")
     if positive and v <= 0:

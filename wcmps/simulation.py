@@ -17,7 +17,7 @@ import pandas as pd
 
 from . import _core
 from .errors import GeometryError, InputArrayError, ParameterError, SimulationDiverged, WcmpsError
-from .params import PressureGradient, SolverParams, WallPressure, WcmpsWarning
+from .params import PressureGradient, SolverParams, WallPressure, WcmpsWarning, real_number
 from .scene import Kind, ParticleSet, Scene
 
 __all__ = ["Simulation", "Every", "State", "RunStats", "DENSITY_BOUND"]
@@ -27,15 +27,6 @@ DENSITY_BOUND = 1.5
 
 #: Most neighbour-grid cells the domain box may hold (the core allocates them).
 MAX_GRID_CELLS = 50_000_000
-
-
-def _real_param(name: str, value: object) -> float:
-    if isinstance(value, (bool, str, bytes, complex)) or value is None:
-        raise ParameterError(f"{name} must be a real number, got {value!r}")
-    try:
-        return float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
 
 
 def _check_particle_set(ps: ParticleSet, params: SolverParams) -> ParticleSet:
@@ -355,7 +346,7 @@ class Simulation:
         else:
             raise ParameterError(f"scene must be a Scene or a ParticleSet, got {type(scene).__name__}")
         if density_bound is not None:
-            db = _real_param("density_bound", density_bound)
+            db = real_number("density_bound", density_bound)
             if not (math.isfinite(db) and db > 1.0):
                 raise ParameterError(f"density_bound must be > 1 (n/n0 of a collapse; 1.5 default) or None,"
                                      f" got {density_bound!r}")
@@ -580,7 +571,7 @@ class Simulation:
             beyond the flow's, or a tiny sampling period, would otherwise make an
             effectively endless run without a word).
         """
-        t_end = _real_param("t_end", t_end)
+        t_end = real_number("t_end", t_end)
         if not math.isfinite(t_end):
             raise ParameterError(f"t_end must be finite, got {t_end!r}")
         if t_end < 0.0:  # simulated time starts at 0 and only grows: never a time to run to
@@ -692,7 +683,7 @@ class Simulation:
         its checkpoint then differs from the uninterrupted run in the last bits. Run each
         leg to ``sim.aligned_end_time(t)`` (``wcmps run`` does) to keep legs bitwise one run.
         Reads every schedule attached, callbacks' and outputs' alike."""
-        t_end = _real_param("t_end", t_end)
+        t_end = real_number("t_end", t_end)
         if not math.isfinite(t_end):
             raise ParameterError(f"t_end must be finite, got {t_end!r}")
         eps = self._schedule_tolerance(t_end)
