@@ -998,7 +998,7 @@ def test_a_flag_a_complex_or_an_array_is_not_a_number_anywhere() -> None:
     # One check (params.real_number) for the scalars of geometry, run, probes and the open
     # boundaries; np.bool_ and NumPy complex scalars used to pass some of them (float() reads
     # np.True_ as 1 and drops a complex part with only a warning).
-    from wcmps import Inlet
+    from wcmps.open_boundary import Inlet
     from wcmps.probes import section, water_level
 
     for bad in (np.True_, np.complex64(0.1), np.array([0.1]), None):
