@@ -467,6 +467,31 @@ def test_a_restart_keeps_the_schedules_of_the_run_it_continues(tmp_path: Path,
         np.testing.assert_array_equal(a["arrays"][k], b["arrays"][k], err_msg=k)
 
 
+def test_a_restart_without_param_takes_the_param_values_of_the_run_it_continues(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A user audit: `--restart` after a `--param resolution=...` run built the case's default
+    simulation and was refused by the checkpoint check ("spacing: checkpoint ..., simulation
+    ..."), advice meant for the Python API. run.json records the values; a restart without
+    --param now takes them, and the legs are bitwise one run."""
+    from wcmps import io
+
+    base = ["run", SILL, "--threads", "1", "--no-progress", "--output-every", "0.001", "--checkpoint-every", "0.01"]
+    assert main([*base, "--param", "resolution=5", "--t-end", "0.01", "--out", str(tmp_path / "legs")]) == 0
+    capsys.readouterr()
+    assert main([*base, "--t-end", "0.02", "--out", str(tmp_path / "legs"), "--restart"]) == 0
+    assert "restart: --param resolution=5 from" in capsys.readouterr().out
+    assert json.loads((tmp_path / "legs" / "run.json").read_text())["overrides"] == {"resolution": 5}
+    assert main([*base, "--param", "resolution=5", "--t-end", "0.02", "--out", str(tmp_path / "one")]) == 0
+    a, b = (io.read_snapshot(tmp_path / d / "checkpoint.h5") for d in ("legs", "one"))
+    assert a["step"] == b["step"]
+    for k in a["arrays"]:
+        np.testing.assert_array_equal(a["arrays"][k], b["arrays"][k], err_msg=k)
+    # a --param given on the restart is the user's: used as given (here refused by the checkpoint)
+    assert main([*base, "--param", "resolution=6", "--t-end", "0.03", "--out", str(tmp_path / "legs"),
+                 "--restart"]) == 2
+    assert "spacing" in capsys.readouterr().err
+
+
 def test_legs_ending_where_the_schedule_overshoots_the_end_time_are_still_one_run(tmp_path: Path) -> None:
     """An audit: ten outputs of 0.001 s end at 0.010000000000000002, where one run to 0.02
     stops; a leg run to --t-end 0.01 stopped 2e-18 s earlier and its restart differed from

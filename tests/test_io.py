@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 import textwrap
+import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -239,6 +240,26 @@ def test_checkpoint_every_and_resume(tmp_path: Path) -> None:
     with pytest.warns(RuntimeWarning, match="previous checkpoint"):
         io.CheckpointEvery(tmp_path, keep_previous=True).resume(sim3)
     assert sim3.step == 25
+
+
+def test_a_restart_without_append_says_that_it_replaces_the_earlier_frames(tmp_path: Path) -> None:
+    """A user audit: a restart with VtuOutput(append=False) wrote its frames over the first
+    leg's from 00000 without a word (the CLI refuses this; the API did not even warn)."""
+    first = make_sim()
+    io.VtuOutput(tmp_path / "v", Every(steps=10)).attach(first)
+    ck = io.CheckpointEvery(tmp_path / "v", Every(steps=20)).attach(first)
+    first.run(T_END, max_steps=20)
+    assert len(io.read_pvd(tmp_path / "v" / "particles.pvd")) == 3
+    second = make_sim()
+    io.VtuOutput(tmp_path / "v", Every(steps=10)).attach(second)
+    ck.resume(second)
+    with pytest.warns(wcmps.WcmpsWarning, match="whose particles.pvd listed 3 frame.* pass append=True"):
+        second.run(T_END, max_steps=10)
+    fresh = make_sim()  # a rerun from t = 0 into the same folder is a new series: no warning
+    io.VtuOutput(tmp_path / "v", Every(steps=10)).attach(fresh)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fresh.run(T_END, max_steps=10)
 
 
 def test_restart_with_output_callbacks_is_bitwise_identical(tmp_path: Path) -> None:

@@ -211,6 +211,28 @@ def test_front_is_found_behind_many_lone_splash_particles() -> None:
     assert front_position(sim, min_neighbors=0) == pytest.approx(0.3 + 0.02 * 299 + 0.005)
 
 
+def test_a_strip_too_narrow_or_into_an_inlet_buffer_is_refused_when_attached() -> None:
+    # A user audit: the ProbeSet docstring said every option is checked when the probe is
+    # added, but a half-width below l0/2 and a section inside an inlet buffer were refused
+    # only by the first sample, inside sim.run().
+    from wcmps.open_boundary import Inlet, open_simulation
+
+    scene = Scene(spacing=L0)
+    scene.add_wall(np.array([[0.0, 0.3], [0.0, 0.0], [1.0, 0.0]]))
+    scene.add_fluid(Rectangle(0.3, 0.0, 0.9, 0.1))
+    sim = open_simulation(scene, default_params(L0, velocity_scale=3.0, threads=1),
+                          inlets=[Inlet(x=0.3, bed=0.0, depth=0.1, velocity=0.3)])
+    for probe, match in ((ProbeSet().level("thin", 0.5, width=0.2 * L0), "probe 'thin': width = .* below l0/2"),
+                         (ProbeSet().section("inside", 0.2), "probe 'inside': section x = 0.2 m .* inlet buffer")):
+        with pytest.raises(ParameterError, match=match):
+            probe.attach(sim, Every(dt=0.1))
+        with pytest.raises(ParameterError, match=match):
+            probe.sample(sim)
+    ok = ProbeSet().level("mid", 0.5, width=L0).section("q", 0.5)
+    ok.attach(sim, Every(dt=0.1))
+    assert len(ok.sample(sim)) == 2 + 4
+
+
 def test_a_probe_outside_the_domain_box_is_refused_when_attached_or_first_sampled() -> None:
     # A user audit: ProbeSet.level(x=1e9) was accepted and read NaN at every sample.
     scene = Scene(spacing=L0)

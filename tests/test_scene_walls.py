@@ -71,3 +71,34 @@ def test_water_under_a_low_gate_stays_above_the_bed() -> None:
 def test_add_box_closed_top_must_be_a_bool(flag):
     with pytest.raises(wcmps.GeometryError, match="closed_top must be True or False"):
         Scene(spacing=0.01).add_box(0, 0, 0.1, 0.1, closed_top=flag)
+
+
+def test_wall_ends_that_nearly_meet_are_warned_of() -> None:
+    # A user audit: a step drawn to a point 0.1 mm off the other piece's end (0.007 l0) gave
+    # no warning; water leaked into the steps through the unfilled corner until it left the box.
+    from wcmps import WcmpsWarning
+
+    l0 = 0.015
+    steps = np.array([[-0.3, 0.4], [0.0, 0.4], [0.0, 0.3], [0.15, 0.3], [0.15, 0.2], [0.5, 0.2]])
+
+    def build(pieces: list[np.ndarray]) -> None:
+        s = Scene(spacing=l0)
+        for piece in pieces:
+            s.add_wall(piece)
+        s.add_fluid(Rectangle(-0.3, 0.4, -0.1, 0.5))
+        s.build(3.1)
+
+    for gap in (1e-4, 0.01, 1.9 * l0):
+        tail = steps[3:].copy()
+        tail[0, 0] += gap
+        with pytest.warns(WcmpsWarning, match=r"wall ends at \(0.15, 0.3\) and .* do not meet"):
+            build([steps[:4], tail])
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        build([steps])  # one polyline
+        build([steps[:4], steps[3:]])  # pieces that meet are joined
+        tail = steps[3:].copy()
+        tail[0, 0] += 2.5 * l0  # an opening of 2.5 l0 is meant
+        build([steps[:4], tail])

@@ -478,6 +478,24 @@ def _previous_schedule(out: Path, output_every: float | None,
     return output_every, checkpoint_every, True
 
 
+def _previous_overrides(out: Path) -> dict[str, Any]:
+    """For ``--restart`` without ``--param``: the ``--param`` values of the run that wrote
+    ``out/run.json`` (its ``overrides``), so that the continuation builds the simulation the
+    checkpoint came from; {} when the file holds none or cannot be read."""
+    path = out / "run.json"
+    try:
+        prev = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    over = prev.get("overrides") if isinstance(prev, dict) else None
+    if not isinstance(over, dict) or not all(isinstance(k, str) for k in over):
+        return {}
+    if over:
+        shown = " ".join(f"--param {k}={json.dumps(v)}" for k, v in over.items())
+        _info(f"restart: {shown} from {path} (the run it continues)")
+    return over
+
+
 _FRAME_NAME = re.compile(r"particles_[0-9]{5,}\.vtu")
 
 
@@ -569,6 +587,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         schedule_known = True
         if args.restart:  # the intervals not given are the previous run's: the same steps as one uninterrupted run
             output_every, checkpoint_every, schedule_known = _previous_schedule(out, output_every, checkpoint_every)
+            if not args.param:  # and so are its --param values: the simulation its checkpoint came from
+                overrides = _previous_overrides(out)
         every = None
         if not args.no_output:
             every = output_every if output_every else t_end / 20
@@ -972,7 +992,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write OUT/checkpoint.h5 (atomically, previous kept) every SECONDS and at the end")
     p.add_argument("--restart", action="store_true",
                    help="continue from OUT/checkpoint.h5 if it exists, or from checkpoint.prev.h5 if that one is"
-                        " missing or damaged (appending to the PVD)")
+                        " missing or damaged (appending to the PVD); the intervals and --param values not given"
+                        " are those of the run it continues (OUT/run.json)")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="a setup() argument or SolverParams field (repeatable; true/false for flags, [X,Y] for"
                         " a vector such as gravity)")

@@ -378,6 +378,9 @@ class VtuOutput:
         out.close()
 
     The output counter is not part of a checkpoint: use ``append=True`` when restarting.
+    Without it, a first frame written after t = 0 into a folder whose ``<name>.pvd``
+    listed frames gives a :class:`~wcmps.WcmpsWarning` (a restart that replaces the earlier
+    series from ``<name>_00000.vtu``).
     """
 
     def __init__(self, directory: PathLike, every: Every | None = None, *, name: str = "particles",
@@ -391,7 +394,14 @@ class VtuOutput:
         self.name = name
         self.fluid_only = fluid_only
         self._append = append
-        self.pvd = PvdWriter(self.directory / f"{name}.pvd", append=append)
+        pvd_path = self.directory / f"{name}.pvd"
+        self._replaced = 0  # frames the existing collection listed, replaced by this series
+        if not append and pvd_path.exists():
+            try:
+                self._replaced = len(read_pvd(pvd_path))
+            except (ET.ParseError, ValueError, OSError):
+                pass
+        self.pvd = PvdWriter(pvd_path, append=append)
         self.index = len(self.pvd.entries)
         self.files: list[Path] = []
 
@@ -415,6 +425,14 @@ class VtuOutput:
                 if q.parent.resolve() == self.directory.resolve() and q.name.startswith(f"{self.name}_") \
                         and q.suffix == ".vtu":
                     _unlink_quietly(q)
+        if self._replaced and self.index == 0 and sim.time > 0.0:
+            from .params import WcmpsWarning
+
+            warnings.warn(
+                f"VtuOutput writes its first frame at t = {sim.time:.6g} s into {self.directory}, whose"
+                f" {self.name}.pvd listed {self._replaced} frame(s) of an earlier run: they are replaced from"
+                f" {self.name}_00000.vtu (a restart from a checkpoint?); pass append=True to continue that series",
+                WcmpsWarning, stacklevel=2)
         path = self.directory / f"{self.name}_{self.index:05d}.vtu"
         try:
             write_vtu(sim, path, fluid_only=self.fluid_only)

@@ -322,17 +322,21 @@ class ProbeSet:
     A ProbeSet is a callback: ``probes.attach(sim, Every(dt=0.01))`` (or
     ``sim.add_callback(Every(dt=0.01), probes)``); ``probes.sample(sim)`` records one row.
     Its rows are not part of a checkpoint. Every option is checked when the probe is
-    added (ParameterError), not at the first sample; that a probe lies inside the
-    simulation's domain box is checked when it is attached and at the first sample.
+    added (ParameterError), not at the first sample, except what needs the simulation:
+    that a probe lies inside its domain box, that a strip's half-width is at least l0/2
+    and that a section's strip stays clear of the inlet buffers and outlets are checked
+    when the ProbeSet is attached and again at the first sample.
     """
 
     def __init__(self) -> None:
         self._probes: list[tuple[str, dict[str, Any], Callable[["Simulation"], dict[str, float]]]] = []
+        self._sim_checks: list[tuple[str, Callable[["Simulation"], object]]] = []  # (probe, check needing the sim)
         self._columns: list[str] = []
         self.rows: list[dict[str, float]] = []
 
     def _add(self, name: str, spec: dict[str, Any], columns: list[str],
-             func: Callable[["Simulation"], dict[str, float]]) -> "ProbeSet":
+             func: Callable[["Simulation"], dict[str, float]],
+             sim_check: Callable[["Simulation"], object] | None = None) -> "ProbeSet":
         if not isinstance(name, str) or not name or not name.replace("_", "").replace("-", "").isalnum():
             raise ParameterError(f"probe name must be a non-empty identifier (letters, digits, _ or -), got {name!r}")
         if any(name == n for n, _, _ in self._probes):
@@ -346,6 +350,8 @@ class ProbeSet:
             raise ParameterError("add probes before the first sample (the table has fixed columns)")
         self._probes.append((name, spec, func))
         self._columns.extend(columns)
+        if sim_check is not None:
+            self._sim_checks.append((name, sim_check))
         return self
 
     def pressure(self, name: str, point: object, *, min_support: float = 0.2,
@@ -368,7 +374,8 @@ class ProbeSet:
         _number("width", width, positive=True, allow_none=True)
         col = f"{name}_level_m"
         return self._add(name, {"kind": "level", "x": xv}, [col],
-                         lambda s: {col: float(water_level(s, xv, width=width)[0])})
+                         lambda s: {col: float(water_level(s, xv, width=width)[0])},
+                         lambda s: _half_width(s, width))
 
     def section(self, name: str, x: float, *, bed: float | None = None, width: float | None = None) -> "ProbeSet":
         """Discharge [m2/s], depth [m] and mean velocity [m/s] at x, see :func:`section`."""
@@ -381,7 +388,10 @@ class ProbeSet:
             r = section(s, xv, bed=bed, width=width)  # type: ignore[arg-type]  # xv is a number (allow_none is not set)
             return dict(zip(cols, (r["q"], r["depth"], r["velocity"])))
 
-        return self._add(name, {"kind": "section", "x": xv}, cols, f)
+        def check(s: "Simulation") -> None:
+            _section_clear_of_boundaries(s, xv, _half_width(s, width))  # type: ignore[arg-type]  # as above
+
+        return self._add(name, {"kind": "section", "x": xv}, cols, f, check)
 
     def front(self, name: str = "front", *, bed_y: float = 0.0, band: float | None = None,
               min_neighbors: int = 3) -> "ProbeSet":
@@ -398,9 +408,11 @@ class ProbeSet:
         """The column names of :meth:`dataframe`, in order."""
         return ["time_s", "step", *self._columns]
 
-    def _check_in_box(self, sim: "Simulation") -> None:
-        """ParameterError for a probe outside the simulation's domain box: it would read NaN
-        forever (a typo, most likely; the box is known only once there is a simulation)."""
+    def _check_on(self, sim: "Simulation") -> None:
+        """ParameterError for a probe outside the simulation's domain box (it would read NaN
+        forever: a typo, most likely; the box is known only once there is a simulation), and
+        for a strip too narrow for its spacing or reaching into an inlet buffer or past an
+        outlet (the checks of :func:`water_level` and :func:`section`)."""
         x0, y0, x1, y1 = sim.particles.bounds
         for name, spec, _ in self._probes:
             x = spec.get("x", spec.get("point", (None,))[0])
@@ -411,13 +423,18 @@ class ProbeSet:
                 where = (f"x = {x:g}" if y is None else f"bed_y = {y:g}" if x is None else f"({x:g}, {y:g})")
                 raise ParameterError(f"probe {name!r} at {where} lies outside the simulation's domain box"
                                      f" ({x0:g}, {y0:g}, {x1:g}, {y1:g}): it would read NaN at every sample")
+        for name, check in self._sim_checks:
+            try:
+                check(sim)
+            except ParameterError as e:
+                raise ParameterError(f"probe {name!r}: {e}") from None
 
     def sample(self, sim: "Simulation") -> dict[str, float]:
         """Evaluate every probe now and append a row (the first checks that every probe lies
         in the simulation's domain box, ParameterError otherwise)."""
         sim = _check_sim(sim)
         if not self.rows:
-            self._check_in_box(sim)
+            self._check_on(sim)
         row: dict[str, float] = {"time_s": sim.time, "step": sim.step}
         for _, _, func in self._probes:
             row.update(func(sim))
@@ -431,7 +448,7 @@ class ProbeSet:
         start of the next ``sim.run()``, then one row per scheduled step or time.
         Returns the ProbeSet."""
         sim = _check_sim(sim)
-        self._check_in_box(sim)
+        self._check_on(sim)
         sim.add_callback(every, self)  # type: ignore[arg-type]  # a row-returning callback: add_callback ignores the return value
         return self
 

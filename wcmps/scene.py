@@ -184,7 +184,9 @@ class Scene:
 
         Walls get ``ceil(re/l0)`` layers (at least 2) unless a wall asks for more; a wall
         asking for fewer than the kernel needs raises :class:`GeometryError`. Walls that
-        join end to start are built as one polyline (:func:`join_walls`). Fluid
+        join end to start are built as one polyline (:func:`join_walls`); two open ends
+        closer than 2 l0 that do not meet get a WcmpsWarning (their corner is not filled and
+        water leaks there). Fluid
         particles within ``l0/2`` in front of a wall surface are removed (the solid
         starts at the surface); fluid behind a wall surface (within a wall's layers, or
         deeper inside a solid: behind the surface nearest to it) or within ``l0/2`` of a
@@ -218,6 +220,7 @@ class Scene:
         notes: list[str] = []
         walls = join_walls(self.walls, l0)
         _warn_reversed_pieces(self.walls, l0)
+        _warn_unjoined_ends(walls, l0)
         solid_pts, solid_layer = [], []
         built = 0  # wall and ghost particles generated so far, against MAX_SCENE_PARTICLES
         for w in walls:
@@ -475,6 +478,46 @@ def join_walls(walls: Sequence[Polyline], l0: float) -> list[Polyline]:
             v[-1] = v[0]
         out.append(Polyline(v, layers=chain[0].layers, corner_angle=chain[0].corner_angle))
     return out
+
+
+#: Open wall ends closer than this many spacings that do not meet get a warning (see
+#: :func:`_warn_unjoined_ends`); an opening narrower than that is not resolved anyway.
+NEAR_MISS_SPACINGS = 2.0
+
+
+def _warn_unjoined_ends(walls: Sequence[Polyline], l0: float) -> None:
+    """A WcmpsWarning for two ends of open walls (of two pieces, or the two ends of one
+    piece of three or more sides) that come within ``NEAR_MISS_SPACINGS`` l0 of each other
+    but do not meet (1e-6 l0, the joint tolerance of :func:`join_walls`): a piece drawn to
+    a point a little off the other's end. Their corner is not filled, and water leaks into
+    the solid there (a 0.1 mm miss at l0 = 15 mm let water into a stepped spillway's steps
+    until it left the domain box). ``walls`` are the joined walls."""
+    from .params import WcmpsWarning
+
+    tol = _joint_tolerance(l0)
+    owner, pts = [], []
+    for i, w in enumerate(walls):
+        if w.closed or _nearly_closed(w.vertices, tol):
+            continue
+        for v in (w.vertices[0], w.vertices[-1]):
+            owner.append(i)
+            pts.append(v)
+    if len(pts) < 2:
+        return
+    P = np.asarray(pts)
+    for a, b in sorted(cKDTree(P).query_pairs(NEAR_MISS_SPACINGS * l0)):
+        if owner[a] == owner[b] and len(walls[owner[a]].vertices) < 4:
+            continue  # the two ends of one segment or of one bend: no loop meant
+        d = float(np.hypot(*(P[a] - P[b])))
+        if d <= tol:
+            continue  # they meet: joined, or warned of by join_walls / _warn_reversed_pieces
+        warnings.warn(
+            f"two wall ends at ({P[a][0]:.6g}, {P[a][1]:.6g}) and ({P[b][0]:.6g}, {P[b][1]:.6g}) are {d:.3g} m"
+            f" ({d / l0:.3g} l0) apart and do not meet: the corner between them is not filled and water leaks"
+            " into the solid there; give both the same point (within 1e-6 l0) to join them, or leave a gap of"
+            f" at least {NEAR_MISS_SPACINGS:g} l0 if an opening is meant",
+            WcmpsWarning, stacklevel=3)
+        return
 
 
 def _warn_reversed_pieces(walls: Sequence[Polyline], l0: float) -> None:
