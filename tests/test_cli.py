@@ -429,6 +429,12 @@ def test_report_input_errors_exit_2_and_validate_checks_its_folders_first(tmp_pa
     afile.write_text("x")
     assert main(["report", "--results", str(afile), "--out", str(tmp_path / "rep")]) == 2
     assert "is a file, not a directory" in capsys.readouterr().err
+    (res / "hydrostatic.json").unlink()
+    assert main(["report", "--results", str(res), "--out", str(tmp_path / "rep"), "--no-pdf",
+                 "--studies", str(tmp_path / "nostudies")]) == 2
+    assert f"--studies {tmp_path / 'nostudies'} is not a folder of study files" in capsys.readouterr().err
+    assert main(["report", "--results", str(res), "--out", str(tmp_path / "rep"), "--no-pdf"]) == 0
+    assert "the report lists no studies outside the ladder (give --studies DIR" in capsys.readouterr().out
     # an --out that cannot be written fails before any rung runs
     assert main(["validate", "hydrostatic", "--quick", "--results", str(tmp_path / "r"), "--out", str(afile)]) == 4
     assert not (tmp_path / "r" / "hydrostatic.json").exists()

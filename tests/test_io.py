@@ -655,6 +655,31 @@ def test_a_checkpoint_with_nan_particles_and_a_valid_checksum_is_refused(tmp_pat
     assert fresh.step == 10 and np.all(np.isfinite(fresh.view("n")))
 
 
+def test_a_nan_state_is_refused_by_save_checkpoint_and_warned_of_by_write_snapshot(tmp_path: Path) -> None:
+    """An audit: save_checkpoint of a NaN state failed on reading its temporary file back,
+    named that file and advised an older checkpoint; write_snapshot wrote it without a word."""
+    sim = make_sim()
+    names = ("x", "y", "u", "v", "p", "n", "xb", "yb", "kind", "surface", "id")
+    st = {k: np.array(sim.core.view(k), copy=True) for k in names}
+    st["p"][-1] = np.nan
+    sim.core.set_state(0.0, sim.dt, 0, *(st[k] for k in names))
+    with pytest.raises(CheckpointError, match=r"cannot checkpoint to .*ck\.h5: the state holds NaN or inf"):
+        io.save_checkpoint(sim, tmp_path / "ck.h5")
+    assert list(tmp_path.iterdir()) == []  # nothing written, no temporary file
+    with pytest.warns(wcmps.WcmpsWarning, match="1 particle.s. with NaN or inf values written as they are"):
+        io.write_snapshot(sim, tmp_path / "nan.h5")
+    with pytest.raises(CheckpointError, match=r"holds 1 non-finite value.*verify=False\) returns it unchecked"):
+        io.read_snapshot(tmp_path / "nan.h5")
+    assert np.isnan(io.read_snapshot(tmp_path / "nan.h5", verify=False)["arrays"]["p"][-1])
+
+
+def test_a_file_that_is_not_hdf5_is_named_as_such(tmp_path: Path) -> None:
+    for name, content in (("a.npz", b"PK\x03\x04 not hdf5"), ("b.h5", b"some text")):
+        (tmp_path / name).write_bytes(content)
+        with pytest.raises(CheckpointError, match=f"{name} is not an HDF5 file"):
+            io.read_snapshot(tmp_path / name)
+
+
 def test_a_missing_latest_checkpoint_falls_back_to_the_previous_one(tmp_path: Path) -> None:
     sim = make_sim()
     ck = io.CheckpointEvery(tmp_path, Every(steps=10), keep_previous=True).attach(sim)

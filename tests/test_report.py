@@ -333,6 +333,10 @@ def test_schema_violation_raises_naming_file(tmp_path):
     (lambda d: d["runs"][0].update(threads=[1, 2]), r"runs\[0\]\.threads must be a number"),
     (lambda d: d["targets"][0].update(op=[]), r"targets\[0\]\.op \[\] is not one of"),  # was: unhashable type
     (lambda d: d["targets"][0].update(op={}), r"targets\[0\]\.op \{\} is not one of"),
+    # an audit: a text resolution made the finest run another one, with a PASS and no word
+    (lambda d: d["runs"][0].update(resolution="80"), r"runs\[0\]\.resolution must be a number or null"),
+    (lambda d: d["runs"][0].update(resolution=True), r"runs\[0\]\.resolution must be a number or null"),
+    (lambda d: d.update(level="medium"), r"'level' must be one of quick, default, full"),
 ])
 def test_fields_of_the_wrong_type_are_refused_before_any_figure(tmp_path, edit, where):
     """An audit: these crashed with a TypeError (rc 3) once the figures were already drawn,
@@ -576,6 +580,20 @@ def test_notes_file_becomes_a_section_after_the_summary(tmp_path):
     assert "Notes on these results" not in md2
 
 
+def test_notes_headings_and_lists_are_found_inside_a_paragraph_too() -> None:
+    """An audit: a '### sub' line became a heading that swallowed the text under it, and a
+    '- ' line right after a paragraph's line was merged into the paragraph."""
+    from wcmps.report._doc import Bullets, Heading, Para, notes_blocks
+
+    blocks = notes_blocks("## Top\nA paragraph line.\n- b1\n  more of b1\n- b2\n### Sub\nText under it.\n")
+    got = [(type(b).__name__, getattr(b, "text", None), getattr(b, "items", None),
+            getattr(b, "level", None) if isinstance(b, Heading) else None) for b in blocks[1:]]
+    assert got == [("Heading", "Top", None, 2), ("Para", "A paragraph line.", None, None),
+                   ("Bullets", None, ["b1 more of b1", "b2"], None), ("Heading", "Sub", None, 3),
+                   ("Para", "Text under it.", None, None)]
+    assert isinstance(blocks[2], Para) and isinstance(blocks[3], Bullets)
+
+
 def test_long_plot_titles_are_wrapped_short_ones_kept() -> None:
     from wcmps.report import _plots
 
@@ -761,3 +779,49 @@ def test_a_figure_that_fails_to_write_leaves_no_part_file(tmp_path, monkeypatch)
     res = _write_results(tmp_path)
     build_report(res, tmp_path / "out", pdf=False)  # a figure that fails is reported in the text
     assert not list((tmp_path / "out").rglob("*.part"))
+
+
+def test_the_report_levels_are_the_validation_levels() -> None:
+    from wcmps.report._load import LEVELS
+    from wcmps.validation import Level
+
+    assert LEVELS == tuple(lv.value for lv in Level)
+
+
+def test_a_run_without_a_finite_resolution_leaves_the_finest_unknown(tmp_path):
+    """An audit: a run whose resolution was deleted or NaN counted as 0, so a coarser run
+    became the 'finest' and its target read PASS."""
+    from wcmps.report._load import finest_run
+
+    runs = [{"label": "a", "resolution": 20}, {"label": "b", "resolution": 40}, {"label": "c"}]
+    assert finest_run(runs) == (None, "run 'c' has no finite resolution: which run is the finest is not known")
+    runs[2]["resolution"] = float("nan")
+    assert finest_run(runs)[0] is None
+    runs[2]["resolution"] = 80
+    assert finest_run(runs)[0] is runs[2]
+    assert finest_run([{"label": "a"}, {"label": "b"}]) == ({"label": "a"}, "no run has a resolution; first run used")
+
+
+def test_a_sweep_folder_is_skipped_with_its_reason(tmp_path):
+    """An audit: `wcmps report --results <a sweep folder>` failed on the first task file
+    with "'rung' must be a non-empty string"."""
+    res = _write_results(tmp_path)
+    (res / "000_resolution=10.json").write_text(json.dumps({"format": "wcmps-sweep-task", "schema": 1,
+                                                            "case": "hydrostatic", "status": "ok"}))
+    paths = build_report(res, tmp_path / "out", pdf=False)
+    assert ("000_resolution=10.json",
+            "a task file of `wcmps sweep` (its table is sweep.csv), not a rung's results") in paths.skipped
+
+
+def test_studies_come_from_the_folder_given(tmp_path):
+    """An audit: with another --out the studies (read from OUT/studies) were left out without a
+    word. --studies names the folder, and the regenerate command carries it."""
+    res = _write_results(tmp_path)
+    sdir = tmp_path / "st"
+    sdir.mkdir()
+    (sdir / "a_study.json").write_text(json.dumps({"description": "a what-if", "command": "python x.py",
+                                                   "runs": [1, 2]}))
+    md = build_report(res, tmp_path / "out", pdf=False, studies_dir=sdir).markdown.read_text(encoding="utf-8")
+    assert "a_study.json" in md and f"--studies {sdir}" in md
+    md = build_report(res, tmp_path / "out2", pdf=False).markdown.read_text(encoding="utf-8")
+    assert "a_study.json" not in md

@@ -333,6 +333,31 @@ def test_an_interrupted_extended_sweep_leaves_a_table_of_the_files_as_they_are(
         assert d["index"] == row["index"]  # the renumbered file holds its new index
 
 
+def test_an_interrupted_sweep_writes_the_table_of_the_tasks_finished(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An audit: Ctrl-C during a fresh sweep left no sweep.csv for the tasks that had
+    finished (their result files were there, the table was not)."""
+    import pandas as pd
+
+    from wcmps import sweep as S
+
+    def local(pending, rows, keys, **_kw):  # the tasks in this process instead of a cluster
+        for t in pending:
+            if t["params"]["courant"] == 0.2:
+                raise KeyboardInterrupt
+            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
+
+    monkeypatch.setattr(S, "_run_on_cluster", local)
+    out = tmp_path / "s"
+    lines: list[str] = []
+    with pytest.raises(KeyboardInterrupt):
+        S.sweep("hydrostatic", {"resolution": [8], "courant": [0.1, 0.2]}, t_end=0.002, out_dir=out,
+                progress=False, log=lines.append)
+    table = pd.read_csv(out / "sweep.csv")
+    assert list(table["courant"]) == [0.1] and list(table["status"]) == ["ok"]
+    assert any("the 1 of 2 tasks finished so far" in ln for ln in lines)
+
+
 @pytest.mark.parametrize("second", [["B", "A"], ["X", "A", "B"]])
 def test_a_resumed_sweep_keeps_every_result_when_names_are_alike(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch, second: list[str]) -> None:

@@ -211,14 +211,15 @@ def current_hashes(results_dir: Path) -> dict[str, str]:
 
 
 def _build_report(results: Path, out: Path, *, pdf: bool, note: str | None = None,
-                  notes: str | None = None, notes_file: str | None = None) -> Any:
+                  notes: str | None = None, notes_file: str | None = None, studies: Path | None = None) -> Any:
     from .report import ReportError, build_report
 
     try:
         from .validation import available_rungs
 
         paths = build_report(results, out, pdf=pdf, current_hashes=current_hashes(results), machine_note=note,
-                             notes=notes, notes_file=notes_file, expected_rungs=available_rungs())
+                             notes=notes, notes_file=notes_file, expected_rungs=available_rungs(),
+                             studies_dir=studies)
         for name, why in paths.skipped:  # listed in the report too (Skipped files), but said here as well
             print(f"wcmps: warning: skipped {results / name}: {why}", file=sys.stderr)
         return paths
@@ -339,9 +340,15 @@ def cmd_report(args: argparse.Namespace) -> int:
     if not any(results.glob("*.json")):
         print(f"wcmps: warning: {results} holds no results (*.json): the report will say there is nothing to"
               " report", file=sys.stderr)
+    studies = Path(args.studies) if args.studies else None
+    if studies is not None and not studies.is_dir():
+        raise CliError(f"--studies {studies} is not a folder of study files (*.json)", EXIT_USAGE)
+    if studies is None and not (Path(args.out) / "studies").is_dir():
+        _info(f"no studies folder {Path(args.out) / 'studies'}: the report lists no studies outside the ladder"
+              " (give --studies DIR, e.g. reports/studies)")
     t0 = time.perf_counter()
     paths = _build_report(results, Path(args.out), pdf=not args.no_pdf, note=args.note, notes=notes,
-                          notes_file=args.notes_file)
+                          notes_file=args.notes_file, studies=studies)
     _info(f"report: {paths.markdown}" + (f" and {paths.pdf}" if paths.pdf else "")
           + f" ({len(paths.figures)} figures, {time.perf_counter() - t0:.1f} s)")
     return EXIT_OK
@@ -969,8 +976,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-pdf", action="store_true", help="write the Markdown report only")
     p.add_argument("--note", help="a machine note for the title page")
     p.add_argument("--notes-file", metavar="FILE",
-                   help="Markdown notes (paragraphs, '- ' bullets, '## ' headings) for a section after the summary"
+                   help="Markdown notes (paragraphs, '- ' bullets, '## ' and '### ' headings) for a section after the summary"
                         " (the committed report: reports/notes.md)")
+    p.add_argument("--studies", metavar="DIR",
+                   help="folder of study files for the report's 'Studies outside the ladder' (default OUT/studies;"
+                        " the committed ones: reports/studies)")
     p.set_defaults(func=cmd_report)
 
     p = add("run", "run a rung's setup() or a case file to a time, writing VTU/PVD output and checkpoints",
@@ -1022,7 +1032,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", metavar="ADDR",
                    help="a running Dask scheduler, tcp://host:port (default: a local cluster on 127.0.0.1)")
     p.add_argument("--workers", type=_positive_int, metavar="N",
-                   help="worker processes of the local cluster (default: the CPU count)")
+                   help="worker processes of the local cluster (default: the CPU count; either way at most the"
+                        " number of tasks to run)")
     p.add_argument("--threads", type=_threads, default=1, metavar="N", help="OpenMP threads per task (default 1)")
     p.add_argument("--force", action="store_true", help="rerun tasks already done successfully in DIR")
     p.set_defaults(func=cmd_sweep)

@@ -37,9 +37,12 @@ HDF5 snapshots
                                checked against particles_fingerprint on reading, so a
                                file is self-contained (:func:`simulation_from_snapshot`)
 
-    The checksum covers every array (name, dtype, shape and bytes, in a fixed order) and
-    the attributes that define the state (time, dt, step, n_active, n_static, params,
-    scene_fingerprint, particles_fingerprint, open_boundaries): see :func:`_checksum`.
+    The checksum covers every /particles array (name, dtype, shape and bytes, in a fixed
+    order) and the attributes that define the state (time, dt, step, n_active, n_static,
+    params, scene_fingerprint, particles_fingerprint, open_boundaries): see
+    :func:`_checksum`. The /scene arrays are checked by ``particles_fingerprint``, which the
+    checksum covers; a file without the /scene group still restores into a simulation built
+    from its scene (:func:`load_checkpoint`), but :func:`simulation_from_snapshot` needs it.
 
 Checkpoint / restart
     :func:`save_checkpoint` writes a snapshot atomically (a temporary file in the same
@@ -684,7 +687,9 @@ def write_snapshot(sim: Simulation, path: PathLike) -> Path:
     :func:`save_checkpoint` for restart files).
 
     Holds the arrays in internal order, time, step, dt, the parameters, the scene
-    fingerprint, the wcmps and format versions and a SHA-256 checksum. Not included:
+    fingerprint, the wcmps and format versions and a SHA-256 checksum. A state with NaN or
+    inf is written as it is, with a :class:`~wcmps.WcmpsWarning` (:func:`read_snapshot`
+    refuses it unless ``verify=False``). Not included:
     ``sim.stats``, ``sim.energy_log`` and the callbacks. Returns the path. Raises
     ``IsADirectoryError`` when ``path`` is a folder, ``OSError`` (``errno.ENOSPC``) before
     writing when the folder has too little free space
@@ -694,6 +699,7 @@ def write_snapshot(sim: Simulation, path: PathLike) -> Path:
     _refuse_folder(path, "snapshot")
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays, meta = _state_of(sim)
+    _warn_non_finite(arrays, path)  # written as it is (to inspect a broken state), never silently
     _check_free_space(path, arrays, meta, in_place=True)  # before h5py writes: a full disk can crash it
     _write_h5_checked(path, arrays, meta, _checksum(arrays, meta))
     return path
@@ -727,6 +733,13 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
         raise CheckpointError(f"snapshot file {path} is a folder, not a snapshot file")
     if not path.is_file():
         raise CheckpointError(f"snapshot file {path} does not exist")
+    try:
+        hdf5 = h5py.is_hdf5(path)
+    except OSError as exc:
+        raise CheckpointError(f"cannot read snapshot {path}: {exc}") from None
+    if not hdf5:
+        raise CheckpointError(f"{path} is not an HDF5 file: a wcmps snapshot or checkpoint is one (written by"
+                              " write_snapshot / save_checkpoint, usually *.h5)")
     try:
         with h5py.File(path, "r") as f:
             fmt = _attr_str(f.attrs.get("format", ""))
@@ -818,7 +831,8 @@ def _verify(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any
         bad = int(np.count_nonzero(~np.isfinite(arrays[name])))
         if bad:
             raise CheckpointError(f"{path}: particles/{name} holds {bad} non-finite value(s) (NaN or inf): not a"
-                                  " state to continue from; use an older checkpoint")
+                                  " state to continue from; use an older checkpoint (read_snapshot(...,"
+                                  " verify=False) returns it unchecked, to inspect it)")
 
 
 def _json_attr(path: Path, meta: Mapping[str, Any], key: str) -> Any:
@@ -887,11 +901,17 @@ def save_checkpoint(sim: Simulation, path: PathLike, *, keep_previous: bool = Fa
     Returns the path. Raises ``IsADirectoryError`` when ``path`` is a folder, and ``OSError``
     (``errno.ENOSPC``) before writing anything when the folder has less free space than the new file needs (about the size of the previous
     checkpoint: HDF5 can crash the process when the disk fills up during a write), and
-    ``OSError`` for a write that fails; no temporary file is left behind either way.
+    ``OSError`` for a write that fails; no temporary file is left behind either way. With
+    ``verify``, raises :class:`CheckpointError` before writing for a state with NaN or inf
+    (it could not be read back to continue from).
     """
     keep_previous, verify = _flag("keep_previous", keep_previous), _flag("verify", verify)
     path = Path(path)
     _refuse_folder(path, "checkpoint")
+    if verify and not state_is_finite(sim):  # it would not read back: say so before writing anything
+        raise CheckpointError(f"cannot checkpoint to {path}: the state holds NaN or inf (positions, velocities,"
+                              " pressures or number densities), which no restart can continue from; write it"
+                              " with write_snapshot to inspect it, or checkpoint a good state")
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays, meta = _state_of(sim)
     checksum = _checksum(arrays, meta)
@@ -1072,8 +1092,8 @@ def simulation_from_snapshot(path: PathLike, *, threads: int | None = None, **si
 
     snap = read_snapshot(path)
     if snap["initial_particles"] is None:
-        raise CheckpointError(f"{path} holds no scene particles (written by an older wcmps): build the"
-                              " Simulation from its scene and use load_checkpoint")
+        raise CheckpointError(f"{path} holds no scene particles (no /scene group: written by an older wcmps, or"
+                              " removed): build the Simulation from its scene and use load_checkpoint")
     d = dict(snap["params"])
     if threads is not None:
         d["threads"] = int(threads)

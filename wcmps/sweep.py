@@ -789,7 +789,7 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
             or core, or another wcmps version, reruns it), or one that stopped on that same
             step budget ("max_steps"); failed, diverged and errored tasks are always rerun.
         progress: a tqdm bar (default: when stderr is a terminal).
-        n_workers: worker processes of the local cluster (default: the CPU count, at most
+        n_workers: worker processes of the local cluster (default: the CPU count; either way at most
             the number of tasks); not used with ``scheduler`` or ``client``.
         log: called with progress messages: the cluster start, the tasks reused, and one
             line per finished task (index, parameters, status, wall time and any error):
@@ -904,8 +904,19 @@ def sweep(case: str | os.PathLike[str], grid: Mapping[str, Sequence[Any]] | None
         _write_table(rows, out)
 
     if pending:
-        _run_on_cluster(pending, rows, keys, scheduler=scheduler, client=client, n_workers=n_workers,
-                        progress=progress, log=log)
+        try:
+            _run_on_cluster(pending, rows, keys, scheduler=scheduler, client=client, n_workers=n_workers,
+                            progress=progress, log=log)
+        except BaseException:  # an interrupt (Ctrl-C) or a lost cluster: the table of the tasks finished so far
+            if rows:
+                try:
+                    _write_table(rows, out)
+                    if log:
+                        log(f"{out / 'sweep.csv'}: the {len(rows)} of {len(tasks)} tasks finished so far (the same"
+                            " command runs the others)")
+                except OSError:
+                    pass
+            raise
     return _write_table(rows, out)
 
 

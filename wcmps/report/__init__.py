@@ -130,10 +130,13 @@ def read_notes_file(path: str | Path) -> str:
 
 
 def regenerate_command(results_dir: str | Path, out_dir: str | Path, notes_file: str | Path | None = None,
-                       has_notes: bool = False) -> str:
+                       has_notes: bool = False, studies_dir: str | Path | None = None) -> str:
     """The ``wcmps report`` command that rebuilds a report from these folders (a
-    placeholder NOTES where notes were given without their file)."""
+    placeholder NOTES where notes were given without their file; ``--studies`` where the
+    studies were read from another folder than ``out_dir/studies``)."""
     cmd = f"wcmps report --results {shlex.quote(str(results_dir))} --out {shlex.quote(str(out_dir))}"
+    if studies_dir is not None:
+        cmd += f" --studies {shlex.quote(str(studies_dir))}"
     if notes_file is not None:
         cmd += f" --notes-file {shlex.quote(str(notes_file))}"
     elif has_notes:
@@ -145,13 +148,15 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
                  pdf: bool = True, current_hashes: Mapping[str, str] | None = None,
                  machine_note: str | None = None, notes: str | None = None,
                  notes_file: str | Path | None = None,
-                 expected_rungs: Sequence[str] | None = None) -> ReportPaths:
+                 expected_rungs: Sequence[str] | None = None,
+                 studies_dir: str | Path | None = None) -> ReportPaths:
     """Build ``out_dir/validation.md``, ``out_dir/validation.pdf`` and
     ``out_dir/figures/*.png`` from the schema-1 JSON files in ``results_dir``.
 
     ``current_hashes`` maps rung -> the input hash the current code would give;
     results whose ``provenance.input_hash`` differs are marked STALE.  The studies in
-    ``out_dir/studies/*.json`` (see :class:`Study`) are listed in their own section.
+    ``studies_dir/*.json`` (default ``out_dir/studies``; see :class:`Study`) are listed in
+    their own section; a missing folder is no studies (the section is left out).
     ``machine_note`` is one line for the title page; ``notes`` (paragraphs separated by blank
     lines, ``- `` bullets, ``## `` sub-headings) becomes a *Notes on these results* section
     after the summary (``wcmps report --notes-file reports/notes.md``); ``notes_file``, the
@@ -183,12 +188,12 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
             figures.setdefault(rung, []).append(fo)
 
     generated = _dt.datetime.now().astimezone()
-    studies, studies_skipped = load_studies(out / "studies")
+    studies, studies_skipped = load_studies(out / "studies" if studies_dir is None else studies_dir)
     blocks = build_blocks(loaded, figures, pareto, hashes_given=current_hashes is not None,
                           machine_note=machine_note, generated=generated, studies=studies,
                           studies_skipped=studies_skipped, notes=notes, expected_rungs=expected_rungs,
                           regenerate=regenerate_command(results_dir, out_dir, notes_file if notes else None,
-                                                        bool(notes and notes.strip())))
+                                                        bool(notes and notes.strip()), studies_dir))
     md_path = out / "validation.md"
     with part_file(md_path) as tmp:
         tmp.write_text(render_markdown(blocks), encoding="utf-8")
@@ -216,6 +221,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--hashes", help="JSON file mapping rung -> current input hash")
     ap.add_argument("--note", help="machine note for the title page")
     ap.add_argument("--notes-file", help="Markdown notes for a section after the summary")
+    ap.add_argument("--studies", help="folder of study files (default OUT/studies)")
     a = ap.parse_args(argv)
     hashes = None
     if a.hashes:
@@ -231,8 +237,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
     try:
         notes = read_notes_file(a.notes_file) if a.notes_file else None
+        if a.studies and not Path(a.studies).is_dir():
+            raise ReportError(f"--studies {a.studies} is not a folder")
         p = build_report(a.results, a.out, pdf=not a.no_pdf, current_hashes=hashes,
-                         machine_note=a.note, notes=notes, notes_file=a.notes_file)
+                         machine_note=a.note, notes=notes, notes_file=a.notes_file, studies_dir=a.studies)
     except ReportError as e:
         print(f"wcmps report: error: {e}", file=sys.stderr)
         return 2

@@ -174,33 +174,44 @@ def _is_numeric_col(values: list[Any]) -> bool:
 
 def notes_blocks(notes: str) -> list[Block]:
     """The report's *Notes on these results* section from Markdown-like text: paragraphs
-    separated by blank lines; a paragraph whose lines start with ``- `` is a bullet list
-    (a line indented by two or more spaces before its ``- `` is an item nested under the
-    item above it, one level per two spaces; a line that does not start with ``- ``
-    continues the item before it); a line ``## Title`` is a sub-heading."""
+    separated by blank lines; lines that start with ``- `` are a bullet list (a line
+    indented by two or more spaces before its ``- `` is an item nested under the item above
+    it, one level per two spaces; a line that does not start with ``- `` continues the item
+    before it), also right after a paragraph's last line; a line ``## Title`` is a
+    sub-heading and ``### Title`` one level below it, wherever it stands."""
     out: list[Block] = [Heading(1, "Notes on these results", "notes")]
+
+    def flush(para: list[str], items: list[str], levels: list[int]) -> None:
+        if para:
+            out.append(Para(" ".join(para)))
+        if items:
+            out.append(Bullets(list(items), list(levels) if any(levels) else []))
+        para.clear()
+        items.clear()
+        levels.clear()
+
     for chunk in re.split(r"\n\s*\n", notes.strip()):
-        raw = [ln.rstrip() for ln in chunk.strip("\n").splitlines() if ln.strip()]
-        while raw and raw[0].strip().startswith("## "):
-            out.append(Heading(2, raw.pop(0).strip()[3:].strip(), f"notes-{len(out)}"))
-        if not raw:
-            continue
-        if raw[0].strip().startswith("- "):
-            items: list[str] = []
-            levels: list[int] = []
-            for ln in raw:
-                text = ln.strip()
-                if text.startswith("- ") or not items:
-                    depth = (len(ln) - len(ln.lstrip(" "))) // 2 if text.startswith("- ") else 0
-                    # never deeper than one level below the item above it
-                    depth = min(depth, levels[-1] + 1 if levels else 0)
-                    items.append(text[2:].strip() if text.startswith("- ") else text)
-                    levels.append(depth)
-                else:
-                    items[-1] += " " + text
-            out.append(Bullets(items, levels if any(levels) else []))
-        else:
-            out.append(Para(" ".join(ln.strip() for ln in raw)))
+        para: list[str] = []
+        items: list[str] = []
+        levels: list[int] = []
+        for ln in (ln.rstrip() for ln in chunk.strip("\n").splitlines() if ln.strip()):
+            text = ln.strip()
+            heading = re.match(r"(#{2,3}) (.*)", text)
+            if heading:
+                flush(para, items, levels)
+                out.append(Heading(len(heading.group(1)), heading.group(2).strip(), f"notes-{len(out)}"))
+            elif text.startswith("- "):
+                if para:  # a list right after a paragraph's line: the paragraph ends there
+                    flush(para, [], [])
+                depth = (len(ln) - len(ln.lstrip(" "))) // 2
+                depth = min(depth, levels[-1] + 1 if levels else 0)  # one level below the item above at most
+                items.append(text[2:].strip())
+                levels.append(depth)
+            elif items:
+                items[-1] += " " + text
+            else:
+                para.append(text)
+        flush(para, items, levels)
     return out
 
 

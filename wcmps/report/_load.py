@@ -14,6 +14,8 @@ from pathlib import Path
 from typing import Any, Mapping
 
 SCHEMA_VERSION = 1
+#: The levels a results file may name (``wcmps.validation.Level``'s values; a test keeps them equal).
+LEVELS = ("quick", "default", "full")
 
 #: Operators a target may use, with their display symbol.
 OPS: dict[str, str] = {"<=": "≤", "<": "<", ">=": "≥", ">": ">", "==": "=", "!=": "≠"}
@@ -302,6 +304,9 @@ def validate(path: Path, d: dict[str, Any]) -> None:
     for key in ("title", "description", "level", "command"):
         if key in d and d[key] is not None and not isinstance(d[key], str):
             raise _fail(path, f"'{key}' must be a string")
+    if d.get("level") is not None and d["level"] not in LEVELS:
+        raise _fail(path, f"'level' must be one of {', '.join(LEVELS)}, got {d['level']!r:.60}"
+                          " (the level a rung's targets are read at)")
     if "provenance" in d and d["provenance"] is not None:
         _check_type(path, "'provenance'", d["provenance"], (dict,), "an object")
         if not _number_or_null(d["provenance"].get("threads")):
@@ -319,6 +324,9 @@ def validate(path: Path, d: dict[str, Any]) -> None:
             raise _fail(path, f"runs[{i}].label must be a string")
         if not _number_or_null(run.get("threads")):
             raise _fail(path, f"runs[{i}].threads must be a number or null")
+        if not _number_or_null(run.get("resolution")) or isinstance(run.get("resolution"), bool):
+            raise _fail(path, f"runs[{i}].resolution must be a number or null (the 'finest' run is the one with"
+                              f" the largest), got {run.get('resolution')!r:.60}")
     for key in ("targets", "tables", "plots"):
         if d.get(key) is not None:
             _check_type(path, f"'{key}'", d[key], (list,), "a list")
@@ -412,10 +420,17 @@ def _compare(x: float, op: str, v: float) -> bool:
 
 
 def finest_run(runs: list[dict[str, Any]]) -> tuple[dict[str, Any] | None, str]:
-    """The run with the largest ``resolution`` (the first one on ties, a run
-    without a resolution counting as 0, as ``wcmps.validation`` does)."""
+    """The run with the largest ``resolution`` (the first one on ties). Where some runs
+    have a finite resolution and others do not (missing, null or NaN), which run is the
+    finest is not known: None with a note (the target reads n/a), not the finest of the
+    others. Without any resolution, the first run."""
     if not runs:
         return None, "no runs"
+    known = [r for r in runs if (x := as_float(r.get("resolution"))) is not None and math.isfinite(x)]
+    if known and len(known) < len(runs):
+        lacking = next(r for r in runs if r not in known)
+        return None, (f"run {str(lacking.get('label', '?'))!r} has no finite resolution: which run is the finest"
+                      " is not known")
     best, best_res = runs[0], -math.inf
     for r in runs:
         res = as_float(r.get("resolution"))
@@ -523,6 +538,9 @@ def load_results(results_dir: str | Path,
             raise ReportError(f"{path}: not readable as JSON ({e})") from None
         if not isinstance(d, dict):
             skipped.append((path.name, f"top level is a JSON {type(d).__name__}, not an object"))
+            continue
+        if d.get("format") == "wcmps-sweep-task":  # a `wcmps sweep` output folder, not a rung's results
+            skipped.append((path.name, "a task file of `wcmps sweep` (its table is sweep.csv), not a rung's results"))
             continue
         if "schema" not in d:
             if "stability_map_version" not in d:  # a rung's side file (its map is in the rung's tables)
