@@ -301,6 +301,20 @@ def test_a_task_stopped_by_its_step_budget_says_so(tmp_path: Path) -> None:
     assert done["status"] == "ok" and done["error"] is None
 
 
+def _in_process_until(courant: float):
+    """A stand-in for sweep's cluster: the tasks run in this process, in order, until the one
+    with this Courant number, where a KeyboardInterrupt (Ctrl-C) stops the sweep."""
+    from wcmps import sweep as S
+
+    def local(pending, rows, keys, **_kw):
+        for t in pending:
+            if t["params"]["courant"] == courant:
+                raise KeyboardInterrupt
+            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
+
+    return local
+
+
 def test_an_interrupted_extended_sweep_leaves_a_table_of_the_files_as_they_are(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """An audit: courant=0.1,0.2 extended to 0.1,0.15,0.2 and interrupted while the new task
@@ -311,13 +325,7 @@ def test_an_interrupted_extended_sweep_leaves_a_table_of_the_files_as_they_are(
 
     from wcmps import sweep as S
 
-    def local(pending, rows, keys, **_kw):  # the tasks in this process instead of a cluster
-        for t in pending:
-            if t["params"]["courant"] == 0.15:
-                raise KeyboardInterrupt
-            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
-
-    monkeypatch.setattr(S, "_run_on_cluster", local)
+    monkeypatch.setattr(S, "_run_on_cluster", _in_process_until(courant=0.15))
     out = tmp_path / "s"
     kw = dict(t_end=0.002, out_dir=out, progress=False)
     first = S.sweep("hydrostatic", {"resolution": [8], "courant": [0.1, 0.2]}, **kw)
@@ -341,13 +349,7 @@ def test_an_interrupted_sweep_writes_the_table_of_the_tasks_finished(
 
     from wcmps import sweep as S
 
-    def local(pending, rows, keys, **_kw):  # the tasks in this process instead of a cluster
-        for t in pending:
-            if t["params"]["courant"] == 0.2:
-                raise KeyboardInterrupt
-            rows[t["index"]] = S._row(S.run_task(t), keys, Path(t["path"]))
-
-    monkeypatch.setattr(S, "_run_on_cluster", local)
+    monkeypatch.setattr(S, "_run_on_cluster", _in_process_until(courant=0.2))
     out = tmp_path / "s"
     lines: list[str] = []
     with pytest.raises(KeyboardInterrupt):
