@@ -341,8 +341,6 @@ def cmd_report(args: argparse.Namespace) -> int:
         print(f"wcmps: warning: {results} holds no results (*.json): the report will say there is nothing to"
               " report", file=sys.stderr)
     studies = Path(args.studies) if args.studies else None
-    if studies is not None and not studies.is_dir():
-        raise CliError(f"--studies {studies} is not a folder of study files (*.json)", EXIT_USAGE)
     if studies is None and not (Path(args.out) / "studies").is_dir():
         _info(f"no studies folder {Path(args.out) / 'studies'}: the report lists no studies outside the ladder"
               " (give --studies DIR, e.g. reports/studies)")
@@ -449,19 +447,24 @@ class _ProgressLines:
               f" {_duration(wall)} wall, about {_duration(left)} left")
 
 
-def _previous_schedule(out: Path, output_every: float | None,
+def _previous_run(out: Path) -> dict[str, Any] | None:
+    """For ``--restart``: ``out/run.json`` of the run it continues, None when it cannot be
+    read as a JSON object (a run writes it when it starts, so a run killed part-way leaves it)."""
+    try:
+        prev = json.loads((out / "run.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return prev if isinstance(prev, dict) else None
+
+
+def _previous_schedule(prev: dict[str, Any] | None, path: Path, output_every: float | None,
                        checkpoint_every: float | None) -> tuple[float | None, float | None, bool]:
     """For ``--restart``: the output and checkpoint intervals of the run that wrote
-    ``out/run.json``, for those not given on the command line, and whether that file could
-    be read (a run writes it when it starts, so a run killed part-way leaves its schedule).
-    Callbacks land the steps on their times, so a continuation with other intervals takes
-    other steps than the run it continues (not bitwise one uninterrupted run)."""
-    path = out / "run.json"
-    try:
-        prev = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return output_every, checkpoint_every, False
-    if not isinstance(prev, dict) or not ({"output_every", "checkpoint_every"} & set(prev)):
+    ``path`` (``prev``, its :func:`_previous_run`), for those not given on the command line,
+    and whether its schedule is known. Callbacks land the steps on their times, so a
+    continuation with other intervals takes other steps than the run it continues (not
+    bitwise one uninterrupted run)."""
+    if prev is None or not ({"output_every", "checkpoint_every"} & set(prev)):
         return output_every, checkpoint_every, False
 
     def interval(key: str) -> float | None:
@@ -485,16 +488,11 @@ def _previous_schedule(out: Path, output_every: float | None,
     return output_every, checkpoint_every, True
 
 
-def _previous_overrides(out: Path) -> dict[str, Any]:
+def _previous_overrides(prev: dict[str, Any] | None, path: Path) -> dict[str, Any]:
     """For ``--restart`` without ``--param``: the ``--param`` values of the run that wrote
-    ``out/run.json`` (its ``overrides``), so that the continuation builds the simulation the
-    checkpoint came from; {} when the file holds none or cannot be read."""
-    path = out / "run.json"
-    try:
-        prev = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return {}
-    over = prev.get("overrides") if isinstance(prev, dict) else None
+    ``path`` (``prev``, its :func:`_previous_run`: its ``overrides``), so that the
+    continuation builds the simulation the checkpoint came from; {} when it holds none."""
+    over = prev.get("overrides") if prev is not None else None
     if not isinstance(over, dict) or not all(isinstance(k, str) for k in over):
         return {}
     if over:
@@ -593,9 +591,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         output_every, checkpoint_every = args.output_every, args.checkpoint_every
         schedule_known = True
         if args.restart:  # the intervals not given are the previous run's: the same steps as one uninterrupted run
-            output_every, checkpoint_every, schedule_known = _previous_schedule(out, output_every, checkpoint_every)
+            prev = _previous_run(out)
+            output_every, checkpoint_every, schedule_known = _previous_schedule(prev, out / "run.json", output_every,
+                                                                                checkpoint_every)
             if not args.param:  # and so are its --param values: the simulation its checkpoint came from
-                overrides = _previous_overrides(out)
+                overrides = _previous_overrides(prev, out / "run.json")
         every = None
         if not args.no_output:
             every = output_every if output_every else t_end / 20

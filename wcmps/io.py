@@ -71,6 +71,7 @@ keeps the continuation bitwise identical (see :func:`load_checkpoint`).
 from __future__ import annotations
 
 import errno
+import contextlib
 import hashlib
 import json
 import math
@@ -280,9 +281,9 @@ class PvdWriter:
     Args:
         path: the ``.pvd`` file.
         append: keep the entries of an existing file at ``path`` (e.g. after a restart);
-            by default an existing file is started afresh. An existing file that is not a
-            readable collection raises :class:`~wcmps.errors.ParameterError` (it is not
-            overwritten).
+            by default an existing file is started afresh (``replaced``: how many entries
+            it listed). An existing file that is not a readable collection raises
+            :class:`~wcmps.errors.ParameterError` when appending (it is not overwritten).
 
     Use as a context manager or call :meth:`close`::
 
@@ -295,6 +296,10 @@ class PvdWriter:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.entries: list[tuple[float, str]] = []
         self.closed = False
+        self.replaced = 0  # entries of an existing collection started afresh (append=False)
+        if not append and self.path.exists():
+            with contextlib.suppress(ET.ParseError, ValueError, OSError):
+                self.replaced = len(read_pvd(self.path))
         if append and self.path.exists():
             try:
                 self.entries = read_pvd(self.path)
@@ -397,14 +402,7 @@ class VtuOutput:
         self.name = name
         self.fluid_only = fluid_only
         self._append = append
-        pvd_path = self.directory / f"{name}.pvd"
-        self._replaced = 0  # frames the existing collection listed, replaced by this series
-        if not append and pvd_path.exists():
-            try:
-                self._replaced = len(read_pvd(pvd_path))
-            except (ET.ParseError, ValueError, OSError):
-                pass
-        self.pvd = PvdWriter(pvd_path, append=append)
+        self.pvd = PvdWriter(self.directory / f"{name}.pvd", append=append)
         self.index = len(self.pvd.entries)
         self.files: list[Path] = []
 
@@ -428,12 +426,12 @@ class VtuOutput:
                 if q.parent.resolve() == self.directory.resolve() and q.name.startswith(f"{self.name}_") \
                         and q.suffix == ".vtu":
                     _unlink_quietly(q)
-        if self._replaced and self.index == 0 and sim.time > 0.0:
+        if self.pvd.replaced and self.index == 0 and sim.time > 0.0:
             from .params import WcmpsWarning
 
             warnings.warn(
                 f"VtuOutput writes its first frame at t = {sim.time:.6g} s into {self.directory}, whose"
-                f" {self.name}.pvd listed {self._replaced} frame(s) of an earlier run: they are replaced from"
+                f" {self.name}.pvd listed {self.pvd.replaced} frame(s) of an earlier run: they are replaced from"
                 f" {self.name}_00000.vtu (a restart from a checkpoint?); pass append=True to continue that series",
                 WcmpsWarning, stacklevel=2)
         path = self.directory / f"{self.name}_{self.index:05d}.vtu"

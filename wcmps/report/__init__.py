@@ -156,7 +156,8 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
     ``current_hashes`` maps rung -> the input hash the current code would give;
     results whose ``provenance.input_hash`` differs are marked STALE.  The studies in
     ``studies_dir/*.json`` (default ``out_dir/studies``; see :class:`Study`) are listed in
-    their own section; a missing folder is no studies (the section is left out).
+    their own section; a missing default folder is no studies (the section is left out), a
+    ``studies_dir`` given that is not a folder a :class:`ReportError`.
     ``machine_note`` is one line for the title page; ``notes`` (paragraphs separated by blank
     lines, ``- `` bullets, ``## `` sub-headings) becomes a *Notes on these results* section
     after the summary (``wcmps report --notes-file reports/notes.md``); ``notes_file``, the
@@ -168,6 +169,8 @@ def build_report(results_dir: str | Path = "results", out_dir: str | Path = "rep
     from ._doc import FigureOutcome, build_blocks
     from ._markdown import render_markdown
 
+    if studies_dir is not None and not Path(studies_dir).is_dir():  # before any figure is drawn
+        raise ReportError(f"--studies {studies_dir} is not a folder of study files (*.json)")
     loaded = load_results(results_dir, current_hashes)
     out = Path(out_dir)
     fig_dir = out / "figures"
@@ -237,8 +240,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
     try:
         notes = read_notes_file(a.notes_file) if a.notes_file else None
-        if a.studies and not Path(a.studies).is_dir():
-            raise ReportError(f"--studies {a.studies} is not a folder")
         p = build_report(a.results, a.out, pdf=not a.no_pdf, current_hashes=hashes,
                          machine_note=a.note, notes=notes, notes_file=a.notes_file, studies_dir=a.studies)
     except ReportError as e:

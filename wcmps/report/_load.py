@@ -324,7 +324,7 @@ def validate(path: Path, d: dict[str, Any]) -> None:
             raise _fail(path, f"runs[{i}].label must be a string")
         if not _number_or_null(run.get("threads")):
             raise _fail(path, f"runs[{i}].threads must be a number or null")
-        if not _number_or_null(run.get("resolution")) or isinstance(run.get("resolution"), bool):
+        if not _number_or_null(run.get("resolution")):  # is_number: a bool is not one
             raise _fail(path, f"runs[{i}].resolution must be a number or null (the 'finest' run is the one with"
                               f" the largest), got {run.get('resolution')!r:.60}")
     for key in ("targets", "tables", "plots"):
@@ -426,20 +426,17 @@ def finest_run(runs: list[dict[str, Any]]) -> tuple[dict[str, Any] | None, str]:
     others. Without any resolution, the first run."""
     if not runs:
         return None, "no runs"
-    known = [r for r in runs if (x := as_float(r.get("resolution"))) is not None and math.isfinite(x)]
-    if known and len(known) < len(runs):
-        lacking = next(r for r in runs if r not in known)
+    got = [as_float(r.get("resolution")) for r in runs]
+    res = [x if x is not None and math.isfinite(x) else math.nan for x in got]
+    finite = [not math.isnan(x) for x in res]
+    if not any(finite):
+        return runs[0], ("no run has a resolution; first run used"
+                         if all(r.get("resolution") is None for r in runs) else "")
+    if not all(finite):
+        lacking = runs[finite.index(False)]
         return None, (f"run {str(lacking.get('label', '?'))!r} has no finite resolution: which run is the finest"
                       " is not known")
-    best, best_res = runs[0], -math.inf
-    for r in runs:
-        res = as_float(r.get("resolution"))
-        res = res if res is not None and math.isfinite(res) else 0.0
-        if res > best_res:
-            best, best_res = r, res
-    if all(r.get("resolution") is None for r in runs):
-        return best, "no run has a resolution; first run used"
-    return best, ""
+    return runs[max(range(len(runs)), key=lambda k: res[k])], ""  # max: the first one on ties
 
 
 def evaluate_target(t: Mapping[str, Any], runs: list[dict[str, Any]]) -> TargetResult:
