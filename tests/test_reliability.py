@@ -1023,6 +1023,49 @@ def test_a_flag_a_complex_or_an_array_is_not_a_number_anywhere() -> None:
     assert np.isfinite(section(sim, np.array(0.1))["depth"])
 
 
+def test_flags_and_counts_have_one_reading_everywhere() -> None:
+    # One check each (params.flag, params.integer) for the keyword flags and the counts of
+    # params, scene, geometry, probes, io and the open boundaries. scene.build read re_ratio
+    # with float(), so a flag (True -> 1) or a text ("3.1") passed as a kernel radius.
+    from wcmps.geometry import Polyline
+    from wcmps.params import flag, integer
+    from wcmps.probes import ProbeSet, pressure_at
+
+    assert flag("f", np.True_) is True and flag("f", False) is False
+    for bad in ("no", 1, 0.0, None, np.array([True])):
+        with pytest.raises(ParameterError, match="f must be True or False"):
+            flag("f", bad)
+    with pytest.raises(GeometryError, match="f must be True or False"):
+        flag("f", "yes", GeometryError)
+    assert integer(np.int16(3)) == 3 and type(integer(np.int64(3))) is int and integer(0) == 0
+    for bad in (True, np.False_, 2.0, "2", None, np.array(2)):
+        assert integer(bad) is None
+    s = tank()
+    for bad in (True, np.True_, "3.1", 3.1 + 0j):
+        with pytest.raises(GeometryError, match="re_ratio must be a real number"):
+            s.build(bad)  # type: ignore[arg-type]
+    assert s.build(np.float32(3.1)).layers == s.build(3.1).layers
+    for bad in ("no", 1):
+        with pytest.raises(GeometryError, match="closed_top must be True or False"):
+            Scene(spacing=0.02).add_box(0.0, 0.0, 0.2, 0.2, closed_top=bad)  # type: ignore[arg-type]
+        with pytest.raises(GeometryError, match="trim_fluid must be True or False"):
+            s.build(3.1, trim_fluid=bad)  # type: ignore[arg-type]
+        with pytest.raises(ParameterError, match="free_slip must be True or False"):
+            small_params(free_slip=bad)
+    for bad in (True, 2.0, -1):
+        with pytest.raises(ParameterError, match="threads must be an integer"):
+            small_params(threads=bad)
+    for bad in (np.True_, 2.0, 0):
+        with pytest.raises(GeometryError, match="layers must be an integer"):
+            Polyline(np.array([[0.0, 0.0], [1.0, 0.0]]), layers=bad)  # type: ignore[arg-type]
+    assert small_params(threads=np.int8(2)).threads == 2 and type(small_params(threads=np.int8(2)).threads) is int
+    sim = Simulation(tank(), small_params())
+    with pytest.raises(ParameterError, match="include_walls must be True or False"):
+        pressure_at(sim, [(0.1, 0.05)], include_walls="no")  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="min_neighbors must be an integer"):
+        ProbeSet().front(min_neighbors=np.True_)  # type: ignore[arg-type]
+
+
 def test_arguments_of_the_wrong_type_name_themselves() -> None:
     with pytest.raises(ParameterError, match="on_divergence must be a folder path or None"):
         Simulation(tank(), small_params(), on_divergence=5)  # type: ignore[arg-type]

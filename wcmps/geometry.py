@@ -16,7 +16,7 @@ from typing import Literal, Sequence
 import numpy as np
 
 from .errors import GeometryError, InputArrayError
-from .params import real_number
+from .params import integer, real_number
 
 __all__ = [
     "Rectangle",
@@ -368,8 +368,7 @@ class Polyline:
                     f"the wall polyline turns back on itself at ({v[i, 0]:.6g}, {v[i, 1]:.6g}) (its next segment"
                     " runs back along the previous one): remove the back-and-forth vertices; a plate of zero"
                     " thickness has no solid behind either face, draw its two faces at least one spacing apart")
-        if self.layers is not None and (not isinstance(self.layers, (int, np.integer)) or isinstance(self.layers, bool)
-                                        or not 1 <= self.layers <= MAX_WALL_LAYERS):
+        if self.layers is not None and ((n := integer(self.layers)) is None or not 1 <= n <= MAX_WALL_LAYERS):
             raise GeometryError(
                 f"layers must be an integer in 1..{MAX_WALL_LAYERS} or None (enough for the kernel),"
                 f" got {self.layers!r}")

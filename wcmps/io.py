@@ -86,7 +86,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Union
 import numpy as np
 
 from .errors import CheckpointError, ParameterError
-from .params import MAX_THREADS
+from .params import MAX_THREADS, flag, integer
 from .scene import Kind
 from .simulation import Every, Simulation, State
 
@@ -130,13 +130,6 @@ _RESULT_NEUTRAL_PARAMS = frozenset({"threads"})
 
 # ============================================================================ VTU / PVD
 
-def _flag(name: str, value: object) -> bool:
-    """A keyword flag: True or False (a numpy bool is taken as the bool). A text such as
-    "no" would otherwise be truthy and do the opposite of what it says."""
-    if not isinstance(value, (bool, np.bool_)):
-        raise ParameterError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
-
 def _point_arrays(obj: Any) -> dict[str, np.ndarray]:
     """id-sorted x, y, u, v, p, n, kind, surface, id of a Simulation, State or snapshot."""
     if isinstance(obj, Simulation):
@@ -168,7 +161,7 @@ def write_vtu(sim_or_state: Simulation | State | Mapping[str, Any], path: PathLi
     """
     import meshio
 
-    fluid_only = _flag("fluid_only", fluid_only)
+    fluid_only = flag("fluid_only", fluid_only)
     a = _point_arrays(sim_or_state)
     if fluid_only:
         keep = a["kind"] == Kind.FLUID
@@ -395,7 +388,7 @@ class VtuOutput:
                  fluid_only: bool = False, append: bool = False) -> None:
         if not isinstance(name, str) or not name or any(c in name for c in "/\\"):
             raise ParameterError(f"name must be a plain file name stem, got {name!r}")
-        fluid_only, append = _flag("fluid_only", fluid_only), _flag("append", append)
+        fluid_only, append = flag("fluid_only", fluid_only), flag("append", append)
         self.directory = Path(directory)
         self.directory.mkdir(parents=True, exist_ok=True)
         self.every = every
@@ -903,7 +896,7 @@ def save_checkpoint(sim: Simulation, path: PathLike, *, keep_previous: bool = Fa
     ``verify``, raises :class:`CheckpointError` before writing for a state with NaN or inf
     (it could not be read back to continue from).
     """
-    keep_previous, verify = _flag("keep_previous", keep_previous), _flag("verify", verify)
+    keep_previous, verify = flag("keep_previous", keep_previous), flag("verify", verify)
     path = Path(path)
     _refuse_folder(path, "checkpoint")
     if verify and not state_is_finite(sim):  # it would not read back: say so before writing anything
@@ -1084,8 +1077,7 @@ def simulation_from_snapshot(path: PathLike, *, threads: int | None = None, **si
 
     if "capacity" in sim_kwargs:
         raise ParameterError("simulation_from_snapshot uses the stored capacity: do not pass capacity")
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
-                                or not 0 <= threads <= MAX_THREADS):
+    if threads is not None and ((n := integer(threads)) is None or not 0 <= n <= MAX_THREADS):
         raise ParameterError(f"threads must be an integer from 0 (all processors) to {MAX_THREADS}, got {threads!r}")
 
     snap = read_snapshot(path)
@@ -1140,7 +1132,7 @@ class CheckpointEvery:
 
     def __init__(self, path: PathLike = "checkpoint.h5", every: Every | None = None, *,
                  keep_previous: bool = False) -> None:
-        keep_previous = _flag("keep_previous", keep_previous)
+        keep_previous = flag("keep_previous", keep_previous)
         p = Path(path)
         if p.is_dir() or str(path).endswith(("/", os.sep)) or (p.suffix == "" and not p.exists()):
             p = p / "checkpoint.h5"

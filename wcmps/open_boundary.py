@@ -43,7 +43,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .errors import GeometryError, ParameterError
-from .params import SolverParams, WcmpsWarning, real_number
+from .params import SolverParams, WcmpsWarning, flag, integer, real_number
 from .scene import Kind, ParticleSet, Scene, behind_nearest_wall, join_walls
 from .simulation import Simulation
 
@@ -364,9 +364,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         raise ParameterError(f"open boundaries need gravity along -y (gx = 0, gy < 0), got gravity ="
                              f" {params.gravity}: the outlet's hydrostatic pressure and the inlet's rows assume"
                              " it; tilt the geometry instead of gravity")
-    if not isinstance(trim_fluid, (bool, np.bool_)):
-        raise ParameterError(f"trim_fluid must be True or False, got {trim_fluid!r}")
-    ps = scene.build(params.re_ratio, trim_fluid=bool(trim_fluid))
+    ps = scene.build(params.re_ratio, trim_fluid=flag("trim_fluid", trim_fluid))
     xmin, ymin, xmax, ymax = box = ps.bounds
     solids = _Solids(scene, ps, l0)
     bx, by, bu, specs = [], [], [], []
@@ -550,9 +548,10 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
     n_dyn = int(np.count_nonzero((ps.kind == Kind.FLUID) | (ps.kind == Kind.INFLOW)))
     if store is None:
         store = max(2000, 2 * n_dyn)
-    if isinstance(store, bool) or not isinstance(store, (int, np.integer)) or store < 0:
+    n_store = integer(store)
+    if n_store is None or n_store < 0:
         raise ParameterError(f"store must be a non-negative integer particle count, got {store!r}")
-    sim = Simulation(ps, params, capacity=len(ps) + int(store), **kwargs)  # type: ignore[arg-type]
+    sim = Simulation(ps, params, capacity=len(ps) + n_store, **kwargs)  # type: ignore[arg-type]
     for x_start, x_end, ry, ru, travel in specs:
         sim.core.add_inlet(x_start, x_end, ry, ru, travel)
     for o in outlets:

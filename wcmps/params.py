@@ -64,8 +64,8 @@ _NOT_REAL = (bool, np.bool_, str, bytes, complex, np.complexfloating)
 def real_number(name: str, value: object, error: type[Exception] = ParameterError) -> float:
     """``value`` as a float, or ``error`` saying that ``name`` must be a real number.
 
-    The package's one check of a scalar input (``geometry``, ``simulation``, ``probes`` and
-    ``open_boundary`` call it; ``builders`` and ``reference`` load without the package, by
+    The package's one check of a scalar input (``geometry``, ``scene``, ``simulation``,
+    ``probes`` and ``open_boundary`` call it; ``builders`` and ``reference`` load without the package, by
     path, and keep their own). Refused: None, a bool, a text, a complex number and an array
     of more than one dimension; a 0-d array is read as its element. Finiteness and range are
     the caller's, with its own message."""
@@ -79,6 +79,27 @@ def real_number(name: str, value: object, error: type[Exception] = ParameterErro
         return float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise error(f"{name} must be a real number, got {value!r}") from None
+
+
+def flag(name: str, value: object, error: type[Exception] = ParameterError) -> bool:
+    """``value`` as a bool, or ``error`` saying that ``name`` must be True or False.
+
+    The package's one check of a keyword flag: a NumPy bool is read as the bool; anything
+    else is refused, because a text such as ``"no"`` or a number would be truthy and do the
+    opposite of what it says."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise error(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def integer(value: object) -> int | None:
+    """``value`` as an int if it is an integer (Python's or NumPy's), else None.
+
+    The package's one reading of a count: a bool (NumPy's too) is not one, nor is a float
+    such as ``2.0`` or a text. The caller checks the range and raises with its own message."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        return None
+    return int(value)
 
 
 def _finite_positive(name: str, value: float) -> float:
@@ -295,16 +316,13 @@ class SolverParams:
             raise ParameterError("wall_pressure_floor applies to extrapolated wall pressures: use "
                                  "wall_pressure='extrapolated' or 'dynamic', or a floor of 0")
         set_(self, "wall_pressure_floor", floor)
-        if (not isinstance(self.threads, (int, np.integer)) or isinstance(self.threads, (bool, np.bool_))
-                or not 0 <= self.threads <= MAX_THREADS):
+        threads = integer(self.threads)
+        if threads is None or not 0 <= threads <= MAX_THREADS:
             raise ParameterError(f"threads must be an integer from 0 (all processors) to {MAX_THREADS},"
                                  f" got {self.threads!r}")
-        set_(self, "threads", int(self.threads))
-        for flag in ("clip_negative_pressure", "free_slip"):
-            val = getattr(self, flag)
-            if not isinstance(val, (bool, np.bool_)):
-                raise ParameterError(f"{flag} must be True or False, got {val!r}")
-            set_(self, flag, bool(val))
+        set_(self, "threads", threads)
+        for name in ("clip_negative_pressure", "free_slip"):
+            set_(self, name, flag(name, getattr(self, name)))
         if self.free_slip and self.wall_roughness > 0.0:
             raise ParameterError("wall_roughness needs no-slip walls: a free-slip wall has no friction "
                                  "(free_slip=False, or wall_roughness=0)")

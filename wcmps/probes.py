@@ -17,14 +17,14 @@ Example::
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, NamedTuple
 
 import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
 from .errors import InputArrayError, ParameterError
-from .params import real_number
+from .params import flag, integer, real_number
 from .scene import Kind
 
 if TYPE_CHECKING:
@@ -71,13 +71,9 @@ def _min_support(value: object) -> float:
     return v  # type: ignore[return-value]
 
 
-def _include_walls(value: object) -> None:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ParameterError(f"include_walls must be True or False, got {value!r}")
-
-
 def _min_neighbors(value: object) -> None:
-    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 0:
+    n = integer(value)
+    if n is None or n < 0:
         raise ParameterError(f"min_neighbors must be an integer >= 0, got {value!r}")
 
 
@@ -137,7 +133,7 @@ def pressure_at(sim: "Simulation", points: object, *, min_support: float = 0.2,
     sim = _check_sim(sim)
     P = _points(points)
     min_support = _min_support(min_support)
-    _include_walls(include_walls)
+    flag("include_walls", include_walls)
     kind = sim.view("kind")
     sel = (kind == Kind.FLUID) | ((kind == Kind.WALL) if include_walls else False)
     x, y, p = sim.view("x")[sel], sim.view("y")[sel], sim.view("p")[sel]
@@ -310,6 +306,15 @@ _UNITS = {"p_Pa": "Pa", "level_m": "m", "q_m2_per_s": "m2/s", "depth_m": "m", "v
           "x_m": "m", "time_s": "s", "step": "-"}
 
 
+class _Probe(NamedTuple):
+    """One probe of a :class:`ProbeSet`."""
+
+    name: str
+    spec: dict[str, Any]  #: its description, in the table's ``attrs["probes"]``
+    func: Callable[["Simulation"], dict[str, float]]  #: one sample: column -> value
+    sim_check: Callable[["Simulation"], object] | None  #: a check that needs the simulation (at attach)
+
+
 class ProbeSet:
     """Named probes sampled together on a schedule, as a pandas DataFrame.
 
@@ -329,8 +334,7 @@ class ProbeSet:
     """
 
     def __init__(self) -> None:
-        self._probes: list[tuple[str, dict[str, Any], Callable[["Simulation"], dict[str, float]]]] = []
-        self._sim_checks: list[tuple[str, Callable[["Simulation"], object]]] = []  # (probe, check needing the sim)
+        self._probes: list[_Probe] = []
         self._columns: list[str] = []
         self.rows: list[dict[str, float]] = []
 
@@ -339,7 +343,7 @@ class ProbeSet:
              sim_check: Callable[["Simulation"], object] | None = None) -> "ProbeSet":
         if not isinstance(name, str) or not name or not name.replace("_", "").replace("-", "").isalnum():
             raise ParameterError(f"probe name must be a non-empty identifier (letters, digits, _ or -), got {name!r}")
-        if any(name == n for n, _, _ in self._probes):
+        if any(name == p.name for p in self._probes):
             raise ParameterError(f"probe name {name!r} is already used by another probe: pick another name (the"
                                  " table's attrs['probes'] is keyed by name)")
         taken = set(self._columns) | {"time_s", "step"}
@@ -348,10 +352,8 @@ class ProbeSet:
             raise ParameterError(f"probe name {name!r} is already used (column {clash[0]}): pick another name")
         if self.rows:
             raise ParameterError("add probes before the first sample (the table has fixed columns)")
-        self._probes.append((name, spec, func))
+        self._probes.append(_Probe(name, spec, func, sim_check))
         self._columns.extend(columns)
-        if sim_check is not None:
-            self._sim_checks.append((name, sim_check))
         return self
 
     def pressure(self, name: str, point: object, *, min_support: float = 0.2,
@@ -361,7 +363,7 @@ class ProbeSet:
         if P.shape != (1, 2):
             raise InputArrayError(f"a pressure probe takes one point (x, y), got shape {np.shape(point)}")  # type: ignore[call-overload]  # as above
         _min_support(min_support)
-        _include_walls(include_walls)
+        flag("include_walls", include_walls)
         pt = (float(P[0, 0]), float(P[0, 1]))
         col = f"{name}_p_Pa"
         return self._add(name, {"kind": "pressure", "point": pt}, [col],
@@ -414,7 +416,7 @@ class ProbeSet:
         for a strip too narrow for its spacing or reaching into an inlet buffer or past an
         outlet (the checks of :func:`water_level` and :func:`section`)."""
         x0, y0, x1, y1 = sim.particles.bounds
-        for name, spec, _ in self._probes:
+        for name, spec, _, _ in self._probes:
             x = spec.get("x", spec.get("point", (None,))[0])
             y = spec.get("point", (None, None))[1]
             if y is None:
@@ -423,11 +425,13 @@ class ProbeSet:
                 where = (f"x = {x:g}" if y is None else f"bed_y = {y:g}" if x is None else f"({x:g}, {y:g})")
                 raise ParameterError(f"probe {name!r} at {where} lies outside the simulation's domain box"
                                      f" ({x0:g}, {y0:g}, {x1:g}, {y1:g}): it would read NaN at every sample")
-        for name, check in self._sim_checks:
+        for probe in self._probes:
+            if probe.sim_check is None:
+                continue
             try:
-                check(sim)
+                probe.sim_check(sim)
             except ParameterError as e:
-                raise ParameterError(f"probe {name!r}: {e}") from None
+                raise ParameterError(f"probe {probe.name!r}: {e}") from None
 
     def sample(self, sim: "Simulation") -> dict[str, float]:
         """Evaluate every probe now and append a row (the first checks that every probe lies
@@ -436,8 +440,8 @@ class ProbeSet:
         if not self.rows:
             self._check_on(sim)
         row: dict[str, float] = {"time_s": sim.time, "step": sim.step}
-        for _, _, func in self._probes:
-            row.update(func(sim))
+        for probe in self._probes:
+            row.update(probe.func(sim))
         self.rows.append(row)
         return row
 
@@ -460,5 +464,5 @@ class ProbeSet:
         for c in df.columns:
             units[c] = next((u for suffix, u in _UNITS.items() if c == suffix or c.endswith("_" + suffix)), "")
         df.attrs["units"] = units
-        df.attrs["probes"] = {name: spec for name, spec, _ in self._probes}
+        df.attrs["probes"] = {p.name: p.spec for p in self._probes}
         return df

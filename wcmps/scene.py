@@ -15,6 +15,7 @@ from scipy.spatial import cKDTree
 from .errors import GeometryError
 from .geometry import (MAX_COORDINATE, FluidShape, Polygon, Polyline, Rectangle, _points_in_polygon, as_points,
                        signed_distance_to_polyline, _vertex_turns)
+from .params import flag, real_number
 
 __all__ = ["Kind", "Scene", "ParticleSet"]
 
@@ -170,9 +171,7 @@ class Scene:
         lid when ``closed_top``. Returns the scene; raises GeometryError unless the
         values are finite with x1 > x0 and y1 > y0."""
         Rectangle(x0, y0, x1, y1)  # validates
-        if not isinstance(closed_top, (bool, np.bool_)):
-            raise GeometryError(f"closed_top must be True or False, got {closed_top!r}")
-        if closed_top:
+        if flag("closed_top", closed_top, GeometryError):
             pts = [[x0, y1], [x0, y0], [x1, y0], [x1, y1], [x0, y1]]
         else:
             pts = [[x0, y1], [x0, y0], [x1, y0], [x1, y1]]
@@ -206,14 +205,10 @@ class Scene:
         than 5e7 particles in all (:data:`MAX_SCENE_PARTICLES`).
         """
         l0 = self.spacing
-        try:
-            rr = float(re_ratio)
-        except (TypeError, ValueError):
-            raise GeometryError(f"re_ratio must be a number (re/l0, 2.1 to 4.0 usual), got {re_ratio!r}") from None
+        rr = real_number("re_ratio", re_ratio, GeometryError)
         if not (math.isfinite(rr) and 1.0 <= rr <= 8.0):
             raise GeometryError(f"re_ratio must be in [1, 8] (re/l0, 2.1 to 4.0 usual), got {re_ratio!r}")
-        if not isinstance(trim_fluid, (bool, np.bool_)):
-            raise GeometryError(f"trim_fluid must be True or False, got {trim_fluid!r}")
+        flag("trim_fluid", trim_fluid, GeometryError)
         need = max(2, math.ceil(rr - 1e-9))
         if not self.fluids:
             raise GeometryError("the scene has no fluid: add a fluid region with add_fluid()")

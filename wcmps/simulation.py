@@ -17,7 +17,7 @@ import pandas as pd
 
 from . import _core
 from .errors import GeometryError, InputArrayError, ParameterError, SimulationDiverged, WcmpsError
-from .params import PressureGradient, SolverParams, WallPressure, WcmpsWarning, real_number
+from .params import PressureGradient, SolverParams, WallPressure, WcmpsWarning, integer, real_number
 from .scene import Kind, ParticleSet, Scene
 
 __all__ = ["Simulation", "Every", "State", "RunStats", "DENSITY_BOUND"]
@@ -84,11 +84,12 @@ def _check_particle_set(ps: ParticleSet, params: SolverParams) -> ParticleSet:
     if abs(float(ps.spacing) - params.spacing) > 1e-12 * params.spacing:
         raise ParameterError(f"ParticleSet spacing {ps.spacing!r} differs from params.spacing"
                              f" {params.spacing:g}: use one value")
-    if isinstance(ps.layers, bool) or not isinstance(ps.layers, (int, np.integer)) or ps.layers < 0:
+    layers = integer(ps.layers)
+    if layers is None or layers < 0:
         raise InputArrayError(f"ParticleSet.layers must be an integer >= 0 (wall + ghost layers), got {ps.layers!r}")
     notes = ps.notes if isinstance(ps.notes, (list, tuple)) else []
     return ParticleSet(x=x, y=y, u=u, v=v, kind=kind.astype(np.int8), wall_of=wall_of.astype(np.int32),
-                       spacing=float(ps.spacing), bounds=b, layers=int(ps.layers),
+                       spacing=float(ps.spacing), bounds=b, layers=layers,
                        notes=[str(t) for t in notes])
 
 
