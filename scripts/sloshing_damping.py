@@ -147,15 +147,15 @@ def slosh_run(name: str, t_end: float, threads: int) -> dict[str, Any]:
     start = time.perf_counter()
     try:
         sim.run(t_end, progress=False)
-    except SimulationDiverged as e:
-        status = f"diverged: {e}"
+    except SimulationDiverged as err:
+        status = f"diverged: {err}"
     wall = time.perf_counter() - start
     t, amp = (np.array(c) for c in zip(*rows))
-    e = sim.energies()
+    energies = sim.energies()
     return {"name": name, "resolution": resolution, "overrides": overrides, "status": status,
             "t_end": t_end, "reached": sim.time, "steps": sim.step, "wall_s": wall, "threads": sim.threads,
             "fluid_particles": sim.n_fluid, "c0": sim.params.sound_speed, "initial_amplitude_m": float(amp[0]),
-            **analyse(t, amp), "kinetic_energy_end_J_per_m": e["kinetic"], "cpu": cpu_model()}
+            **analyse(t, amp), "kinetic_energy_end_J_per_m": energies["kinetic"], "cpu": cpu_model()}
 
 
 def main(argv: list[str] | None = None) -> int:
