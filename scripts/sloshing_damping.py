@@ -11,9 +11,9 @@ Measured every 0.005 s: the mode's amplitude A(t), the least-squares fit of the 
 at every lattice column (:func:`wcmps.probes.water_level`) to ``mean + A cos(k x)``. The
 mode's extremes near every half period (within a quarter period of ``n T / 2``) give the
 start-up loss, ``1 -`` the first extreme after the start over the initial amplitude (the
-water starts with a pressure of zero, the lattice's own, not the hydrostatic one, and
-settles onto it in the first half period), and a loss per period from the mean ratio of the
-extremes one period apart after it. A damped cosine
+water starts with the lattice's pressure of zero, not the hydrostatic one; the
+``gravity_ramp`` variant tells whether that is what the first half period costs), and a
+loss per period from the mean ratio of the extremes one period apart after it. A damped cosine
 ``A0 exp(-gamma t) cos(omega t + phi) + c`` fitted to A(t) from t = T (after the start-up)
 to the end gives the period error ``2 pi / omega / T - 1`` and a second reading of the loss
 per period, ``1 - exp(-gamma T)``.
@@ -73,6 +73,7 @@ VARIANTS: dict[str, tuple[int, dict[str, Any]]] = {
     "courant=0.1": (24, {"courant": 0.1}),
     "wall_contact=0": (24, {"wall_contact": 0.0}),
     "re_ratio=4.0": (24, {"re_ratio": 4.0}),
+    "gravity_ramp=0.1": (24, {"gravity_ramp": 0.1}),
     "free_slip": (24, {"free_slip": True}),
     "c0=10 sqrt(gh)": (24, {"sound_speed_factor": 10.0}),
     "c0=25 sqrt(gh)": (24, {"sound_speed_factor": 25.0}),
