@@ -49,7 +49,7 @@ from scipy.optimize import OptimizeWarning, curve_fit
 from wcmps import Every, Polygon, Scene, Simulation, SimulationDiverged
 from wcmps.defaults import default_params
 from wcmps.probes import water_level
-from wcmps.validation import cpu_model, json_safe, merge_study_record, write_study
+from wcmps.validation import cpu_model, json_safe, merge_study_record
 
 G = 9.81
 LENGTH = 1.0  #: tank length L [m]
@@ -174,13 +174,12 @@ def main(argv: list[str] | None = None) -> int:
     names = list(VARIANTS)
     for name in a.only or names:
         rec = slosh_run(name, a.t_end, a.threads)
-        data = merge_study_record(a.out, rec, lambda r: r["name"],
-                                  description=__doc__.split("\n\n")[0].replace("\n", " "),
-                                  command="python scripts/sloshing_damping.py --threads 2",
-                                  order=lambda r: names.index(r["name"]) if r["name"] in names else len(names),
-                                  cpu_summary=True)
-        write_study(a.out, {**data, "period_analytic_s": PERIOD, "length_m": LENGTH, "depth_m": DEPTH,
-                            "amplitude_m": AMPLITUDE})
+        merge_study_record(a.out, rec, lambda r: r["name"],
+                           description=__doc__.split("\n\n")[0].replace("\n", " "),
+                           command="python scripts/sloshing_damping.py --threads 2",
+                           order=lambda r: names.index(r["name"]) if r["name"] in names else len(names),
+                           cpu_summary=True, fields={"period_analytic_s": PERIOD, "length_m": LENGTH,
+                                                     "depth_m": DEPTH, "amplitude_m": AMPLITUDE})
         print(json.dumps(json_safe({k: v for k, v in rec.items() if k != "extremes_m"})), flush=True)
     return 0
 

@@ -50,7 +50,7 @@ import numpy as np
 from wcmps import Every, Kind, Polygon, Scene, Simulation, SimulationDiverged
 from wcmps.defaults import default_params
 from wcmps.probes import water_level
-from wcmps.validation import cpu_model, json_safe, merge_study_record, write_study
+from wcmps.validation import cpu_model, json_safe, merge_study_record
 
 G = 9.81
 DEPTH = 0.2  #: still depth h [m]
@@ -178,13 +178,13 @@ def main(argv: list[str] | None = None) -> int:
     names = list(VARIANTS)
     for name in a.only or names:
         rec = wave_run(name, a.threads)
-        data = merge_study_record(a.out, rec, lambda r: r["name"],
-                                  description=__doc__.split("\n\n")[0].replace("\n", " "),
-                                  command="python scripts/solitary_wave.py --threads 2",
-                                  order=lambda r: names.index(r["name"]) if r["name"] in names else len(names),
-                                  cpu_summary=True)
-        write_study(a.out, {**data, "speed_theory_m_per_s": SPEED, "depth_m": DEPTH, "amplitude_m": AMPLITUDE,
-                            "length_m": LENGTH, "crest_start_m": X0, "series_every_s": 10 * SAMPLE_DT})
+        merge_study_record(a.out, rec, lambda r: r["name"],
+                           description=__doc__.split("\n\n")[0].replace("\n", " "),
+                           command="python scripts/solitary_wave.py --threads 2",
+                           order=lambda r: names.index(r["name"]) if r["name"] in names else len(names),
+                           cpu_summary=True,
+                           fields={"speed_theory_m_per_s": SPEED, "depth_m": DEPTH, "amplitude_m": AMPLITUDE,
+                                   "length_m": LENGTH, "crest_start_m": X0, "series_every_s": 10 * SAMPLE_DT})
         print(json.dumps(json_safe({k: v for k, v in rec.items() if not k.startswith("crest_")})), flush=True)
     return 0
 

@@ -30,3 +30,12 @@ def test_without_an_order_the_new_record_goes_last_and_nan_is_written_as_null(tm
     assert json.loads(out.read_text())["records"][1]["x"] is None
     write_study(out, {"records": []})
     assert out.read_text() == '{\n "records": []\n}\n' and not list(tmp_path.glob("*.tmp"))
+
+
+def test_fields_set_the_study_constants_and_keep_the_other_top_level_entries(tmp_path: Path) -> None:
+    out = tmp_path / "study.json"
+    out.write_text(json.dumps({"records": [], "other": 1, "depth_m": 0.1}))
+    data = merge_study_record(out, {"k": "a"}, lambda x: x["k"], description="d", command="c",
+                              fields={"depth_m": 0.2, "period_s": 1.3})
+    assert (data["other"], data["depth_m"], data["period_s"]) == (1, 0.2, 1.3)
+    assert json.loads(out.read_text()) == data

@@ -591,16 +591,18 @@ def write_study(path: str | Path, data: dict[str, Any]) -> None:
 
 def merge_study_record(path: str | Path, record: dict[str, Any], key: Callable[[dict[str, Any]], Any], *,
                        description: str, command: str, order: Callable[[dict[str, Any]], Any] | None = None,
-                       cpu_summary: bool = False) -> dict[str, Any]:
+                       cpu_summary: bool = False, fields: dict[str, Any] | None = None) -> dict[str, Any]:
     """Merge one record into a study file (a JSON object with a ``records`` list; a new file
     if there is none): the stored record with the same ``key`` is replaced, the records are
     sorted by ``order`` (left in their order if None), ``description`` and ``command`` are
-    set, and with ``cpu_summary`` ``cpu`` lists the records' CPUs. Writes the file
-    (:func:`write_study`) and returns what it wrote."""
+    set, so are the top-level ``fields`` (the study's constants) if given, and with
+    ``cpu_summary`` ``cpu`` lists the records' CPUs. Writes the file (:func:`write_study`)
+    and returns what it wrote."""
     p = Path(path)
     data = json.loads(p.read_text()) if p.exists() else {"records": []}
     data["description"] = description
     data["command"] = command
+    data.update(fields or {})
     k = key(record)
     data["records"] = [x for x in data["records"] if key(x) != k] + [record]
     if order is not None:
