@@ -26,7 +26,7 @@ Run from the repository root, against the installed package::
 
     python scripts/sloshing_damping.py --threads 2
 
-(about 13 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
+(about 16 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
 ``reports/studies/sloshing_damping.json`` (``--out``), one record per variant, replacing a
 stored record of the same name and keeping the others; deterministic for a fixed thread
 count; each record names its CPU.
