@@ -31,18 +31,17 @@ import argparse
 import json
 import math
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from wcmps import Every, Polygon, Rectangle, Scene, Simulation, SimulationDiverged
+from wcmps import Every, Polygon, Rectangle, Scene, Simulation
 from wcmps.defaults import default_params
 from wcmps.open_boundary import Inlet, Outlet, open_simulation
 from wcmps.probes import water_level
 from wcmps.section_flux import SectionFlux
-from wcmps.validation import cpu_model, json_safe, merge_study_record
+from wcmps.validation import cpu_model, json_safe, merge_study_record, run_study
 
 G = 9.81
 Y1 = 0.04  #: inflow depth [m]
@@ -105,13 +104,7 @@ def jump_run(resolution: float, t_end: float, threads: int) -> dict[str, Any]:
     samples: list[tuple[float, np.ndarray]] = []
     sim.add_callback(Every(dt=0.02), lambda s: samples.append((s.time, water_level(s, columns))))
     fluid_start = sim.n_fluid
-    status = "ok"
-    start = time.perf_counter()
-    try:
-        sim.run(t_end, progress=False)
-    except SimulationDiverged as err:
-        status = f"diverged: {err}"
-    wall = time.perf_counter() - start
+    status, wall = run_study(sim, t_end)
     t = np.array([s[0] for s in samples])
     levels = np.array([s[1] for s in samples])
     w = t >= WINDOW_START

@@ -38,7 +38,6 @@ import argparse
 import json
 import math
 import sys
-import time
 import warnings
 from pathlib import Path
 from typing import Any
@@ -46,10 +45,10 @@ from typing import Any
 import numpy as np
 from scipy.optimize import OptimizeWarning, curve_fit
 
-from wcmps import Every, Polygon, Scene, Simulation, SimulationDiverged
+from wcmps import Every, Polygon, Scene, Simulation
 from wcmps.defaults import default_params
 from wcmps.probes import water_level
-from wcmps.validation import cpu_model, json_safe, merge_study_record
+from wcmps.validation import cpu_model, json_safe, merge_study_record, run_study
 
 G = 9.81
 LENGTH = 1.0  #: tank length L [m]
@@ -144,13 +143,7 @@ def slosh_run(name: str, t_end: float, threads: int) -> dict[str, Any]:
         rows.append((s.time, float(slope)))
 
     sim.add_callback(Every(dt=SAMPLE_DT), observe)
-    status = "ok"
-    start = time.perf_counter()
-    try:
-        sim.run(t_end, progress=False)
-    except SimulationDiverged as err:
-        status = f"diverged: {err}"
-    wall = time.perf_counter() - start
+    status, wall = run_study(sim, t_end)
     t, amp = (np.array(c) for c in zip(*rows))
     energies = sim.energies()
     return {"name": name, "resolution": resolution, "overrides": overrides, "status": status,

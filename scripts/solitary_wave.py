@@ -41,16 +41,15 @@ import argparse
 import json
 import math
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from wcmps import Every, Kind, Polygon, Scene, Simulation, SimulationDiverged
+from wcmps import Every, Kind, Polygon, Scene, Simulation
 from wcmps.defaults import default_params
 from wcmps.probes import water_level
-from wcmps.validation import cpu_model, json_safe, merge_study_record
+from wcmps.validation import cpu_model, json_safe, merge_study_record, run_study
 
 G = 9.81
 DEPTH = 0.2  #: still depth h [m]
@@ -148,13 +147,7 @@ def wave_run(name: str, threads: int) -> dict[str, Any]:
     sim.add_callback(Every(dt=SAMPLE_DT), observe)
     t_end = round((LENGTH - X0 - STOP_BEFORE_WALL) / SPEED, 2)
     e0 = sim.energies()["kinetic"]
-    status = "ok"
-    start = time.perf_counter()
-    try:
-        sim.run(t_end, progress=False)
-    except SimulationDiverged as err:
-        status = f"diverged: {err}"
-    wall = time.perf_counter() - start
+    status, wall = run_study(sim, t_end)
     t, height, position = (np.array(c) for c in zip(*rows))
     return {"name": name, "resolution": resolution, "overrides": overrides, "status": status,
             "t_end": t_end, "reached": sim.time, "steps": sim.step, "wall_s": wall, "threads": sim.threads,

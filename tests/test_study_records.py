@@ -39,3 +39,24 @@ def test_fields_set_the_study_constants_and_keep_the_other_top_level_entries(tmp
                               fields={"depth_m": 0.2, "period_s": 1.3})
     assert (data["other"], data["depth_m"], data["period_s"]) == (1, 0.2, 1.3)
     assert json.loads(out.read_text()) == data
+
+
+def test_run_study_reports_a_divergence_as_its_status_and_keeps_going() -> None:
+    from wcmps import SimulationDiverged
+    from wcmps.validation import run_study
+
+    class Stub:
+        def __init__(self, fail: bool) -> None:
+            self.fail, self.calls = fail, []
+
+        def run(self, t_end: float, progress: bool) -> None:
+            self.calls.append((t_end, progress))
+            if self.fail:
+                raise SimulationDiverged("a particle left", step=3, time=0.1, particle_ids=[7], good_step=2,
+                                         good_time=0.09, status="left_domain")
+
+    ok, bad = Stub(False), Stub(True)
+    status, wall = run_study(ok, 1.5)  # type: ignore[arg-type]
+    assert status == "ok" and wall >= 0 and ok.calls == [(1.5, False)]
+    status, _ = run_study(bad, 1.5)  # type: ignore[arg-type]
+    assert status.startswith("diverged: simulation diverged at step 3") and "left_domain" in status

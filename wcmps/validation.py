@@ -26,11 +26,14 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Callable, Iterable
+from typing import TYPE_CHECKING, Any, Callable, Iterable
 
 import numpy as np
 
-from .errors import CheckpointError, ParameterError
+from .errors import CheckpointError, ParameterError, SimulationDiverged
+
+if TYPE_CHECKING:
+    from .simulation import Simulation
 
 __all__ = ["Level", "default_dirs", "regenerate_command", "RUNGS", "rung_modules", "rung_module", "input_hash", "validate", "load_results", "RungResult", "RunCache"]
 
@@ -587,6 +590,19 @@ def write_study(path: str | Path, data: dict[str, Any]) -> None:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     _write_atomic(p, json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
+
+
+def run_study(sim: "Simulation", t_end: float) -> tuple[str, float]:
+    """Run a study script's simulation to ``t_end`` (no progress bar) and return its status,
+    ``"ok"`` or ``"diverged: <the guard's message>"`` (the simulation keeps its last good
+    state, so what was measured up to there is still written), and the wall time [s]."""
+    start = time.perf_counter()
+    try:
+        sim.run(t_end, progress=False)
+        status = "ok"
+    except SimulationDiverged as err:
+        status = f"diverged: {err}"
+    return status, time.perf_counter() - start
 
 
 def merge_study_record(path: str | Path, record: dict[str, Any], key: Callable[[dict[str, Any]], Any], *,
