@@ -86,7 +86,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Union
 import numpy as np
 
 from .errors import CheckpointError, ParameterError
-from .params import MAX_THREADS, flag, integer
+from .params import MAX_THREADS, SolverParams, WcmpsWarning, flag, integer
 from .scene import Kind
 from .simulation import Every, Simulation, State
 
@@ -231,8 +231,6 @@ def _warn_non_finite(a: Mapping[str, np.ndarray], path: PathLike) -> None:
             bad_any |= bad
     if not bad_any.any():
         return
-    from .params import WcmpsWarning
-
     ids = ", ".join(str(int(i)) for i in np.asarray(a["id"])[bad_any][:8])
     more = f" (+{int(bad_any.sum()) - 8} more)" if bad_any.sum() > 8 else ""
     warnings.warn(f"{path}: {int(bad_any.sum())} particle(s) with NaN or inf values written as they are"
@@ -420,8 +418,6 @@ class VtuOutput:
                         and q.suffix == ".vtu":
                     _unlink_quietly(q)
         if self.pvd.replaced and self.index == 0 and sim.time > 0.0:
-            from .params import WcmpsWarning
-
             warnings.warn(
                 f"VtuOutput writes its first frame at t = {sim.time:.6g} s into {self.directory}, whose"
                 f" {self.name}.pvd listed {self.pvd.replaced} frame(s) of an earlier run: they are replaced from"
@@ -1073,8 +1069,6 @@ def simulation_from_snapshot(path: PathLike, *, threads: int | None = None, **si
     it). Raises CheckpointError for a file that cannot be read, holds no scene particles
     (an older wcmps) or parameters this wcmps does not accept; ParameterError for a bad
     ``threads`` or a ``capacity`` among ``sim_kwargs``."""
-    from .params import SolverParams
-
     if "capacity" in sim_kwargs:
         raise ParameterError("simulation_from_snapshot uses the stored capacity: do not pass capacity")
     if threads is not None and ((n := integer(threads)) is None or not 0 <= n <= MAX_THREADS):
