@@ -467,19 +467,25 @@ def test_mismatched_scene_or_params_raise(running: Simulation, tmp_path: Path) -
     assert sim.step == running.step
 
 
-def test_a_checkpoint_written_before_a_parameter_was_added_still_loads(running: Simulation, tmp_path: Path) -> None:
-    # checkpoints written before SolverParams.wall_roughness existed lack it; they ran with 0
-    arrays, meta = io._state_of(running)  # written as the earlier writer did: no wall_roughness
+@pytest.mark.parametrize(("name", "earlier", "other", "message"),
+                         [("wall_roughness", 0.0, 1e-3, r"wall_roughness: checkpoint 0\.0, simulation 0\.001"),
+                          ("wall_refinement", 1, 2, r"wall_refinement: checkpoint 1, simulation 2")])
+def test_a_checkpoint_written_before_a_parameter_was_added_still_loads(running: Simulation, tmp_path: Path,
+                                                                       name: str, earlier: object, other: object,
+                                                                       message: str) -> None:
+    # checkpoints written before SolverParams.wall_roughness (wall_refinement) existed lack
+    # it; they ran with 0 (1)
+    arrays, meta = io._state_of(running)  # written as the earlier writer did: without the field
     d = json.loads(meta["params"])
-    assert d.pop("wall_roughness") == 0.0
+    assert d.pop(name) == earlier
     meta["params"] = json.dumps(d, sort_keys=True)
     path = tmp_path / "old.h5"
     io._write_h5(path, arrays, meta, io._checksum(arrays, meta))
     sim = make_sim()
     io.load_checkpoint(sim, path)
     assert sim.step == running.step
-    with pytest.raises(CheckpointError, match=r"wall_roughness: checkpoint 0\.0, simulation 0\.001"):
-        io.load_checkpoint(make_sim(wall_roughness=1e-3), path)
+    with pytest.raises(CheckpointError, match=message):
+        io.load_checkpoint(make_sim(**{name: other}), path)
 
 
 # ============================================================================ self-contained files

@@ -20,7 +20,7 @@ from wcmps import reference as R
 from wcmps.defaults import default_params
 
 
-def _moving_column(threads: int, bulk: float = 0.0, shifting: float = 0.0) -> wcmps.Simulation:
+def _moving_column(threads: int, bulk: float = 0.0, shifting: float = 0.0, refinement: int = 1) -> wcmps.Simulation:
     """A collapsing water column in a box, a few steps after release (pressure built up,
     particles off their lattice), with the passes this step reproduces: no viscosity,
     no wall contact, a fixed time step (shifting off unless asked)."""
@@ -30,7 +30,7 @@ def _moving_column(threads: int, bulk: float = 0.0, shifting: float = 0.0) -> wc
     scene.add_fluid(wcmps.Rectangle(0.0, 0.0, 0.12, 0.2))
     params = default_params(l0, velocity_scale=math.sqrt(2 * 9.81 * 0.2), viscosity=0.0, artificial_viscosity=0.0,
                             shifting=shifting, wall_contact=0.0, fixed_dt=2e-5, bulk_viscosity=bulk,
-                            threads=threads)
+                            threads=threads, wall_refinement=refinement)
     sim = wcmps.Simulation(scene, params)
     sim.run(1e9, max_steps=400)  # t = 8 ms: the column is moving, the pressure is up
     return sim
@@ -46,6 +46,9 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
     fluid = kind == wcmps.Kind.FLUID
     wall = kind == wcmps.Kind.WALL
     ghost = kind == wcmps.Kind.GHOST
+    # each particle's weight in the pair sums: 1 / m^2 for wall and ghost particles of walls
+    # refined m times (SolverParams.wall_refinement)
+    mass = np.where(wall | ghost, 1.0 / prm.wall_refinement**2, 1.0)
     # predictor
     u, v = s.u.copy(), s.v.copy()
     u[fluid] += dt * gx
@@ -55,7 +58,7 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
     y[fluid] += dt * v[fluid]
     # number density, EOS, free surface (ghosts get no flag: the core's EOS skips them)
     xs, ys = x.copy(), y.copy()
-    n = R.number_density(x, y, re)
+    n = R.number_density(x, y, re, weight=mass)
     surface = (n < prm.beta * n0) & ~ghost
     p = np.where(surface, 0.0, R.tait_pressure(n, n0, rho, c0, prm.gamma))
     # wall particles: kernel average of the water around them, carried hydrostatically
@@ -75,7 +78,7 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
     pg = p[wo] + rho * (gx * (x[g] - x[wo]) + gy * (y[g] - y[wo]))
     p[g] = np.where(p[wo] > 0, np.maximum(0.0, pg), 0.0)
     # corrector: min-form pressure gradient over every neighbour within re
-    ax, ay = R.pressure_acceleration(x, y, p, re, n0, rho, variant="min")
+    ax, ay = R.pressure_acceleration(x, y, p, re, n0, rho, variant="min", weight=mass)
     if prm.bulk_viscosity > 0.0:
         # bulk viscosity: -(1/rho) grad(-rho zeta div u), water neighbours only, at x*, u*
         zeta = prm.bulk_viscosity * c0 * prm.spacing
@@ -95,7 +98,7 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
         dx, dy = xs[j] - xs[i], ys[j] - ys[i]
         r = np.hypot(dx, dy)
         q = np.clip(1.0 - r / re, 0.0, None)
-        g = 3.0 * q * q / re / r
+        g = mass[j] * 3.0 * q * q / re / r
         gnx = np.bincount(i, weights=g * dx, minlength=x.size)
         gny = np.bincount(i, weights=g * dy, minlength=x.size)
         near = surface.copy()
@@ -115,10 +118,11 @@ def _numpy_step(sim: wcmps.Simulation) -> dict[str, np.ndarray]:
             "moved": moved}
 
 
-@pytest.mark.parametrize(("bulk", "shifting"), [(0.0, 0.0), (0.5, 0.0), (0.05, 0.01)])
+@pytest.mark.parametrize(("bulk", "shifting", "refinement"), [(0.0, 0.0, 1), (0.5, 0.0, 1), (0.05, 0.01, 1),
+                                                              (0.05, 0.01, 2), (0.0, 0.0, 3)])
 @pytest.mark.parametrize("threads", [1, 2])
-def test_one_step_equals_the_numpy_step(threads: int, bulk: float, shifting: float) -> None:
-    sim = _moving_column(threads, bulk, shifting)
+def test_one_step_equals_the_numpy_step(threads: int, bulk: float, shifting: float, refinement: int) -> None:
+    sim = _moving_column(threads, bulk, shifting, refinement)
     ref = _numpy_step(sim)
     assert np.max(ref["p"]) > 500.0  # a step with pressure in it
     if shifting > 0.0:

@@ -76,6 +76,7 @@ class Config:
     shifting: float
     wall_contact: float
     wall_roughness: float
+    static_weight: float
     gx: float
     gy: float
     gravity_ramp: float

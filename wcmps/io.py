@@ -945,7 +945,7 @@ def _keep_previous(path: Path) -> None:
 
 #: SolverParams fields added after checkpoints were first written, with the value that
 #: reproduces the earlier behaviour: a checkpoint that lacks one ran with that value.
-_ADDED_PARAMS: dict[str, Any] = {"wall_roughness": 0.0}
+_ADDED_PARAMS: dict[str, Any] = {"wall_roughness": 0.0, "wall_refinement": 1}
 
 
 def _with_added_defaults(saved: Mapping[str, Any]) -> dict[str, Any]:

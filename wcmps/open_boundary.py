@@ -364,7 +364,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         raise ParameterError(f"open boundaries need gravity along -y (gx = 0, gy < 0), got gravity ="
                              f" {params.gravity}: the outlet's hydrostatic pressure and the inlet's rows assume"
                              " it; tilt the geometry instead of gravity")
-    ps = scene.build(params.re_ratio, trim_fluid=flag("trim_fluid", trim_fluid))
+    ps = scene.build(params.re_ratio, trim_fluid=flag("trim_fluid", trim_fluid), wall_refinement=params.wall_refinement)
     xmin, ymin, xmax, ymax = box = ps.bounds
     solids = _Solids(scene, ps, l0)
     bx, by, bu, specs = [], [], [], []
@@ -544,7 +544,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             kind=np.concatenate([ps.kind, np.full(ax.size, Kind.INFLOW, dtype=ps.kind.dtype)]),
             wall_of=np.concatenate([ps.wall_of, np.full(ax.size, -1, dtype=ps.wall_of.dtype)]),
             spacing=ps.spacing, bounds=(xmin, ymin, xmax, ymax), layers=ps.layers,
-            notes=list(ps.notes) + [f"{ax.size} inflow buffer particles"])
+            notes=list(ps.notes) + [f"{ax.size} inflow buffer particles"], wall_refinement=ps.wall_refinement)
     n_dyn = int(np.count_nonzero((ps.kind == Kind.FLUID) | (ps.kind == Kind.INFLOW)))
     if store is None:
         store = max(2000, 2 * n_dyn)

@@ -116,6 +116,7 @@ def _finite(name: str, value: float) -> float:
     return v
 
 
+MAX_WALL_REFINEMENT = 4  #: the finest wall lattice: spacing / 4 (16 times the wall particles)
 MAX_THREADS = 1024  #: the most OpenMP threads a run may ask for (an OpenMP team far beyond the processors fails)
 
 @dataclass(frozen=True)
@@ -172,6 +173,17 @@ class SolverParams:
             Dahan Ghaleh what-if lost 1.4 times the 1D head with the same n). :func:`roughness_from_manning` converts a
             Manning n. 0 <= k_s <= spacing (the first layer must lie above the roughness);
             only with no-slip walls (``free_slip`` False).
+        wall_refinement: wall and ghost particles at ``spacing / m`` (m = 1, the default:
+            the fluid's spacing; 2 to 4), each weighted by ``1 / m^2`` in the pair sums (the
+            number density, the pressure gradient, the viscous and Smagorinsky terms), in
+            ``m`` times as many rows covering the same wall band (boundary particles at a
+            fraction of the fluid spacing, as in Monaghan & Kajtar 2009). Flow sliding over
+            a wall lattice of the fluid's own spacing feels its rows as a ripple of the
+            number density at the row-passing frequency U / l0; at l0 / 2 that ripple is
+            about a hundred times smaller (``scripts/refined_walls.py`` measures what it does
+            to the pressure noise of a fast shallow flow). Costs ``m^2`` times the wall and
+            ghost particles. The wall contact keeps its standoff from the wall surface
+            (``wall_contact - 1/2`` spacings); not with ``wall_roughness`` > 0.
         gravity: gravity vector [m/s2].
         gravity_ramp: time over which gravity is ramped smoothly from 0 [s] (0 = none).
         pressure_gradient: gradient form, see :class:`PressureGradient`.
@@ -195,7 +207,7 @@ class SolverParams:
     re_ratio in (1, 8]; courant in (0, 1]; beta in (0, 1); viscosity >= 0;
     smagorinsky_cs, artificial_viscosity, bulk_viscosity, shifting in [0, 1];
     wall_contact 0 or in [0.5, 1); wall_roughness in [0, spacing] (> 0 only without
-    free_slip); gravity a pair of finite numbers; gravity_ramp, fixed_dt >= 0; wall_pressure_floor <= 0 (< 0 only with EXTRAPOLATED or DYNAMIC wall
+    free_slip, and only with wall_refinement 1); wall_refinement an integer in [1, 4]; gravity a pair of finite numbers; gravity_ramp, fixed_dt >= 0; wall_pressure_floor <= 0 (< 0 only with EXTRAPOLATED or DYNAMIC wall
     pressure); threads an integer in [0, MAX_THREADS] (a numpy integer is taken as the int); c0 or
     velocity_scale given; the flags clip_negative_pressure and free_slip True or False
     (a numpy bool is taken as the bool; 0, 1 or a string is refused); a derived c0
@@ -219,6 +231,7 @@ class SolverParams:
     shifting: float = 0.0
     wall_contact: float = 0.6
     wall_roughness: float = 0.0
+    wall_refinement: int = 1
     gravity: tuple[float, float] = (0.0, -9.81)
     gravity_ramp: float = 0.0
     pressure_gradient: PressureGradient = PressureGradient.MIN
@@ -284,6 +297,14 @@ class SolverParams:
             raise ParameterError(f"wall_roughness must be in [0, spacing] (k_s [m], 0 = smooth walls; "
                                  f"spacing {self.spacing}), got {ks}")
         set_(self, "wall_roughness", ks)
+        wr = integer(self.wall_refinement)
+        if wr is None or not (1 <= wr <= MAX_WALL_REFINEMENT):
+            raise ParameterError(f"wall_refinement must be an integer in [1, {MAX_WALL_REFINEMENT}] (wall particles at"
+                                 f" spacing / m; 1 = the fluid's spacing), got {self.wall_refinement!r}")
+        set_(self, "wall_refinement", wr)
+        if wr > 1 and ks > 0.0:
+            raise ParameterError("wall_roughness needs walls at the fluid's spacing: its wall function reads the"
+                                 " first layer l0 / 2 from the wall particles (wall_refinement=1, or wall_roughness=0)")
         try:
             g = tuple(_finite("gravity", c) for c in self.gravity)
         except TypeError:

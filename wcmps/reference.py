@@ -213,12 +213,24 @@ def _row_sum(i: NDArray[np.intp], values: NDArray[np.float64], n: int) -> NDArra
     return np.bincount(i, weights=values, minlength=n).astype(np.float64, copy=False)
 
 
-def number_density(x: ArrayLike, y: ArrayLike, re: float) -> NDArray[np.float64]:
-    """Particle number density ``n_i = sum_{j != i} W(r_ij)``."""
+def _weights(weight: ArrayLike | None, n: int) -> NDArray[np.float64] | None:
+    if weight is None:
+        return None
+    wa = _check_field("weight", weight, n)
+    if np.any(wa <= 0.0):
+        raise ValueError("weight must be > 0 (a particle's area over l0^2)")
+    return wa
+
+
+def number_density(x: ArrayLike, y: ArrayLike, re: float, weight: ArrayLike | None = None) -> NDArray[np.float64]:
+    """Particle number density ``n_i = sum_{j != i} m_j W(r_ij)``, with the weight ``m_j``
+    of each neighbour (1 without ``weight``; ``1 / m^2`` for walls refined m times, see
+    ``SolverParams.wall_refinement``)."""
     xa, ya = _check_points(x, y)
     re = _check_radius(re)
-    i, _, _, _, _, w = _pair_geometry(xa, ya, re)
-    return _row_sum(i, w, xa.size)
+    wa = _weights(weight, xa.size)
+    i, j, _, _, _, w = _pair_geometry(xa, ya, re)
+    return _row_sum(i, w if wa is None else wa[j] * w, xa.size)
 
 
 def gradient(x: ArrayLike, y: ArrayLike, f: ArrayLike, re: float,
@@ -251,13 +263,15 @@ def laplacian(x: ArrayLike, y: ArrayLike, f: ArrayLike, re: float, n0: float,
 
 
 def pressure_acceleration(x: ArrayLike, y: ArrayLike, p: ArrayLike, re: float, n0: float, rho: float,
-                          variant: Variant = "standard") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+                          variant: Variant = "standard",
+                          weight: ArrayLike | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Pressure acceleration ``-(1/rho) <grad p>`` by the MPS gradient.
 
     Args:
         variant: ``"standard"`` uses ``(p_j - p_i)``; ``"min"`` uses ``(p_j - p_min,i)``
             with ``p_min,i`` the minimum of ``p_i`` and the ``p_j`` of the neighbours
             within ``re`` (Koshizuka & Oka 1996); ``"symmetric"`` uses ``(p_j + p_i)``.
+        weight: each neighbour's weight ``m_j`` on its pair term (as :func:`number_density`).
 
     Returns:
         ``(ax, ay)``, one value per point.
@@ -276,8 +290,9 @@ def pressure_acceleration(x: ArrayLike, y: ArrayLike, p: ArrayLike, re: float, n
         pref = -pa
     else:
         raise ValueError(f"variant must be 'standard', 'min' or 'symmetric', got {variant!r}")
+    wa = _weights(weight, n)
     with np.errstate(divide="ignore", invalid="ignore"):
-        a = (pa[j] - pref[i]) * w / r2
+        a = (pa[j] - pref[i]) * (w if wa is None else wa[j] * w) / r2
     c = -DIM / (_positive("n0", n0) * _positive("rho", rho))
     return c * _row_sum(i, a * dx, n), c * _row_sum(i, a * dy, n)
 

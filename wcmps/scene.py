@@ -15,7 +15,7 @@ from scipy.spatial import cKDTree
 from .errors import GeometryError
 from .geometry import (MAX_COORDINATE, FluidShape, Polygon, Polyline, Rectangle, _points_in_polygon, as_points,
                        signed_distance_to_polyline, _vertex_turns)
-from .params import flag, real_number
+from .params import MAX_WALL_REFINEMENT, flag, integer, real_number
 
 __all__ = ["Kind", "Scene", "ParticleSet"]
 
@@ -64,6 +64,7 @@ class ParticleSet:
     bounds: tuple[float, float, float, float]
     layers: int
     notes: list[str] = field(default_factory=list)
+    wall_refinement: int = 1  #: wall and ghost particles at spacing / wall_refinement (SolverParams.wall_refinement)
 
     @property
     def n_fluid(self) -> int:
@@ -178,7 +179,7 @@ class Scene:
         return self.add_wall(Polyline(np.array(pts, dtype=float)))
 
     # ---------------------------------------------------------------- build
-    def build(self, re_ratio: float, *, trim_fluid: bool = False) -> ParticleSet:
+    def build(self, re_ratio: float, *, trim_fluid: bool = False, wall_refinement: int = 1) -> ParticleSet:
         """Generate particles.
 
         Walls get ``ceil(re/l0)`` layers (at least 2) unless a wall asks for more; a wall
@@ -190,7 +191,10 @@ class Scene:
         starts at the surface); fluid behind a wall surface (within a wall's layers, or
         deeper inside a solid: behind the surface nearest to it) or within ``l0/2`` of a
         wall or ghost particle is an overlap error unless ``trim_fluid`` is set, which
-        removes it (``notes`` count each).
+        removes it (``notes`` count each). With ``wall_refinement`` m > 1 the wall and
+        ghost particles lie at ``l0 / m``, in m times as many rows over the same band (the
+        first m rows, the first l0 behind the surface, are WALL; the deeper ones GHOST), for
+        :attr:`SolverParams.wall_refinement` (an integer in [1, 4]).
 
         Returns a :class:`ParticleSet` (wall, ghost, then fluid particles). Overlapping
         fluid regions are merged; a shared particle takes the velocity of the region
@@ -209,6 +213,10 @@ class Scene:
         if not (math.isfinite(rr) and 1.0 <= rr <= 8.0):
             raise GeometryError(f"re_ratio must be in [1, 8] (re/l0, 2.1 to 4.0 usual), got {re_ratio!r}")
         flag("trim_fluid", trim_fluid, GeometryError)
+        refine = integer(wall_refinement)
+        if refine is None or not (1 <= refine <= MAX_WALL_REFINEMENT):
+            raise GeometryError(f"wall_refinement must be an integer in [1, {MAX_WALL_REFINEMENT}], got {wall_refinement!r}")
+        ls = l0 / refine  # the wall lattice's spacing
         need = max(2, math.ceil(rr - 1e-9))
         if not self.fluids:
             raise GeometryError("the scene has no fluid: add a fluid region with add_fluid()")
@@ -224,9 +232,9 @@ class Scene:
                 raise GeometryError(
                     f"a wall asks for {layers} particle layers but re/l0 = {re_ratio:g} needs {need}:"
                     f" set layers >= {need} (or None)")
-            P, K = w.solid_particles(l0, layers)
+            P, K = w.solid_particles(ls, layers * refine)
             solid_pts.append(P)
-            solid_layer.append(K)
+            solid_layer.append(K // refine)  # the layer of the fluid's spacing each row lies in (0 = wall)
             built += len(P)
             _check_total(built, l0)
         S = np.concatenate(solid_pts) if solid_pts else np.zeros((0, 2))
@@ -241,10 +249,10 @@ class Scene:
             sd = np.stack([signed_distance_to_polyline(S, w.oriented) for w in walls])
             band = np.array([(w.layers or need) * l0 + 1e-9 for w in walls])[:, None]
             inband = np.abs(sd) < band
-            front = inband & (sd < 0.5 * l0 * (1 - 1e-6))
+            front = inband & (sd < 0.5 * ls * (1 - 1e-6))
             keep = ~(np.any(inband, axis=0) & ~np.any(inband & ~front, axis=0))
             S, SK = S[keep], SK[keep]
-            S, SK = _dedupe(S, SK, 0.5 * l0)
+            S, SK = _dedupe(S, SK, 0.5 * ls)
         _check_walls_have_particles(walls, S, l0)
         # fluid
         F, FV = [], []
@@ -349,7 +357,7 @@ class Scene:
             m = 0.1 * max(xmax - xmin, ymax - ymin) + 4 * l0
             bounds = (xmin - m, ymin - m, xmax + m, ymax + m)
         return ParticleSet(x=x, y=y, u=u, v=v, kind=kind, wall_of=wall_of, spacing=l0,
-                           bounds=bounds, layers=need, notes=notes)
+                           bounds=bounds, layers=need, notes=notes, wall_refinement=refine)
 
     def fingerprint(self) -> str:
         """A hash of the scene definition (for results provenance)."""

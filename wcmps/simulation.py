@@ -87,10 +87,15 @@ def _check_particle_set(ps: ParticleSet, params: SolverParams) -> ParticleSet:
     layers = integer(ps.layers)
     if layers is None or layers < 0:
         raise InputArrayError(f"ParticleSet.layers must be an integer >= 0 (wall + ghost layers), got {ps.layers!r}")
+    refinement = integer(getattr(ps, "wall_refinement", 1))
+    if refinement != params.wall_refinement:
+        raise ParameterError(f"ParticleSet.wall_refinement {getattr(ps, 'wall_refinement', 1)!r} differs from"
+                             f" params.wall_refinement {params.wall_refinement}: build the walls with"
+                             " Scene.build(..., wall_refinement=params.wall_refinement)")
     notes = ps.notes if isinstance(ps.notes, (list, tuple)) else []
     return ParticleSet(x=x, y=y, u=u, v=v, kind=kind.astype(np.int8), wall_of=wall_of.astype(np.int32),
                        spacing=float(ps.spacing), bounds=b, layers=layers,
-                       notes=[str(t) for t in notes])
+                       notes=[str(t) for t in notes], wall_refinement=params.wall_refinement)
 
 
 def _check_grid(cfg: "_core.Config") -> None:
@@ -339,7 +344,7 @@ class Simulation:
             if abs(scene.spacing - params.spacing) > 1e-12 * params.spacing:
                 raise ParameterError(
                     f"scene spacing {scene.spacing:g} differs from params.spacing {params.spacing:g}: use one value")
-            particles = scene.build(params.re_ratio)
+            particles = scene.build(params.re_ratio, wall_refinement=params.wall_refinement)
             self.scene: Scene | None = scene
         elif isinstance(scene, ParticleSet):
             particles = _check_particle_set(scene, params)
@@ -373,8 +378,12 @@ class Simulation:
         cfg.artificial_viscosity = params.artificial_viscosity
         cfg.bulk_viscosity = params.bulk_viscosity
         cfg.shifting = params.shifting
-        cfg.wall_contact = params.wall_contact
+        m = params.wall_refinement
+        # the contact keeps its standoff from the wall surface, (wall_contact - 1/2) l0: the
+        # nearest wall particles lie l0 / (2 m) behind the surface
+        cfg.wall_contact = params.wall_contact - 0.5 + 0.5 / m if params.wall_contact > 0.0 else 0.0
         cfg.wall_roughness = params.wall_roughness
+        cfg.static_weight = 1.0 / (m * m)  # a wall particle stands for (l0 / m)^2
         cfg.gx, cfg.gy = params.gravity
         cfg.gravity_ramp = params.gravity_ramp
         cfg.fixed_dt = params.fixed_dt

@@ -72,6 +72,7 @@ void register_solver(py::module_& m) {
         .def_readwrite("shifting", &Config::shifting)
         .def_readwrite("wall_contact", &Config::wall_contact)
         .def_readwrite("wall_roughness", &Config::wall_roughness)
+        .def_readwrite("static_weight", &Config::static_weight)
         .def_readwrite("gx", &Config::gx)
         .def_readwrite("gy", &Config::gy)
         .def_readwrite("gravity_ramp", &Config::gravity_ramp)

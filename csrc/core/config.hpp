@@ -22,6 +22,8 @@ struct Config {
     double artificial_viscosity = 0.0; // alpha: adds nu_art = alpha c0 l0 to the viscous pass
     double bulk_viscosity = 0.0; // alpha_b: a bulk viscosity zeta = alpha_b c0 l0 on div u (corrector)
     double wall_contact = 0.0;   // d_c / l0 of the wall contact of free-surface particles (0 = off)
+    double static_weight = 1.0;  // weight of a wall or ghost particle in the pair sums: (l0_wall / l0)^2,
+                                 // 1/4 for walls refined to l0/2 (SolverParams.wall_refinement)
     double wall_roughness = 0.0; // k_s: sand roughness of the walls for the log-law wall friction [m] (0 = off)
     double gx = 0.0, gy = -9.81; // gravity [m/s2]
     double gravity_ramp = 0.0;   // ramp time of gravity (smooth start) [s]; 0 = none
@@ -52,6 +54,9 @@ inline void check_config(const Config& c) {
     if (!(std::isfinite(c.fixed_dt) && c.fixed_dt >= 0.0)) refuse("fixed_dt must be finite and >= 0 (0: off)");
     if (c.fixed_dt == 0.0 && !(c.courant > 0.0 && c.courant <= 1.0)) refuse("courant must be in (0, 1]");
     if (!(c.dt_max > 0.0)) refuse("dt_max must be > 0");
+    if (!(c.static_weight > 0.0 && c.static_weight <= 1.0)) refuse("static_weight must be in (0, 1]");
+    if (c.wall_roughness > 0.0 && c.static_weight < 1.0)  // the wall function reads wall particles l0 apart
+        refuse("wall_roughness needs walls at the fluid spacing (static_weight 1)");
     const int g = static_cast<int>(c.gradient);
     if (g < static_cast<int>(PressureGradient::Standard) || g > static_cast<int>(PressureGradient::Symmetric))
         refuse("gradient is not a PressureGradient");

@@ -39,6 +39,12 @@ using PairTerm = float;  // storage of the cached pair term W / r^2
 // With Grad, also the gradient (gn)_i = sum -W'(r_ij) (r_j - r_i) / r_ij,
 // -W'(r) = 3 (1 - r/re)^2 / re (for particle shifting), in the same loop.
 //
+// With a static weight sw != 1 (refined walls: wall and ghost particles at l0 / m, each
+// standing for (1/m)^2 of a fluid particle's area), every pair term with a static
+// neighbour j < n_static is multiplied by sw: the number density, the pair term a_ij (so
+// the pressure gradient too) and the shifting gradient. With sw == 1 the loop is the
+// unweighted one (a separate instantiation: the same arithmetic, bitwise).
+//
 // With a non-null div (Div), also the velocity divergence between water particles,
 //   (div u)_i = (d/n0) sum_{j water} (u_j - u_i).(r_j - r_i) W / r^2,
 // for the bulk viscosity of the corrector (pressure_acceleration), in the same loop.
@@ -50,11 +56,13 @@ struct DivergenceInput {
     double* out;
 };
 
-template <bool Grad, bool Div = false, class Want>
+template <bool Grad, bool Div = false, bool Weighted = false, class Want>
 void number_density_pass(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
                          std::size_t n, double re, double* out, double* gnx, double* gny, PairTerm* pair_a,
-                         std::int32_t* live, double reach, Want want, const DivergenceInput* div = nullptr) {
+                         std::int32_t* live, double reach, Want want, const DivergenceInput* div = nullptr,
+                         std::size_t n_static = 0, double sw = 1.0) {
     const long long nn = static_cast<long long>(n);
+    const std::int32_t ns32 = static_cast<std::int32_t>(n_static);
     const double inv_re = 1.0 / re;
     const double r_floor = 1e-12 * re;  // coincident particles: a finite pair term
     WCMPS_OMP_FOR(nt)
@@ -78,14 +86,16 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
             const double dx = x[j] - xi, dy = y[j] - yi;
             const double r = std::sqrt(dx * dx + dy * dy);
             const double q = std::max(0.0, 1.0 - r * inv_re);
+            double wj = 1.0;  // the neighbour's weight
+            if constexpr (Weighted) wj = j < ns32 ? sw : 1.0;
             const double w = q * q * q;
-            s += w;
+            s += Weighted ? wj * w : w;
             last = std::max(last, w > 0.0 ? k + 1 : 0);
             const double inv_r = 1.0 / std::max(r, r_floor);  // the pass's one division
-            const double a = w * inv_r * inv_r;
-            pa[k] = static_cast<PairTerm>(a);
+            const double a = w * inv_r * inv_r;  // unweighted: the divergence's (water pairs only)
+            pa[k] = static_cast<PairTerm>(Weighted ? wj * a : a);
             if constexpr (Grad) {
-                const double g = 3.0 * q * q * inv_re * inv_r;
+                const double g = (Weighted ? wj * 3.0 : 3.0) * q * q * inv_re * inv_r;
                 gx += g * dx;
                 gy += g * dy;
             }
@@ -109,8 +119,24 @@ void number_density_pass(int nt, const NeighborList& nl, const double* x, const 
 template <class Want>
 void number_density_with(int nt, const NeighborList& nl, const double* x, const double* y, std::size_t first,
                          std::size_t n, double re, double* out, double* gnx, double* gny, PairTerm* pair_a,
-                         std::int32_t* live, double reach, Want want, const DivergenceInput* div) {
+                         std::int32_t* live, double reach, Want want, const DivergenceInput* div,
+                         std::size_t n_static = 0, double sw = 1.0) {
     const bool grad = gnx != nullptr && gny != nullptr;
+    if (sw != 1.0) {
+        if (grad && div)
+            number_density_pass<true, true, true>(nt, nl, x, y, first, n, re, out, gnx, gny, pair_a, live, reach, want,
+                                                  div, n_static, sw);
+        else if (grad)
+            number_density_pass<true, false, true>(nt, nl, x, y, first, n, re, out, gnx, gny, pair_a, live, reach, want,
+                                                   nullptr, n_static, sw);
+        else if (div)
+            number_density_pass<false, true, true>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, live, reach,
+                                                   want, div, n_static, sw);
+        else
+            number_density_pass<false, false, true>(nt, nl, x, y, first, n, re, out, nullptr, nullptr, pair_a, live, reach,
+                                                    want, nullptr, n_static, sw);
+        return;
+    }
     if (grad && div)
         number_density_pass<true, true>(nt, nl, x, y, first, n, re, out, gnx, gny, pair_a, live, reach, want, div);
     else if (grad)
@@ -284,7 +310,7 @@ void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, cons
                            const double* u, const double* v, std::size_t first, std::size_t n, double re, double n0,
                            double cs_l0_sq, double* nut, Want want,
                            double reach = std::numeric_limits<double>::infinity(),
-                           const std::int32_t* water_only = nullptr) {
+                           const std::int32_t* water_only = nullptr, std::size_t n_static = 0, double sw = 1.0) {
     const long long nn = static_cast<long long>(n);
     const double c = kDim / n0;
     const double r2_floor = 1e-24 * re * re;  // (1e-12 re)^2, as number_density_pass floors r
@@ -305,7 +331,8 @@ void smagorinsky_viscosity(int nt, const NeighborList& nl, const double* x, cons
             const double r2 = dx * dx + dy * dy;
             const double w = kernel_weight(std::sqrt(r2), re);
             if (w == 0.0) continue;
-            const double a = w / std::max(r2, r2_floor);  // coincident particles: a finite term
+            const double a = (static_cast<std::size_t>(j) < n_static ? sw : 1.0) * w /
+                             std::max(r2, r2_floor);  // coincident particles: a finite term
             const double du = (u[j] - u[i]) * a, dv = (v[j] - v[i]) * a;
             uxx += du * dx;
             uxy += du * dy;
@@ -336,7 +363,9 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
                           const double* u, const double* v, const double* nut, const std::int32_t* water,
                           std::size_t first, std::size_t n, double re, double n0, double lambda, double nu,
                           double nu_art, bool no_slip, double* ax, double* ay, Want want,
-                          double reach = std::numeric_limits<double>::infinity()) {
+                          double reach = std::numeric_limits<double>::infinity(), std::size_t n_static = 0,
+                          double sw = 1.0) {
+    const std::int32_t ns32 = static_cast<std::int32_t>(n_static);
     const long long nn = static_cast<long long>(n);
     const double c = 2.0 * kDim / (lambda * n0);
     const double inv_re = 1.0 / re;
@@ -351,13 +380,24 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
         if (!viscous_reads_water(nut != nullptr, no_slip, nu_art)) {
             // one viscosity for every pair (the default: no-slip walls, no numerical
             // viscosity): no fluid-only sum, no flag lookup
-            WCMPS_SIMD(reduction(+ : ax_all, ay_all))
-            for (int k = 0; k < cnt; ++k) {
-                const std::int32_t j = row[k];
-                const double dx = x[j] - xi, dy = y[j] - yi;
-                const double w = kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);
-                ax_all += (u[j] - ui) * w;
-                ay_all += (v[j] - vi) * w;
+            if (sw == 1.0) {
+                WCMPS_SIMD(reduction(+ : ax_all, ay_all))
+                for (int k = 0; k < cnt; ++k) {
+                    const std::int32_t j = row[k];
+                    const double dx = x[j] - xi, dy = y[j] - yi;
+                    const double w = kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);
+                    ax_all += (u[j] - ui) * w;
+                    ay_all += (v[j] - vi) * w;
+                }
+            } else {  // refined walls: static neighbours weighted by sw
+                WCMPS_SIMD(reduction(+ : ax_all, ay_all))
+                for (int k = 0; k < cnt; ++k) {
+                    const std::int32_t j = row[k];
+                    const double dx = x[j] - xi, dy = y[j] - yi;
+                    const double w = (j < ns32 ? sw : 1.0) * kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);
+                    ax_all += (u[j] - ui) * w;
+                    ay_all += (v[j] - vi) * w;
+                }
             }
             ax_all *= nu;
             ay_all *= nu;
@@ -366,7 +406,7 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
             for (int k = 0; k < cnt; ++k) {
                 const std::int32_t j = row[k];
                 const double dx = x[j] - xi, dy = y[j] - yi;
-                const double w = kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);
+                const double w = (j < ns32 ? sw : 1.0) * kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);
                 const double du = (u[j] - ui) * w, dv = (v[j] - vi) * w;
                 const double f = water[j] != 0 ? 1.0 : 0.0;
                 ax_all += du;
@@ -384,7 +424,7 @@ void viscous_acceleration(int nt, const NeighborList& nl, const double* x, const
                 const bool fl = water[j] != 0;
                 if (!no_slip && !fl) continue;
                 const double dx = x[j] - xi, dy = y[j] - yi;
-                const double w = kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);
+                const double w = (j < ns32 ? sw : 1.0) * kernel_weight_fast(std::sqrt(dx * dx + dy * dy), inv_re);
                 const double nuij = nu + 0.5 * (nuti + nut[j]) + (fl ? nu_art : 0.0);
                 ax_all += nuij * (u[j] - ui) * w;
                 ay_all += nuij * (v[j] - vi) * w;

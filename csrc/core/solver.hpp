@@ -154,10 +154,12 @@ class Solver {
     void reset_timers() { timers_.assign(timers_.size(), 0.0); }
 
     // Entries reserved per neighbour-list row: 2.5 times the lattice neighbours within
-    // re + skin, plus 8 (a compressed row overflowing it is reported, never written past).
+    // re + skin, plus 8 (a compressed row overflowing it is reported, never written past);
+    // with refined walls (static_weight < 1) the lattice count of the denser wall lattice.
     static int neighbor_stride(const Config& cfg) noexcept {
         const double r = (cfg.re_ratio + cfg.skin_ratio) * cfg.l0;
-        return static_cast<int>(std::ceil(2.5 * (M_PI * r * r / (cfg.l0 * cfg.l0)))) + 8;
+        const double cell = cfg.l0 * cfg.l0 * (cfg.static_weight < 1.0 ? cfg.static_weight : 1.0);
+        return static_cast<int>(std::ceil(2.5 * (M_PI * r * r / cell))) + 8;
     }
     // Bytes the constructor allocates for `capacity` particles (every array sized by it:
     // particles, backup, grid, neighbour list, and the solver's own scratch and pair terms
@@ -395,7 +397,7 @@ class Solver {
             const double csl = cfg_.smagorinsky_cs * cfg_.l0;
             smagorinsky_viscosity(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), ns, na, re_, n0_,
                                   csl * csl, P_.nut.data(), fluid, pair_reach(),
-                                  cfg_.free_slip ? water_.data() : nullptr);
+                                  cfg_.free_slip ? water_.data() : nullptr, ns, cfg_.static_weight);
             nut = P_.nut.data();
             double m = 0.0;
             const long long nn = static_cast<long long>(na);
@@ -405,7 +407,7 @@ class Solver {
         }
         viscous_acceleration(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), nut, water_.data(), ns, na, re_, n0_,
                              lambda_, cfg_.viscosity, nu_art_, !cfg_.free_slip, P_.ax.data(), P_.ay.data(), fluid,
-                             pair_reach());
+                             pair_reach(), ns, cfg_.static_weight);
         if (cfg_.wall_roughness > 0.0)  // rough-wall friction on the first layer (operators.hpp)
             wall_friction(nt_, nl_, P_.x.data(), P_.y.data(), P_.u.data(), P_.v.data(), kind, wall_end_, ns, na, re_,
                           cfg_.l0, cfg_.wall_roughness, P_.ax.data(), P_.ay.data(), fluid, pair_reach());
@@ -466,7 +468,8 @@ class Solver {
         double* gny = grad ? P_.gny.data() : nullptr;
         for (const auto& [lo, hi] : {std::pair<std::size_t, std::size_t>{0, wall_end_}, {ns, na}}) {
             const DivergenceInput* d = zeta_ > 0.0 && lo == ns ? &div : nullptr;
-            number_density_with(nt_, nl_, xs, ys, lo, hi, re_, P_.n.data(), gnx, gny, pa, live_.data(), reach, need_n, d);
+            number_density_with(nt_, nl_, xs, ys, lo, hi, re_, P_.n.data(), gnx, gny, pa, live_.data(), reach, need_n, d, ns,
+                                cfg_.static_weight);
         }
         const double rho = cfg_.rho, c0 = cfg_.c0, gam = cfg_.gamma, n0 = n0_;
         const double nsurf = cfg_.beta * n0_;
