@@ -29,12 +29,20 @@ LEVELS = (("dahan_ghaleh", Level.FULL), ("ogee", Level.DEFAULT), ("ogee", Level.
           ("open_channel", Level.DEFAULT), ("open_channel", Level.FULL))
 
 
+#: SolverParams fields added after the digests were first compared, with the value that
+#: reproduces the earlier behaviour: left out of the digest at that value, so a digest of a
+#: run that does not use the field is comparable with one written before it existed
+#: (wall_refinement: 2026-12-25).
+LATER_FIELDS: dict[str, Any] = {"wall_refinement": 1}
+
+
 def state_digest(sim: Any) -> str:
     h = hashlib.sha256()
     for k in ("x", "y", "u", "v", "p", "kind", "id"):
         h.update(np.ascontiguousarray(sim.view(k)).tobytes())
     h.update(str((sim.core.capacity, sim.n_active, list(sim.core.inlet_travel))).encode())
-    h.update(json.dumps(sim.params.to_dict(), sort_keys=True).encode())
+    params = {k: v for k, v in sim.params.to_dict().items() if not (k in LATER_FIELDS and v == LATER_FIELDS[k])}
+    h.update(json.dumps(params, sort_keys=True).encode())
     return h.hexdigest()[:16]
 
 
