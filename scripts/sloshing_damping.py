@@ -26,7 +26,7 @@ Run from the repository root, against the installed package::
 
     python scripts/sloshing_damping.py --threads 2
 
-(about 16 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
+(about 17 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
 ``reports/studies/sloshing_damping.json`` (``--out``), one record per variant, replacing a
 stored record of the same name and keeping the others; deterministic for a fixed thread
 count; each record names its CPU.
@@ -76,6 +76,7 @@ VARIANTS: dict[str, tuple[int, dict[str, Any]]] = {
     "free_slip": (24, {"free_slip": True}),
     "c0=10 sqrt(gh)": (24, {"sound_speed_factor": 10.0}),
     "c0=25 sqrt(gh)": (24, {"sound_speed_factor": 25.0}),
+    "wall_refinement=2": (24, {"wall_refinement": 2}),
 }
 
 

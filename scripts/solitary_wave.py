@@ -29,7 +29,7 @@ Run from the repository root, against the installed package::
 
     python scripts/solitary_wave.py --threads 2
 
-(about 8 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
+(about 8.5 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
 ``reports/studies/solitary_wave.json`` (``--out``), one record per variant, replacing a
 stored record of the same name and keeping the others; deterministic for a fixed thread
 count; each record names its CPU.
@@ -71,6 +71,7 @@ VARIANTS: dict[str, tuple[int, dict[str, Any]]] = {
     "default h/l0=20": (20, {}),
     "re_ratio=4.0": (20, {"re_ratio": 4.0}),
     "bulk_viscosity=0": (20, {"bulk_viscosity": 0.0}),
+    "wall_refinement=2": (10, {"wall_refinement": 2}),
 }
 
 
@@ -87,7 +88,7 @@ def setup(resolution: int, threads: int, **overrides: Any) -> Simulation:
     scene.add_box(0.0, 0.0, LENGTH, DEPTH + 0.2)
     xs = np.linspace(LENGTH, 0.0, 4001)  # the surface from the right wall back to the left
     scene.add_fluid(Polygon(np.vstack([[[0.0, 0.0], [LENGTH, 0.0]], np.column_stack([xs, DEPTH + eta(xs)])])))
-    ps = scene.build(params.re_ratio)
+    ps = scene.build(params.re_ratio, wall_refinement=params.wall_refinement)
     f = ps.kind == Kind.FLUID
     e = eta(ps.x[f])
     detadx = -2 * K * e * np.tanh(K * (ps.x[f] - X0))
