@@ -121,3 +121,24 @@ def test_a_finer_wall_lattice_quiets_a_flow_sliding_over_it() -> None:
     assert math.isclose(mean1, 0.5, abs_tol=0.1) and math.isclose(mean2, 0.5, abs_tol=0.1)  # hydrostatic
     assert noise1 > 0.1  # the row-passing oscillation of the wall at l0
     assert noise2 < 0.5 * noise1
+
+
+def test_a_self_contained_checkpoint_of_refined_walls_continues_bitwise(tmp_path) -> None:
+    from wcmps import io
+
+    params = default_params(L0, velocity_scale=1.5, wall_refinement=2)
+    scene = Scene(spacing=L0)
+    scene.add_box(0.0, 0.0, 0.4, 0.3)
+    scene.add_fluid(Rectangle(0.0, 0.0, 0.12, 0.2))
+    ref = Simulation(scene, params)
+    ref.run(1.0, max_steps=40)
+    path = io.save_checkpoint(ref, tmp_path / "c.h5")
+    assert io.read_snapshot(path)["initial_particles"].wall_refinement == 2
+    sim = io.simulation_from_snapshot(path)  # the stored particle set carries its refinement
+    ref.run(1.0, max_steps=40)
+    sim.run(1.0, max_steps=40)
+    for k in ("x", "y", "u", "v", "p"):
+        assert np.array_equal(sim.view(k), ref.view(k)), k
+    # and a simulation with walls at the fluid's spacing does not take it
+    with pytest.raises(wcmps.CheckpointError):
+        io.load_checkpoint(Simulation(scene, default_params(L0, velocity_scale=1.5)), path)

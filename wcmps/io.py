@@ -459,7 +459,8 @@ def _particles_fingerprint(ps: "ParticleSet") -> str:
     h.update(np.ascontiguousarray(ps.kind, dtype=np.int8).tobytes())
     h.update(np.ascontiguousarray(ps.wall_of, dtype=np.int32).tobytes())
     h.update(np.asarray(ps.bounds, dtype=np.float64).tobytes())
-    h.update(json.dumps({"spacing": float(ps.spacing), "layers": int(ps.layers)}).encode())
+    extra = {"wall_refinement": int(ps.wall_refinement)} if ps.wall_refinement != 1 else {}  # files before it: m = 1
+    h.update(json.dumps({"spacing": float(ps.spacing), "layers": int(ps.layers), **extra}).encode())
     return h.hexdigest()
 
 
@@ -578,6 +579,8 @@ def _write_h5(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, A
             sg.attrs["bounds"] = np.asarray(ps.bounds, dtype=np.float64)
             sg.attrs["spacing"] = np.float64(ps.spacing)
             sg.attrs["layers"] = np.int64(ps.layers)
+            if ps.wall_refinement != 1:  # absent: walls at the fluid's spacing (files before the option)
+                sg.attrs["wall_refinement"] = np.int64(ps.wall_refinement)
         f.flush()
 
 
@@ -658,7 +661,8 @@ def _read_scene_group(f: Any, path: Path) -> "ParticleSet | None":
     b = tuple(float(v) for v in np.asarray(sg.attrs["bounds"], dtype=np.float64).ravel())
     if len(b) != 4:
         raise CheckpointError(f"{path}: scene bounds are corrupt")
-    return ParticleSet(spacing=float(sg.attrs["spacing"]), bounds=b, layers=int(sg.attrs["layers"]), **a)
+    return ParticleSet(spacing=float(sg.attrs["spacing"]), bounds=b, layers=int(sg.attrs["layers"]),
+                       wall_refinement=int(sg.attrs.get("wall_refinement", 1)), **a)
 
 
 def _refuse_folder(path: Path, what: str) -> None:
