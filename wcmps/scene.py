@@ -42,8 +42,9 @@ class ParticleSet:
     ``kind`` (int8 :class:`Kind` codes), ``wall_of`` (int32; for a ghost the index of its
     WALL particle, else -1), ``spacing`` l0 [m], ``bounds`` (xmin, ymin, xmax, ymax) the
     domain box [m], ``layers`` (the wall layers the kernel needs; a wall may have more),
-    ``notes`` (messages from the build). :attr:`n_fluid` / :attr:`n_static` count FLUID /
-    WALL and GHOST particles.
+    ``notes`` (messages from the build), ``wall_refinement`` (wall and ghost particles at
+    spacing / wall_refinement; it must equal ``SolverParams.wall_refinement``).
+    :attr:`n_fluid` / :attr:`n_static` count FLUID / WALL and GHOST particles.
 
     A ParticleSet passed to :class:`~wcmps.Simulation` directly must have: at least one
     particle, equal lengths, finite values, integer kind and wall_of, only FLUID, WALL,
