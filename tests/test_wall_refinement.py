@@ -66,6 +66,15 @@ def test_rough_walls_need_the_fluid_spacing() -> None:
         wcmps._core.Solver(cfg, [0.0], [0.0], [0.0], [0.0], [0], [-1], 1, 1)
 
 
+def test_eos_wall_pressure_is_refused_with_refined_walls() -> None:
+    # a refined wall particle's own number density is not the fluid's: measured n/n0 = 1.23
+    # under still water at m = 2, an EOS pressure of 430 kPa under 0.1 m of water
+    with pytest.raises(ParameterError, match="needs the extrapolated wall pressure"):
+        default_params(L0, velocity_scale=1.0, wall_refinement=2, wall_pressure="eos")
+    for wp in ("extrapolated", "dynamic"):
+        default_params(L0, velocity_scale=1.0, wall_refinement=2, wall_pressure=wp)
+
+
 def test_a_particle_set_must_match_the_parameters_refinement() -> None:
     ps = _tank().build(3.1, wall_refinement=2)
     with pytest.raises(ParameterError, match="wall_refinement"):

@@ -183,7 +183,8 @@ class SolverParams:
             about a hundred times smaller (``scripts/refined_walls.py`` measures what it does
             to the pressure noise of a fast shallow flow). Costs ``m^2`` times the wall and
             ghost particles. The wall contact keeps its standoff from the wall surface
-            (``wall_contact - 1/2`` spacings); not with ``wall_roughness`` > 0.
+            (``wall_contact - 1/2`` spacings); not with ``wall_roughness`` > 0 nor with
+            ``wall_pressure="eos"``.
         gravity: gravity vector [m/s2].
         gravity_ramp: time over which gravity is ramped smoothly from 0 [s] (0 = none).
         pressure_gradient: gradient form, see :class:`PressureGradient`.
@@ -207,7 +208,8 @@ class SolverParams:
     re_ratio in (1, 8]; courant in (0, 1]; beta in (0, 1); viscosity >= 0;
     smagorinsky_cs, artificial_viscosity, bulk_viscosity, shifting in [0, 1];
     wall_contact 0 or in [0.5, 1); wall_roughness in [0, spacing] (> 0 only without
-    free_slip, and only with wall_refinement 1); wall_refinement an integer in [1, 4]; gravity a pair of finite numbers; gravity_ramp, fixed_dt >= 0; wall_pressure_floor <= 0 (< 0 only with EXTRAPOLATED or DYNAMIC wall
+    free_slip, and only with wall_refinement 1); wall_refinement an integer in [1, 4] (> 1 not with EOS
+    wall pressure); gravity a pair of finite numbers; gravity_ramp, fixed_dt >= 0; wall_pressure_floor <= 0 (< 0 only with EXTRAPOLATED or DYNAMIC wall
     pressure); threads an integer in [0, MAX_THREADS] (a numpy integer is taken as the int); c0 or
     velocity_scale given; the flags clip_negative_pressure and free_slip True or False
     (a numpy bool is taken as the bool; 0, 1 or a string is refused); a derived c0
@@ -336,6 +338,11 @@ class SolverParams:
         if floor < 0.0 and self.wall_pressure == WallPressure.EOS:
             raise ParameterError("wall_pressure_floor applies to extrapolated wall pressures: use "
                                  "wall_pressure='extrapolated' or 'dynamic', or a floor of 0")
+        if self.wall_refinement > 1 and self.wall_pressure == WallPressure.EOS:
+            raise ParameterError("wall_refinement > 1 needs the extrapolated wall pressure: a refined wall"
+                                 " particle's own number density is not the fluid's (n/n0 = 1.23 at m = 2 under"
+                                 " still water), so its EOS pressure is meaningless (wall_pressure='extrapolated'"
+                                 " or 'dynamic', or wall_refinement=1)")
         set_(self, "wall_pressure_floor", floor)
         threads = integer(self.threads)
         if threads is None or not 0 <= threads <= MAX_THREADS:

@@ -15,7 +15,7 @@ from scipy.spatial import cKDTree
 from .errors import GeometryError
 from .geometry import (MAX_COORDINATE, FluidShape, Polygon, Polyline, Rectangle, _points_in_polygon, as_points,
                        signed_distance_to_polyline, _vertex_turns)
-from .params import MAX_WALL_REFINEMENT, flag, integer, real_number
+from .params import MAX_WALL_REFINEMENT, WcmpsWarning, flag, integer, real_number
 
 __all__ = ["Kind", "Scene", "ParticleSet"]
 
@@ -425,7 +425,6 @@ def join_walls(walls: Sequence[Polyline], l0: float) -> list[Polyline]:
     a vertex's of one polyline (separate pieces leave a hole there that water leaks
     through). Pieces that meet but differ in layers or corner angle stay apart, with a
     WcmpsWarning."""
-    from .params import WcmpsWarning
 
     tol = _joint_tolerance(l0)
 
@@ -496,7 +495,6 @@ def _warn_unjoined_ends(walls: Sequence[Polyline], l0: float) -> None:
     a point a little off the other's end. Their corner is not filled, and water leaks into
     the solid there (a 0.1 mm miss at l0 = 15 mm let water into a stepped spillway's steps
     until it left the domain box). ``walls`` are the joined walls."""
-    from .params import WcmpsWarning
 
     tol = _joint_tolerance(l0)
     owner, pts = [], []
@@ -528,7 +526,6 @@ def _warn_reversed_pieces(walls: Sequence[Polyline], l0: float) -> None:
     """A WcmpsWarning for two open walls that meet end to end or start to start: one of them
     is drawn the other way round (its fluid side is the other's solid side), so they are
     not joined and the solid between them is not what was meant."""
-    from .params import WcmpsWarning
 
     tol = _joint_tolerance(l0)
     ends = [(w.vertices[0], w.vertices[-1]) for w in walls if not _nearly_closed(w.vertices, tol)]
