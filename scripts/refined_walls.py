@@ -17,6 +17,10 @@ and m = 2, one parameter changed:
 - ``open_channel_flat``, ``open_channel_slope``: the open-channel rung's two supercritical cases
   (its own ``run_one``, h/l0 = 10, 1.5 s): discharge, depth and the pressure noise at its
   inlet, mid-channel and outlet probes.
+- ``open_channel_flat_inlet_raised_0.03``, ``..._0.045`` (refined walls only, exploratory): the
+  flat case with the inlet's rows raised by 0.03 / 0.045 l0, hand-chosen offsets (a fluid row
+  next to a wall at l0 / 2 has up to 1.6 % more number density than n0 on the lattice; the
+  buffer's rows are held there, so each row that leaves the buffer starts compressed).
 - ``dam_break``: the dam-break rung's ``run_one`` at a/l0 = 40 to T = 6: front and height errors,
   energy, wall-pressure peak.
 - ``hydrostatic``: the hydrostatic rung's ``run_one`` at H/l0 = 40 over 10 sqrt(H/g).
@@ -55,6 +59,8 @@ SLUG_T_END = 1.0  #: [s]
 SLUG_WINDOW = 0.4  #: the probes are read from this time on [s]
 SLUG_PROBES = {"mid": (2.0, 0.5), "low": (2.0, 0.1), "mid_downstream": (2.3, 0.5)}  #: x [m], height / h
 REFINEMENTS = (1, 2)
+#: variants run only with refined walls (m > 1)
+REFINED_ONLY = ("open_channel_flat_inlet_raised_0.03", "open_channel_flat_inlet_raised_0.045")
 
 
 def slug(m: int, threads: int) -> dict[str, Any]:
@@ -89,12 +95,27 @@ _OC_KEYS = ("stable", "message", "wall_s", "steps", "particles", "q_mid_error", 
             "p_slow_rel_outlet")
 
 
-def _open_channel(case: str) -> Callable[[int, int], dict[str, Any]]:
+def _open_channel(case: str, inlet_raise: float = 0.0) -> Callable[[int, int], dict[str, Any]]:
+    """The rung's ``run_one`` for ``case`` at h/l0 = 10; with ``inlet_raise`` > 0 the
+    inlet's rows are raised by that many spacings (its bed elevation, nothing else: the
+    rung's own ``Inlet`` call with ``bed + inlet_raise l0``)."""
     def run(m: int, threads: int) -> dict[str, Any]:
         from wcmps.benchmarks.open_channel import case as oc
 
-        r = oc.run_one(case, 10, 1.0, threads=threads, progress=False, wall_refinement=m)
-        return {k: r[k] for k in _OC_KEYS}
+        if inlet_raise == 0.0:
+            r = oc.run_one(case, 10, 1.0, threads=threads, progress=False, wall_refinement=m)
+        else:
+            l0 = oc.DEPTH / 10
+            real = oc.Inlet
+
+            def raised(**kw: Any) -> Any:
+                return real(**{**kw, "bed": kw["bed"] + inlet_raise * l0})
+            oc.Inlet = raised  # type: ignore[assignment,misc]  # the rung's setup() reads the module's name
+            try:
+                r = oc.run_one(case, 10, 1.0, threads=threads, progress=False, wall_refinement=m)
+            finally:
+                oc.Inlet = real  # type: ignore[misc]
+        return {k: r[k] for k in _OC_KEYS} | ({"inlet_raise_l0": inlet_raise} if inlet_raise else {})
     return run
 
 
@@ -125,6 +146,11 @@ VARIANTS: dict[str, Callable[[int, int], dict[str, Any]]] = {
     "slug": slug,
     "open_channel_flat": _open_channel("supercritical flat"),
     "open_channel_slope": _open_channel("supercritical 2% slope"),
+    # exploratory: the inlet's rows raised by a hand-chosen offset over refined walls (their
+    # first row's number-density excess there, the inlet term's suspected source); refined
+    # walls only (REFINED_ONLY)
+    "open_channel_flat_inlet_raised_0.03": _open_channel("supercritical flat", 0.03),
+    "open_channel_flat_inlet_raised_0.045": _open_channel("supercritical flat", 0.045),
     "dam_break": dam_break,
     "hydrostatic": hydrostatic,
 }
@@ -145,6 +171,8 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--refinement values must be in [1, 4]")
     for name in a.only or list(VARIANTS):
         for m in a.refinement:
+            if name in REFINED_ONLY and m == 1:
+                continue
             rec = {"variant": name, "wall_refinement": m, "threads": a.threads, "cpu": cpu_model(),
                    **VARIANTS[name](m, a.threads)}
             merge_study_record(a.out, json_safe(rec), lambda r: (r["variant"], r["wall_refinement"]),
