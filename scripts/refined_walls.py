@@ -29,7 +29,7 @@ Run from the repository root, against the installed package::
 
     python scripts/refined_walls.py --threads 2
 
-(about 10 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
+(about 12 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
 ``reports/studies/refined_walls.json`` (``--out``), one record per variant and m, replacing
 stored records of the same name and keeping the others; deterministic for a fixed thread
 count; each record names its CPU.
