@@ -151,3 +151,22 @@ def test_a_self_contained_checkpoint_of_refined_walls_continues_bitwise(tmp_path
     # and a simulation with walls at the fluid's spacing does not take it
     with pytest.raises(wcmps.CheckpointError):
         io.load_checkpoint(Simulation(scene, default_params(L0, velocity_scale=1.5)), path)
+
+
+def test_an_open_channel_builds_and_runs_with_refined_walls() -> None:
+    # open_simulation rebuilds the particle set with its inlet buffers: it once dropped the
+    # refinement there, and the simulation refused the set it had just built
+    from wcmps.open_boundary import Inlet, Outlet, open_simulation
+
+    l0 = 0.01
+    scene = Scene(spacing=l0)
+    scene.add_wall(np.array([[-0.2, 0.0], [0.6, 0.0], [0.6, -0.2]]))
+    scene.add_fluid(Rectangle(0.0, 0.0, 0.59, 0.05, velocity=(1.0, 0.0)))
+    params = default_params(l0, velocity_scale=2.0, threads=1, wall_refinement=2)
+    sim = open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=1.0)],
+                          outlets=[Outlet(x=0.6 + 0.5 * params.re, y_min=-0.15)])
+    assert sim.particles.wall_refinement == 2
+    bed = (sim.particles.kind == Kind.WALL) & (sim.particles.x > 0.1) & (sim.particles.x < 0.5)
+    np.testing.assert_allclose(np.unique(np.round(sim.particles.y[bed] / l0, 6)), [-0.75, -0.25], atol=1e-5)
+    sim.run(0.05)
+    assert sim.core.entered > 0
