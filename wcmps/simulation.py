@@ -380,7 +380,8 @@ class Simulation:
         cfg.shifting = params.shifting
         m = params.wall_refinement
         # the contact keeps its standoff from the wall surface, (wall_contact - 1/2) l0: the
-        # nearest wall particles lie l0 / (2 m) behind the surface
+        # nearest wall particles lie l0 / (2 m) behind the surface (for m = 1 the arithmetic
+        # gives wall_contact back exactly: wall_contact is in [0.5, 1), where - 0.5 + 0.5 is exact)
         cfg.wall_contact = params.wall_contact - 0.5 + 0.5 / m if params.wall_contact > 0.0 else 0.0
         cfg.wall_roughness = params.wall_roughness
         cfg.static_weight = 1.0 / (m * m)  # a wall particle stands for (l0 / m)^2
