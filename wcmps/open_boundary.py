@@ -7,7 +7,11 @@ spacing).
 Upstream of the section, a buffer of INFLOW particles a little longer than the kernel
 radius moves with the prescribed velocity; particles become fluid when they cross the
 section, and a new particle enters each lattice row each time the row has moved one
-spacing, so the discharge that enters is the prescribed one (``sum_k u_k l0``).
+spacing, so the discharge that enters is the prescribed one (``sum_k u_k l0``). Over refined
+walls (``SolverParams.wall_refinement`` > 1) the rows are lifted a few hundredths of a
+spacing, to the heights where every row has the lattice's number density n0
+(:func:`wcmps.lattice.settled_row_offsets`): the buffer's particles are held on their rows
+and cannot settle there as the fluid does.
 
 An :class:`Outlet` removes fluid particles downstream of ``x`` (free outflow) or below
 ``y_min`` (a jet falling out of the domain); they go back to the store. With a ``level``
@@ -137,8 +141,9 @@ class Inlet:
         return self.bed + ((self.row_count(l0) - 1) + 0.5) * l0 + 0.5 * l0
 
     def rows(self, l0: float) -> tuple[np.ndarray, np.ndarray]:
-        """Lattice rows (y_k) and their velocities u_k at spacing l0. Raises ParameterError
-        for a depth of half a spacing or less (no row) or a bad velocity profile."""
+        """Lattice rows (y_k) and their velocities u_k at spacing l0 (over refined walls
+        :func:`open_simulation` lifts the rows, see the module's docstring). Raises
+        ParameterError for a depth of half a spacing or less (no row) or a bad velocity profile."""
         nrow = self.row_count(l0)
         eta = (np.arange(nrow) + 0.5) * l0
         if self.q is not None:
@@ -250,6 +255,23 @@ def _store_check(sim: Simulation, row_speeds: list[np.ndarray], l0: float) -> Ca
     return check
 
 
+def _settled_lift(ry: np.ndarray, section_bed: float, params: SolverParams) -> np.ndarray:
+    """How far (in units of l0) to lift inlet rows at heights ``ry`` above a refined wall
+    (``wall_refinement`` > 1) so that each has the lattice's number density n0: the rows are
+    counted from ``section_bed`` (the lowest inlet's bed at the section) and lifted as
+    :func:`wcmps.lattice.settled_row_offsets` gives over a flat wall there. The buffer's
+    particles are held on their rows, so rows left on the lattice over a refined wall stay
+    compressed (1.5 % more than n0 in the first row at re = 3.1 l0, m = 2) and the inlet
+    pumps that pressure into the flow. Zero with walls at the fluid's spacing."""
+    if params.wall_refinement == 1:
+        return np.zeros(len(ry))
+    from .lattice import settled_row_offsets
+
+    k = np.rint((ry - section_bed) / params.spacing - 0.5).astype(int)
+    k = np.maximum(k, 0)
+    return settled_row_offsets(int(k.max()) + 1, params.re_ratio, params.wall_refinement)[k]
+
+
 class _Solids:
     """The built scene's wall and ghost particles and its walls, for the placement checks
     of inlets and outlets: the particles' k-d tree and the joined walls are made once, on
@@ -323,7 +345,10 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
     ``trim_fluid`` drops fluid that lies behind a wall surface instead of refusing it, as
     :meth:`Scene.build` does with it. Other keyword arguments go to :class:`Simulation`, except ``capacity`` (it is the
     scene's particles plus the buffers plus ``store``). The domain box is enlarged to
-    hold 2 re upstream of, below and above every inlet buffer. The returned Simulation
+    hold 2 re upstream of, below and above every inlet buffer. With refined walls the inlet
+    rows are lifted to where they have n0 over a flat bed at the lowest inlet's ``bed``
+    (:func:`wcmps.lattice.settled_row_offsets`; 0.015-0.030 l0 at re = 3.1 l0 and m = 2; none
+    with walls at the fluid's spacing). The returned Simulation
     has ``sim.inlets`` / ``sim.outlets`` (tuples) and ``sim.core.entered`` /
     ``removed`` counters.
 
@@ -371,6 +396,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
     fluid = ps.kind == Kind.FLUID
     laid: list[tuple[float, float, float, float]] = []  # the buffers so far: x_start, x, bed, top
     c0 = params.sound_speed
+    section_bed = min((float(i.bed) for i in inlets), default=0.0)  # the lowest inlet's bed
     for inl in inlets:
         x_start = inl.buffer_start(params)
         ncol = int(round((inl.x - x_start) / l0))
@@ -384,6 +410,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
             raise GeometryError(f"inlet section y in [{inl.bed:g}, {top:g}] lies outside the scene's domain box"
                                 f" y in ({box[1]:g}, {box[3]:g}): check its bed elevation and depth")
         ry, ru = inl.rows(l0)
+        ry = ry + l0 * _settled_lift(ry, section_bed, params)
         tol = 1e-6 * l0
         u_in = float(np.max(ru))
         if not u_in < c0:
