@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import warnings
 
 import numpy as np
@@ -721,6 +722,27 @@ def test_an_inlet_bed_above_the_real_bed_is_warned_of_and_a_0d_array_is_a_number
         Inlet.from_discharge(x=0.0, bed=0.0, depth=0.05, discharge=np.array([0.015]))
     with pytest.raises(ParameterError, match="must be a real number"):
         Inlet(x=0.0, bed=0.0, depth=0.05, velocity=np.bool_(True))
+
+
+@pytest.mark.parametrize("m", [1, 2])
+def test_a_bed_that_is_not_level_under_the_inlet_buffer_is_warned_of(m: int) -> None:
+    # the open-channel rung's 2 % slope ran on under the buffer: its horizontal rows met a bed
+    # 0.09 l0 higher at the buffer's upstream end, and the inlet noise read 0.98 of the mean
+    params = default_params(L0, velocity_scale=2.0, threads=1, wall_refinement=m)
+    inlet = Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.5)
+    for bed, warned in (([[-0.3, 0.006], [1.0, -0.02]], True),  # 2 % on under the buffer
+                        ([[-0.3, 0.0], [0.0, 0.0], [1.0, -0.02]], False)):  # level, then the slope
+        scene = wcmps.Scene(spacing=L0)
+        scene.add_wall(np.array(bed))
+        scene.add_fluid(wcmps.Rectangle(0.0, -0.01, 0.5, 0.04, velocity=(0.5, 0.0)))
+        with warnings.catch_warnings(record=True) as got:
+            warnings.simplefilter("always")
+            open_simulation(scene, params, inlets=[inlet], trim_fluid=True)
+        level = [w for w in got if "the bed under the inlet buffer" in str(w.message)]
+        assert bool(level) == warned, [str(w.message) for w in got]
+        if warned:  # 0.09-0.10 l0 higher at the buffer's upstream end (its first wall column)
+            assert issubclass(level[0].category, WcmpsWarning)
+            assert re.search(r"\((0\.09|0\.10) l0\)", str(level[0].message)), str(level[0].message)
 
 
 def _step_channel(face: float) -> wcmps.Scene:

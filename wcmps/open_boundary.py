@@ -304,6 +304,36 @@ class _Solids:
         return behind_nearest_wall(self._walls, pts, self._l0, joined=True)
 
 
+#: how far the bed under an inlet buffer may lie from the inlet's bed before it is warned of [l0]
+BED_LEVEL_TOLERANCE = 0.05
+
+
+def _warn_bed_not_level(ps: ParticleSet, inlet: Inlet, x_start: float, l0: float) -> None:
+    """A WcmpsWarning when the wall surface under an inlet's buffer is not level with its
+    ``bed`` (within :data:`BED_LEVEL_TOLERANCE` l0), e.g. a sloped bed running on under the
+    buffer. The buffer's rows are horizontal and held there: where the bed rises under them
+    they are compressed against it (a 2 % slope under a buffer 5 l0 long rises 0.1 l0, and the
+    open-channel rung's inlet noise was 0.98 of the mean pressure against 0.70 over a level
+    bed), where it falls they stand off it. Only a bed within a spacing of ``bed`` counts: an
+    inlet above the bed (a jet) is left alone."""
+    m = ps.wall_refinement
+    wall = (ps.kind == Kind.WALL) & (ps.x >= x_start) & (ps.x <= inlet.x) & (ps.y < inlet.bed + 0.5 * l0)
+    wall &= ps.y > inlet.bed - 1.5 * l0
+    if not np.any(wall):
+        return
+    surface = ps.y[wall] + 0.5 * l0 / m  # the first wall row lies half a wall spacing behind the surface
+    cols = np.floor((ps.x[wall] - x_start) / l0).astype(int)
+    tops = np.array([float(np.max(surface[cols == c])) for c in np.unique(cols)])
+    off = float(np.max(np.abs(tops - inlet.bed)))
+    if off > BED_LEVEL_TOLERANCE * l0:
+        warnings.warn(f"the bed under the inlet buffer at x in [{x_start:g}, {inlet.x:g}] lies up to {off:.3g} m"
+                      f" ({off / l0:.2f} l0) from the inlet's bed y = {inlet.bed:g} (its surface from"
+                      f" {float(np.min(tops)):.6g} to {float(np.max(tops)):.6g} m): the buffer's rows are horizontal"
+                      " and held, so a bed rising under them compresses them and the inlet pumps pressure noise"
+                      " into the flow; make the bed level under the buffer (a slope can start at the section)",
+                      WcmpsWarning, stacklevel=3)
+
+
 def _warn_water_in_removal_zones(ps: ParticleSet, outlets: Sequence[Outlet], params: SolverParams) -> None:
     """A WcmpsWarning for starting water that an outlet removes at the first step: beyond
     its end (the section of a free outflow, the end of an imposed-level buffer) or below
@@ -488,6 +518,8 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
                               f" the wall surface under its section (y = {surface:.6g}): the inflow enters as a jet"
                               " above the bed; set bed to the bed's elevation unless that is meant",
                               WcmpsWarning, stacklevel=2)
+        if lowest:
+            _warn_bed_not_level(ps, inl, x_start, l0)
         U = np.broadcast_to(ru[:, None], X.shape)
         bx.append(X.ravel())
         by.append(Y.ravel())
