@@ -3,7 +3,8 @@
 Physics
     A channel 1.5 m long with an inlet at x = 0 (a buffer of inflow particles with a
     uniform velocity U over the depth h) and an outlet at x = 1.5 m. Cases: supercritical
-    on a flat bed (h = 0.1 m, U = 2 m/s, Fr = 2.0) and on a 2 % slope, where the water
+    on a flat bed (h = 0.1 m, U = 2 m/s, Fr = 2.0) and on a 2 % slope (the bed level under
+    the inlet buffer, whose rows are horizontal, and sloping from the section), where the water
     leaves over a free overfall at the end of the bed and is returned to the store; and
     subcritical on a flat bed (U = 0.5 m/s, Fr = 0.5), whose depth is set from downstream:
     the outlet imposes the level h (an outflow buffer carrying the hydrostatic pressure
@@ -171,9 +172,13 @@ def setup(*, velocity: float = 2.0, slope: float = 0.0, depth: float = DEPTH, re
     drop = slope * LENGTH
     re = params.re
     # bed from upstream of the inlet buffer to the brink (or on under the outlet buffer),
-    # then a vertical drop face
+    # then a vertical drop face. On the slope the bed is level under the inlet buffer and
+    # slopes from the section on: the buffer's rows are horizontal, and a bed rising under
+    # them upstream (0.1 l0 over the buffer at h/l0 = 10) compressed its upstream rows
+    # (2026-12-25: inlet noise 0.98 of the mean on the 2 % slope, 0.70 on the flat bed)
     end = LENGTH + (2 * re + 2 * l0 if imposed_level else 0.0)
-    scene.add_wall(np.array([[-0.4, 0.4 * slope], [end, -slope * end], [end, -slope * end - 0.3]]))
+    bed = [[-0.4, 0.0], [0.0, 0.0]] if slope > 0 else [[-0.4, 0.0]]
+    scene.add_wall(np.array([*bed, [end, -slope * end], [end, -slope * end - 0.3]]))
     xe = LENGTH - l0
     if imposed_level and slope > 0:
         # the frictionless steady state (depth growing downstream, u = q / h along the bed),
