@@ -16,11 +16,15 @@ and m = 2, one parameter changed:
   the probes). The wall alone.
 - ``open_channel_flat``, ``open_channel_slope``: the open-channel rung's two supercritical cases
   (its own ``run_one``, h/l0 = 10, 1.5 s): discharge, depth and the pressure noise at its
-  inlet, mid-channel and outlet probes.
-- ``open_channel_flat_inlet_raised_0.03``, ``..._0.045`` (refined walls only, exploratory): the
-  flat case with the inlet's rows raised by 0.03 / 0.045 l0, hand-chosen offsets (a fluid row
-  next to a wall at l0 / 2 has up to 1.6 % more number density than n0 on the lattice; the
-  buffer's rows are held there, so each row that leaves the buffer starts compressed).
+  inlet, mid-channel and outlet probes. With refined walls the inlet lays its rows where the
+  lattice sums give n0 (``wcmps.lattice``), as ``open_simulation`` does.
+- ``open_channel_flat_lattice_inlet``, ``open_channel_slope_lattice_inlet`` (refined walls only):
+  the same with the inlet's rows left on the lattice (the lift patched to zero), as before
+  the settled rows: a fluid row next to a wall at l0 / 2 has up to 1.5 % more number
+  density than n0 there, and the buffer's rows are held.
+- ``open_channel_flat_inlet_hydrostatic`` (exploratory, m = 1 and 2): the flat case with the
+  inlet's rows also compacted so that their EOS pressure is the hydrostatic one under the
+  inlet's top (Tait inverted; 0.0013 l0 over the depth at h/l0 = 10). Not merged.
 - ``dam_break``: the dam-break rung's ``run_one`` at a/l0 = 40 to T = 6: front and height errors,
   energy, wall-pressure peak.
 - ``hydrostatic``: the hydrostatic rung's ``run_one`` at H/l0 = 40 over 10 sqrt(H/g).
@@ -60,7 +64,7 @@ SLUG_WINDOW = 0.4  #: the probes are read from this time on [s]
 SLUG_PROBES = {"mid": (2.0, 0.5), "low": (2.0, 0.1), "mid_downstream": (2.3, 0.5)}  #: x [m], height / h
 REFINEMENTS = (1, 2)
 #: variants run only with refined walls (m > 1)
-REFINED_ONLY = ("open_channel_flat_inlet_raised_0.03", "open_channel_flat_inlet_raised_0.045")
+REFINED_ONLY = ("open_channel_flat_lattice_inlet", "open_channel_slope_lattice_inlet")
 
 
 def slug(m: int, threads: int) -> dict[str, Any]:
@@ -95,27 +99,42 @@ _OC_KEYS = ("stable", "message", "wall_s", "steps", "particles", "q_mid_error", 
             "p_slow_rel_outlet")
 
 
-def _open_channel(case: str, inlet_raise: float = 0.0) -> Callable[[int, int], dict[str, Any]]:
-    """The rung's ``run_one`` for ``case`` at h/l0 = 10; with ``inlet_raise`` > 0 the
-    inlet's rows are raised by that many spacings (its bed elevation, nothing else: the
-    rung's own ``Inlet`` call with ``bed + inlet_raise l0``)."""
+def _hydrostatic_rows(real: Callable[..., np.ndarray]) -> Callable[..., np.ndarray]:
+    """The inlet's row lift plus a compaction of its rows so that their EOS pressure is the
+    hydrostatic one under the inlet's top: row k's target n/n0 is the Tait equation inverted
+    at rho g (top - y_k), the first row half a compressed spacing above the bed and the
+    rows a compressed spacing apart (the exploratory variant, not merged)."""
+    def lift(ry: np.ndarray, section_bed: float, params: Any) -> np.ndarray:
+        l0 = params.spacing
+        k_bulk = params.density * params.sound_speed**2 / params.gamma
+        top = float(np.max(ry)) + 0.5 * l0
+        c = (1.0 + params.density * -params.gravity[1] * (top - ry) / k_bulk) ** (1.0 / params.gamma)
+        h = np.empty_like(ry)
+        h[0] = 0.5 * l0 / c[0]
+        for k in range(1, len(ry)):
+            h[k] = h[k - 1] + l0 / (0.5 * (c[k - 1] + c[k]))
+        return real(ry, section_bed, params) + (h - (np.arange(len(ry)) + 0.5) * l0) / l0
+    return lift
+
+
+def _open_channel(case: str, rows: str = "settled") -> Callable[[int, int], dict[str, Any]]:
+    """The rung's ``run_one`` for ``case`` at h/l0 = 10; ``rows``: ``"settled"`` (as
+    ``open_simulation`` lays them), ``"lattice"`` (the lift patched to zero) or
+    ``"hydrostatic"`` (:func:`_hydrostatic_rows`)."""
     def run(m: int, threads: int) -> dict[str, Any]:
+        from wcmps import open_boundary as ob
         from wcmps.benchmarks.open_channel import case as oc
 
-        if inlet_raise == 0.0:
+        real = ob._settled_lift
+        if rows == "lattice":
+            ob._settled_lift = lambda ry, bed, params: np.zeros(len(ry))  # type: ignore[assignment]  # the variant's rows
+        elif rows == "hydrostatic":
+            ob._settled_lift = _hydrostatic_rows(real)  # type: ignore[assignment]  # the variant's rows
+        try:
             r = oc.run_one(case, 10, 1.0, threads=threads, progress=False, wall_refinement=m)
-        else:
-            l0 = oc.DEPTH / 10
-            real = oc.Inlet
-
-            def raised(**kw: Any) -> Any:
-                return real(**{**kw, "bed": kw["bed"] + inlet_raise * l0})
-            oc.Inlet = raised  # type: ignore[assignment,misc]  # the rung's setup() reads the module's name
-            try:
-                r = oc.run_one(case, 10, 1.0, threads=threads, progress=False, wall_refinement=m)
-            finally:
-                oc.Inlet = real  # type: ignore[misc]
-        return {k: r[k] for k in _OC_KEYS} | ({"inlet_raise_l0": inlet_raise} if inlet_raise else {})
+        finally:
+            ob._settled_lift = real  # type: ignore[assignment]
+        return {k: r[k] for k in _OC_KEYS} | {"inlet_rows": rows}
     return run
 
 
@@ -146,11 +165,10 @@ VARIANTS: dict[str, Callable[[int, int], dict[str, Any]]] = {
     "slug": slug,
     "open_channel_flat": _open_channel("supercritical flat"),
     "open_channel_slope": _open_channel("supercritical 2% slope"),
-    # exploratory: the inlet's rows raised by a hand-chosen offset over refined walls (their
-    # first row's number-density excess there, the inlet term's suspected source); refined
-    # walls only (REFINED_ONLY)
-    "open_channel_flat_inlet_raised_0.03": _open_channel("supercritical flat", 0.03),
-    "open_channel_flat_inlet_raised_0.045": _open_channel("supercritical flat", 0.045),
+    "open_channel_flat_lattice_inlet": _open_channel("supercritical flat", "lattice"),
+    "open_channel_slope_lattice_inlet": _open_channel("supercritical 2% slope", "lattice"),
+    # exploratory (not merged): the inlet's rows also compacted to the hydrostatic pressure
+    "open_channel_flat_inlet_hydrostatic": _open_channel("supercritical flat", "hydrostatic"),
     "dam_break": dam_break,
     "hydrostatic": hydrostatic,
 }
