@@ -241,7 +241,27 @@ def test_the_input_hash_follows_the_inputs_and_the_compiled_core(fake_rung: Path
 
 
 PHYSICS = ("params.py", "defaults.py", "scene.py", "geometry.py", "builders.py", "simulation.py", "probes.py",
-           "reference.py", "open_boundary.py", "section_flux.py")
+           "reference.py", "open_boundary.py", "section_flux.py", "lattice.py")
+#: package modules a physics module may import without being hashed: exception classes, the
+#: compiled core (its sources are hashed from csrc/) and checkpoint files (io)
+NOT_PHYSICS = {"errors", "_core", "io"}
+
+
+def test_every_module_a_physics_module_imports_is_hashed() -> None:
+    """A physics module's own imports from the package (``from .lattice import ...``, also
+    inside functions) are physics modules too: lattice.py, which places an inlet's rows, was
+    first written outside the hashed list."""
+    import ast
+
+    pkg = Path(validation.__file__).parent
+    assert set(PHYSICS) == set(validation._PHYSICS_MODULES)
+    for f in PHYSICS:
+        tree = ast.parse((pkg / f).read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                names = [node.module] if node.module else [a.name for a in node.names]
+                for name in names:
+                    assert name in NOT_PHYSICS or f"{name}.py" in PHYSICS, (f, name)
 
 
 def test_a_code_change_of_any_physics_module_changes_the_input_hash(fake_rung: Path, tmp_path: Path,

@@ -149,7 +149,8 @@ def _json_default(o: Any) -> Any:
 # The Python modules whose code changes the numbers a rung produces (the CLI, report,
 # io and sweep layers do not, so editing them does not make results stale).
 _PHYSICS_MODULES = ("params.py", "defaults.py", "scene.py", "geometry.py", "builders.py",
-                    "simulation.py", "probes.py", "reference.py", "open_boundary.py", "section_flux.py")
+                    "simulation.py", "probes.py", "reference.py", "open_boundary.py", "section_flux.py",
+                    "lattice.py")
 
 
 def _rung_folders(mod_file: Path) -> list[Path]:
