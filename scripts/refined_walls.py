@@ -22,6 +22,10 @@ and m = 2, one parameter changed:
   the same with the inlet's rows left on the lattice (the lift patched to zero), as before
   the settled rows: a fluid row next to a wall at l0 / 2 has up to 1.5 % more number
   density than n0 there, and the buffer's rows are held.
+- ``open_channel_flat_long_buffer``: the flat case with an inlet buffer of 2 re + l0 instead of
+  re + l0, so that no buffer particle whose pressure the water feels sees the buffer's
+  upstream end, where a particle enters each row every l0 / U.
+- ``open_channel_flat_no_shifting``: the flat case without particle shifting (0.01 in the rung).
 - ``open_channel_flat_inlet_hydrostatic`` (exploratory, m = 1 and 2): the flat case with the
   inlet's rows also compacted so that their EOS pressure is the hydrostatic one under the
   inlet's top (Tait inverted; 0.0013 l0 over the depth at h/l0 = 10). Not merged.
@@ -33,7 +37,7 @@ Run from the repository root, against the installed package::
 
     python scripts/refined_walls.py --threads 2
 
-(about 12 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
+(about 22 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
 ``reports/studies/refined_walls.json`` (``--out``), one record per variant and m, replacing
 stored records of the same name and keeping the others; deterministic for a fixed thread
 count; each record names its CPU.
@@ -117,24 +121,35 @@ def _hydrostatic_rows(real: Callable[..., np.ndarray]) -> Callable[..., np.ndarr
     return lift
 
 
-def _open_channel(case: str, rows: str = "settled") -> Callable[[int, int], dict[str, Any]]:
+def _open_channel(case: str, rows: str = "settled", long_buffer: bool = False,
+                  **overrides: float) -> Callable[[int, int], dict[str, Any]]:
     """The rung's ``run_one`` for ``case`` at h/l0 = 10; ``rows``: ``"settled"`` (as
     ``open_simulation`` lays them), ``"lattice"`` (the lift patched to zero) or
-    ``"hydrostatic"`` (:func:`_hydrostatic_rows`)."""
+    ``"hydrostatic"`` (:func:`_hydrostatic_rows`); ``long_buffer``: the rung's own ``Inlet``
+    call with ``buffer_length`` 2 re + l0; ``overrides``: SolverParams fields."""
     def run(m: int, threads: int) -> dict[str, Any]:
         from wcmps import open_boundary as ob
         from wcmps.benchmarks.open_channel import case as oc
 
-        real = ob._settled_lift
+        real, real_inlet = ob._settled_lift, oc.Inlet
         if rows == "lattice":
             ob._settled_lift = lambda ry, bed, params: np.zeros(len(ry))  # type: ignore[assignment]  # the variant's rows
         elif rows == "hydrostatic":
-            ob._settled_lift = _hydrostatic_rows(real)  # type: ignore[assignment]  # the variant's rows
+            ob._settled_lift = _hydrostatic_rows(real)
+        if long_buffer:
+            l0 = oc.DEPTH / 10
+            length = (2 * default_params(l0, velocity_scale=4.0).re_ratio + 1) * l0  # 2 re + l0
+
+            def longer(**kw: Any) -> Any:
+                return real_inlet(**kw, buffer_length=length)
+            oc.Inlet = longer  # type: ignore[assignment,misc]  # the rung's setup() reads the module's name
         try:
-            r = oc.run_one(case, 10, 1.0, threads=threads, progress=False, wall_refinement=m)
+            r = oc.run_one(case, 10, 1.0, threads=threads, progress=False, wall_refinement=m, **overrides)
         finally:
-            ob._settled_lift = real  # type: ignore[assignment]
-        return {k: r[k] for k in _OC_KEYS} | {"inlet_rows": rows}
+            ob._settled_lift = real
+            oc.Inlet = real_inlet  # type: ignore[misc]
+        extra = {"buffer_length_m": length} if long_buffer else {}
+        return {k: r[k] for k in _OC_KEYS} | {"inlet_rows": rows} | extra | dict(overrides)
     return run
 
 
@@ -167,6 +182,8 @@ VARIANTS: dict[str, Callable[[int, int], dict[str, Any]]] = {
     "open_channel_slope": _open_channel("supercritical 2% slope"),
     "open_channel_flat_lattice_inlet": _open_channel("supercritical flat", "lattice"),
     "open_channel_slope_lattice_inlet": _open_channel("supercritical 2% slope", "lattice"),
+    "open_channel_flat_long_buffer": _open_channel("supercritical flat", long_buffer=True),
+    "open_channel_flat_no_shifting": _open_channel("supercritical flat", shifting=0.0),
     # exploratory (not merged): the inlet's rows also compacted to the hydrostatic pressure
     "open_channel_flat_inlet_hydrostatic": _open_channel("supercritical flat", "hydrostatic"),
     "dam_break": dam_break,
