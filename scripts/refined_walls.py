@@ -18,6 +18,8 @@ and m = 2, one parameter changed:
   (its own ``run_one``, h/l0 = 10, 1.5 s): discharge, depth and the pressure noise at its
   inlet, mid-channel and outlet probes. With refined walls the inlet lays its rows where the
   lattice sums give n0 (``wcmps.lattice``), as ``open_simulation`` does.
+- ``open_channel_subcritical_flat``, ``open_channel_subcritical_slope``: the rung's two subcritical
+  cases (24 s each, an imposed outlet level; with m = 1 they are the rung's stored runs).
 - ``open_channel_flat_lattice_inlet``, ``open_channel_slope_lattice_inlet`` (refined walls only):
   the same with the inlet's rows left on the lattice (the lift patched to zero), as before
   the settled rows: a fluid row next to a wall at l0 / 2 has up to 1.5 % more number
@@ -37,7 +39,7 @@ Run from the repository root, against the installed package::
 
     python scripts/refined_walls.py --threads 2
 
-(about 22 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
+(about 55 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
 ``reports/studies/refined_walls.json`` (``--out``), one record per variant and m, replacing
 stored records of the same name and keeping the others; deterministic for a fixed thread
 count; each record names its CPU.
@@ -180,6 +182,8 @@ VARIANTS: dict[str, Callable[[int, int], dict[str, Any]]] = {
     "slug": slug,
     "open_channel_flat": _open_channel("supercritical flat"),
     "open_channel_slope": _open_channel("supercritical 2% slope"),
+    "open_channel_subcritical_flat": _open_channel("subcritical flat"),
+    "open_channel_subcritical_slope": _open_channel("subcritical 2% slope"),
     "open_channel_flat_lattice_inlet": _open_channel("supercritical flat", "lattice"),
     "open_channel_slope_lattice_inlet": _open_channel("supercritical 2% slope", "lattice"),
     "open_channel_flat_long_buffer": _open_channel("supercritical flat", long_buffer=True),
