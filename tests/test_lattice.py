@@ -61,9 +61,14 @@ def test_settled_rows_have_n0_at_every_row_and_phase(m: int, re_ratio: float) ->
     np.testing.assert_array_equal(lattice.settled_row_offsets(5, re_ratio, 1), 0.0)
 
 
-def test_settled_row_offsets_refuses_a_negative_row_count() -> None:
+def test_bad_arguments_are_refused() -> None:
     with pytest.raises(ValueError, match="rows"):
         lattice.settled_row_offsets(-1, 3.1, 2)
+    for re_ratio, m in ((1.0, 2), (9.0, 2), (3.1, 0), (3.1, 5), (3.1, 2.5)):
+        with pytest.raises(ValueError, match="re_ratio must be in"):
+            lattice.settled_row_offsets(3, re_ratio, m)  # type: ignore[arg-type]
+        with pytest.raises(ValueError, match="re_ratio must be in"):
+            lattice.row_number_density(np.array([0.5]), re_ratio, m)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("m", [1, 2])

@@ -22,9 +22,9 @@ import functools
 import math
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["row_number_density", "settled_row_offsets"]
+__all__ = ["lattice_n0", "row_number_density", "settled_row_offsets"]
 
 #: the wall's x-phase is averaged over this many evenly spaced offsets of its period l0 / m
 PHASES = 32
@@ -38,16 +38,24 @@ def _reach(re_ratio: float) -> int:
     return int(math.ceil(re_ratio)) + 1
 
 
-def row_number_density(heights: NDArray[np.float64], re_ratio: float, wall_refinement: int, *,
+def _check(re_ratio: float, wall_refinement: int) -> tuple[float, int]:
+    """re/l0 in (1, 8] and an integer refinement in [1, 4], as SolverParams takes them."""
+    re, m = float(re_ratio), int(wall_refinement)
+    if not (1.0 < re <= 8.0) or m != wall_refinement or not (1 <= m <= 4):
+        raise ValueError(f"re_ratio must be in (1, 8] and wall_refinement an integer in [1, 4], got"
+                         f" {re_ratio!r} and {wall_refinement!r}")
+    return re, m
+
+
+def row_number_density(heights: ArrayLike, re_ratio: float, wall_refinement: int, *,
                        phase: float | None = None) -> NDArray[np.float64]:
     """The number density, over the lattice's n0, at a particle of each fluid row above a
     flat wall (units of l0: the wall surface at y = 0, its particles in rows l0 / m apart
     below it with the first at -l0 / (2 m), weighted 1 / m^2; fluid rows at ``heights``,
     each a row of particles l0 apart, one of them at x = 0). ``phase``: the x of a wall
     particle (units of l0); None averages over the wall's period (:data:`PHASES` phases)."""
-    m = int(wall_refinement)
+    re, m = _check(re_ratio, wall_refinement)
     y = np.asarray(heights, dtype=float)
-    re = float(re_ratio)
     reach = _reach(re)
     n0 = lattice_n0(re)
     dx = np.arange(-reach, reach + 1, dtype=float)
@@ -113,10 +121,10 @@ def settled_row_offsets(rows: int, re_ratio: float, wall_refinement: int) -> NDA
     n = int(rows)
     if n < 0:
         raise ValueError(f"rows must be >= 0, got {rows!r}")
-    m = int(wall_refinement)
+    re, m = _check(re_ratio, wall_refinement)
     if m == 1:
         return np.zeros(n)
-    lift, corr = _solved(float(re_ratio), m)
+    lift, corr = _solved(re, m)
     out = np.full(n, lift)
     c = min(n, len(corr))
     out[:c] += corr[:c]
