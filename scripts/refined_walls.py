@@ -19,7 +19,8 @@ and m = 2, one parameter changed:
   inlet, mid-channel and outlet probes. With refined walls the inlet lays its rows where the
   lattice sums give n0 (``wcmps.lattice``), as ``open_simulation`` does.
 - ``open_channel_subcritical_flat``, ``open_channel_subcritical_slope``: the rung's two subcritical
-  cases (24 s each, an imposed outlet level; with m = 1 they are the rung's stored runs).
+  cases (24 s each, an imposed outlet level), refined walls only: with m = 1 they are the
+  rung's stored runs.
 - ``open_channel_flat_lattice_inlet``, ``open_channel_slope_lattice_inlet`` (refined walls only):
   the same with the inlet's rows left on the lattice (the lift patched to zero), as before
   the settled rows: a fluid row next to a wall at l0 / 2 has up to 1.5 % more number
@@ -39,7 +40,7 @@ Run from the repository root, against the installed package::
 
     python scripts/refined_walls.py --threads 2
 
-(about 55 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
+(about 50 min on 2 threads; ``--only NAME ...`` reruns some variants). Writes
 ``reports/studies/refined_walls.json`` (``--out``), one record per variant and m, replacing
 stored records of the same name and keeping the others; deterministic for a fixed thread
 count; each record names its CPU.
@@ -69,8 +70,11 @@ SLUG_T_END = 1.0  #: [s]
 SLUG_WINDOW = 0.4  #: the probes are read from this time on [s]
 SLUG_PROBES = {"mid": (2.0, 0.5), "low": (2.0, 0.1), "mid_downstream": (2.3, 0.5)}  #: x [m], height / h
 REFINEMENTS = (1, 2)
-#: variants run only with refined walls (m > 1)
-REFINED_ONLY = ("open_channel_flat_lattice_inlet", "open_channel_slope_lattice_inlet")
+#: variants run only with refined walls (m > 1): the lattice-inlet ones differ from the plain
+#: ones only there, and the subcritical cases with m = 1 are the rung's own stored runs
+#: (results/open_channel.json; 12 min of a run that the rung already made)
+REFINED_ONLY = ("open_channel_flat_lattice_inlet", "open_channel_slope_lattice_inlet",
+                "open_channel_subcritical_flat", "open_channel_subcritical_slope")
 
 
 def slug(m: int, threads: int) -> dict[str, Any]:
