@@ -24,14 +24,12 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["lattice_n0", "row_number_density", "settled_row_offsets"]
+from .reference import kernel, lattice_constants
+
+__all__ = ["row_number_density", "settled_row_offsets"]
 
 #: the wall's x-phase is averaged over this many evenly spaced offsets of its period l0 / m
 PHASES = 32
-
-
-def _kernel(r: NDArray[np.float64], re: float) -> NDArray[np.float64]:
-    return np.where(r < re, (1.0 - r / re) ** 3, 0.0)
 
 
 def _reach(re_ratio: float) -> int:
@@ -57,12 +55,12 @@ def row_number_density(heights: ArrayLike, re_ratio: float, wall_refinement: int
     re, m = _check(re_ratio, wall_refinement)
     y = np.asarray(heights, dtype=float)
     reach = _reach(re)
-    n0 = lattice_n0(re)
+    n0, _ = lattice_constants(re, 1.0)
     dx = np.arange(-reach, reach + 1, dtype=float)
     # fluid: every row, the particle's own position left out
     dy = y[None, :] - y[:, None]  # (row of the particle, row of the neighbour)
     r = np.hypot(dx[None, None, :], dy[:, :, None])
-    w = _kernel(r, re)
+    w = kernel(r, re)
     w[np.arange(y.size), np.arange(y.size), reach] = 0.0  # dx = 0 in its own row: itself
     n = w.sum(axis=(1, 2))
     # wall: rows below the surface within the kernel's reach, averaged over the x-phase
@@ -71,19 +69,8 @@ def row_number_density(heights: ArrayLike, re_ratio: float, wall_refinement: int
     ph = (np.arange(PHASES) + 0.5) / PHASES * ls if phase is None else np.array([float(phase) % ls])
     wx = (np.arange(-reach * m - 1, reach * m + 2) * ls)[None, :] + ph[:, None]  # (phase, column)
     rw = np.hypot(wx[None, :, :, None], (wy[None, None, None, :] - y[:, None, None, None]))
-    n_wall = _kernel(rw, re).sum(axis=(2, 3)).mean(axis=1) / m**2
+    n_wall = kernel(rw, re).sum(axis=(2, 3)).mean(axis=1) / m**2
     return (n + n_wall) / n0
-
-
-@functools.lru_cache(maxsize=None)
-def lattice_n0(re_ratio: float) -> float:
-    """The square lattice's number density at re = ``re_ratio`` l0 (the particle itself left out)."""
-    reach = _reach(re_ratio)
-    i = np.arange(-reach, reach + 1, dtype=float)
-    r = np.hypot(i[:, None], i[None, :])
-    w = _kernel(r, float(re_ratio))
-    w[reach, reach] = 0.0
-    return float(w.sum())
 
 
 @functools.lru_cache(maxsize=None)
