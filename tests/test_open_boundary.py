@@ -724,6 +724,20 @@ def test_an_inlet_bed_above_the_real_bed_is_warned_of_and_a_0d_array_is_a_number
         Inlet(x=0.0, bed=0.0, depth=0.05, velocity=np.bool_(True))
 
 
+def test_the_jet_warning_reads_the_surface_of_a_refined_bed() -> None:
+    # a refined bed's first wall row lies l0 / 4 behind its surface, not l0 / 2: read as l0 / 2,
+    # an inlet 1.1 l0 above the surface looked like 0.85 l0 above it and went unwarned
+    scene, _ = _bed_scene()
+    params = default_params(L0, velocity_scale=2.0, threads=1, wall_refinement=2)
+    with warnings.catch_warnings(record=True) as got:  # the bed under its buffer is not level either
+        warnings.simplefilter("always")
+        open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=1.1 * L0, depth=0.05, velocity=0.3)])
+    assert any("enters as a jet above the bed" in str(w.message) for w in got), [str(w.message) for w in got]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        open_simulation(scene, params, inlets=[Inlet(x=0.0, bed=0.0, depth=0.05, velocity=0.3)])
+
+
 @pytest.mark.parametrize("m", [1, 2])
 def test_a_bed_that_is_not_level_under_the_inlet_buffer_is_warned_of(m: int) -> None:
     # the open-channel rung's 2 % slope ran on under the buffer: its horizontal rows met a bed

@@ -304,6 +304,12 @@ class _Solids:
         return behind_nearest_wall(self._walls, pts, self._l0, joined=True)
 
 
+def _wall_surface(y_wall: np.ndarray, l0: float, refinement: int) -> np.ndarray:
+    """The wall surface above each wall particle of a first row at ``y_wall``: such a
+    particle lies half a wall spacing, l0 / (2 m), behind the surface."""
+    return y_wall + 0.5 * l0 / refinement
+
+
 #: how far the bed under an inlet buffer may lie from the inlet's bed before it is warned of [l0]
 BED_LEVEL_TOLERANCE = 0.05
 
@@ -321,7 +327,7 @@ def _warn_bed_not_level(ps: ParticleSet, inlet: Inlet, x_start: float, l0: float
     wall &= ps.y > inlet.bed - 1.5 * l0
     if not np.any(wall):
         return
-    surface = ps.y[wall] + 0.5 * l0 / m  # the first wall row lies half a wall spacing behind the surface
+    surface = _wall_surface(ps.y[wall], l0, m)
     cols = np.floor((ps.x[wall] - x_start) / l0).astype(int)
     tops = np.array([float(np.max(surface[cols == c])) for c in np.unique(cols)])
     off = float(np.max(np.abs(tops - inlet.bed)))
@@ -507,12 +513,12 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
                                     " enters it): the water must enter open channel; move the inlet upstream of"
                                     " the wall's face, or its bed onto the wall's top")
         # a bed set above the real one: the wall just downstream of the section lies more than
-        # a spacing below the inlet's bed (its surface is l0/2 above its first layer)
+        # a spacing below the inlet's bed (its surface is l0 / (2 m) above its first row)
         below = (ps.kind == Kind.WALL) & (ps.x >= inl.x) & (ps.x < inl.x + l0) & (ps.y < inl.bed)
         # only the lowest inlet at the section: the ones above it stand on its inflow
         lowest = not any(o is not inl and abs(o.x - inl.x) <= tol and o.bed < inl.bed for o in inlets)
         if np.any(below) and lowest:
-            surface = float(np.max(ps.y[below])) + 0.5 * l0
+            surface = float(np.max(_wall_surface(ps.y[below], l0, ps.wall_refinement)))
             if inl.bed - surface > l0 * (1 + 1e-6):
                 warnings.warn(f"the inlet at x = {inl.x:g} has its bed at y = {inl.bed:g}, {inl.bed - surface:.4g} m above"
                               f" the wall surface under its section (y = {surface:.6g}): the inflow enters as a jet"
@@ -565,7 +571,7 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
                 at = f" (none at x = {bare[0]:g})" if bare else ""
                 raise GeometryError(f"no wall lies under the outlet buffer x in [{o.x:g}, {end:g}] below its level"
                                     f" {o.level:g}{at}: the bed must continue under the whole buffer, below the level")
-            beds = [float(np.max(wy[m])) + 0.5 * l0 for m in under]
+            beds = [float(np.max(_wall_surface(wy[m], l0, ps.wall_refinement))) for m in under]
             bed = max(beds)
             mid = np.column_stack([cols, np.full(cols.size, 0.5 * (bed + o.level))])
             inside = solids.behind(mid)
