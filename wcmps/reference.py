@@ -16,7 +16,9 @@ ones, and every sum is written directly from the formula:
 - bulk viscosity    ``-(1/rho) <grad (-rho zeta div u)>`` in the symmetric pair form
   ``-(d/(n0 rho)) sum_j -rho zeta (div_j + div_i) (r_j - r_i) / r_ij^2 W(r_ij)``, which is
   minus the adjoint of the divergence (it only dissipates)
-- Tait EOS          ``p = (rho c0^2 / gamma) [(n/n0)^gamma - 1]``, negatives clipped
+- Tait EOS          ``p = (rho c0^2 / gamma) [(n/n0)^gamma - 1]``, negatives clipped, and
+  the compression energy it stores, ``B [(r^(gamma-1) - 1)/(gamma - 1) + 1/r - 1]`` per
+  unit volume (``B = rho c0^2 / gamma``, ``r = n / n0``)
 - wall friction     ``-(u*^2 / l0) U_t / |U_t|``, ``u* = kappa |U_t| / max(2, ln(30 y / k_s))``
   for a particle in the first layer at a wall (within 1.5 l0 of the wall points; normal from
   the kernel-weighted unit vectors of the wall points, ``y`` to the wall surface half a
@@ -370,6 +372,29 @@ def tait_pressure(n: ArrayLike, n0: float, rho: float, c0: float, gamma: float,
     if clip:
         p = np.where(p < 0.0, 0.0, p)
     return np.asarray(p, dtype=np.float64)
+
+
+def tait_internal_energy(p: ArrayLike, rho: float, c0: float, gamma: float) -> NDArray[np.float64]:
+    """Compression (internal) energy the Tait equation of state stores, per unit reference
+    volume [J/m3], at pressures ``p`` [Pa]: with ``B = rho c0^2 / gamma`` and the density
+    ratio read back from the pressure, ``r = (1 + p / B)^(1 / gamma)``,
+
+    ``rho int_1^r (p(s) / (rho s^2)) ds = B [(r^(gamma - 1) - 1) / (gamma - 1) + 1 / r - 1]``,
+
+    about ``p^2 / (2 rho c0^2)`` for small ``p``. It is 0 at ``p = 0`` (a free-surface or
+    clipped particle) and positive on both sides of it; NaN for ``p <= -B`` (no density
+    gives that pressure). Times a particle's reference volume ``l0^2`` it is the energy
+    the particle gives back as it expands to ``p = 0``.
+    """
+    pa = np.asarray(p, dtype=np.float64)
+    rho, c0, gamma = (_positive(k, v) for k, v in (("rho", rho), ("c0", c0), ("gamma", gamma)))
+    b = float(rho) * float(c0) ** 2 / float(gamma)
+    g = float(gamma)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        base = 1.0 + pa / b
+        r = np.where(base > 0.0, base, np.nan) ** (1.0 / g)
+        e = b * ((r ** (g - 1.0) - 1.0) / (g - 1.0) + 1.0 / r - 1.0)
+    return np.asarray(np.maximum(e, 0.0), dtype=np.float64)  # rounding near p = 0; NaN stays NaN
 
 
 def wall_friction_acceleration(x: ArrayLike, y: ArrayLike, u: ArrayLike, v: ArrayLike, wall: ArrayLike,

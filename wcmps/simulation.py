@@ -15,7 +15,7 @@ from typing import Callable, Protocol
 import numpy as np
 import pandas as pd
 
-from . import _core
+from . import _core, reference
 from .errors import GeometryError, InputArrayError, ParameterError, SimulationDiverged, WcmpsError
 from .params import PressureGradient, SolverParams, WallPressure, WcmpsWarning, integer, real_number
 from .scene import Kind, ParticleSet, Scene
@@ -525,23 +525,31 @@ class Simulation:
 
     def energies(self) -> dict[str, float]:
         """Energies of the FLUID particles per metre of width: a dict with ``"time"`` [s],
-        ``"kinetic"`` [J/m] and ``"potential"`` [J/m] (-m sum g.r, relative to the
-        origin, with the full gravity vector even during gravity_ramp; particle mass
-        rho l0^2)."""
+        ``"kinetic"`` [J/m], ``"potential"`` [J/m] (-m sum g.r, relative to the origin, with
+        the full gravity vector even during gravity_ramp; particle mass rho l0^2) and
+        ``"compression"`` [J/m], the energy the Tait equation of state stores in the
+        compressed fluid at the particles' current pressures
+        (:func:`wcmps.reference.tait_internal_energy` times l0^2 each; 0 for a particle
+        at p = 0, such as a free-surface one). A weakly compressible fluid's mechanical
+        energy is the sum of the three."""
         k = self.view("kind") == Kind.FLUID
-        m = self.params.density * self.params.spacing ** 2
+        prm = self.params
+        m = prm.density * prm.spacing ** 2
         u, v = self.view("u")[k], self.view("v")[k]
-        gx, gy = self.params.gravity
+        gx, gy = prm.gravity
         ke = 0.5 * m * float(np.sum(u * u + v * v))
         pe = -m * float(np.sum(gx * self.view("x")[k] + gy * self.view("y")[k]))
-        return {"time": self.time, "kinetic": ke, "potential": pe}
+        ce = prm.spacing ** 2 * float(np.sum(reference.tait_internal_energy(
+            self.view("p")[k], prm.density, prm.sound_speed, prm.gamma)))
+        return {"time": self.time, "kinetic": ke, "potential": pe, "compression": ce}
 
     def energy(self) -> pd.DataFrame:
         """The energies recorded by :meth:`log_energy` as a DataFrame with columns
-        ``time_s`` [s], ``kinetic_J_per_m`` and ``potential_J_per_m`` [J per metre of
-        width] (no rows without log_energy)."""
-        df = pd.DataFrame(self.energy_log, columns=["time", "kinetic", "potential"])
-        return df.rename(columns={"time": "time_s", "kinetic": "kinetic_J_per_m", "potential": "potential_J_per_m"})
+        ``time_s`` [s], ``kinetic_J_per_m``, ``potential_J_per_m`` and
+        ``compression_J_per_m`` [J per metre of width] (no rows without log_energy)."""
+        df = pd.DataFrame(self.energy_log, columns=["time", "kinetic", "potential", "compression"])
+        return df.rename(columns={"time": "time_s", "kinetic": "kinetic_J_per_m", "potential": "potential_J_per_m",
+                                  "compression": "compression_J_per_m"})
 
     # ------------------------------------------------------------------ running
     def run(self, t_end: float, *, max_steps: int | None = None, progress: bool | None = None) -> RunStats:
