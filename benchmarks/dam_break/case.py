@@ -100,8 +100,10 @@ DESCRIPTION = (
     "smallest error of the coarser runs (negative: it fell; blank for the coarsest).\n"
     "- energy_growth: max over the run of E/E0 - 1 (fluid kinetic + potential energy), 0 when E "
     "never exceeds E0; energy_rise: the largest rise of E above its lowest value so far, max over t "
-    "of (E(t) - min over s <= t of E(s)) / E0, which sees a rise below E0 too (energy stored in the "
-    "compressed fluid, not counted in E, returning to the flow); energy_end_ratio: E/E0 at the end.\n"
+    "of (E(t) - min over s <= t of E(s)) / E0, which sees a rise below E0 too (at the wall impact: "
+    "work done by the min-pressure gradient and the extrapolated wall pressure, measured by "
+    "scripts/dam_break_energy_budget.py; not the compression energy, which peaks at 0.1 % of E0); "
+    "energy_end_ratio: E/E0 at the end.\n"
     "- Wall probe at (4a, 0.2a) on the right wall: wall_p_peak_rel = peak p/(rho g 2a); "
     "wall_p_hf_rms_rel = RMS of p minus its 12 ms moving average after first wetting, "
     "over rho g 2a (the pressure noise).\n\n"
@@ -379,8 +381,9 @@ def _nan_if_none(v: Any) -> float:
 # ----------------------------------------------------------------------------- one run
 def energy_rise(e: np.ndarray) -> float:
     """The largest rise of a series above its lowest value so far, ``max_t (e(t) - min_{s<=t}
-    e(s))``: for E/E0, energy the flow gains back (from the compressed fluid) even while E stays
-    below E0. NaN for an empty or non-finite series."""
+    e(s))``: for E/E0, energy the flow gains even while E stays below E0 (in the dam break, at
+    the wall impact: work done by the min-pressure gradient and the extrapolated wall pressure,
+    measured by ``scripts/dam_break_energy_budget.py``). NaN for an empty or non-finite series."""
     e = np.asarray(e, dtype=float)
     if e.size == 0 or not np.all(np.isfinite(e)):
         return math.nan
