@@ -434,8 +434,9 @@ def test_sweep_csv_holds_each_tasks_metrics(tmp_path: Path, monkeypatch: pytest.
     table = S.sweep(str(case), {"resolution": [4, 5]}, t_end=0.002, out_dir=out, progress=False)
     csv = pd.read_csv(out / "sweep.csv")
     for df in (table, csv):
-        assert {"kinetic_energy_J_per_m", "potential_energy_J_per_m", "max_speed_m_per_s", "fluid_particles",
-                "level_m", "p_air_Pa", "metric_status"} <= set(df.columns)
+        assert {"kinetic_energy_J_per_m", "potential_energy_J_per_m", "compression_energy_J_per_m",
+                "max_speed_m_per_s", "fluid_particles", "level_m", "p_air_Pa", "metric_status"} <= set(df.columns)
+        assert (df["compression_energy_J_per_m"] >= 0.0).all()
         assert list(df["status"]) == ["ok", "ok"]  # a metric does not overwrite a column of the table
         assert df["p_air_Pa"].isna().all()
         assert list(df.columns)[-2:] == ["error", "file"]

@@ -31,7 +31,8 @@ out before ``t_end``, the metrics are at ``time``; ``diverged``, ``error`` or ``
 diverged task only), ``time`` [s]
 reached, ``steps``, ``particles``, ``wall_s``, ``particle_steps_per_s``, ``threads``,
 ``metrics`` (at the end, or at the last good state of a diverged run:
-``kinetic_energy_J_per_m``, ``potential_energy_J_per_m``, ``max_speed_m_per_s``,
+``kinetic_energy_J_per_m``, ``potential_energy_J_per_m``, ``compression_energy_J_per_m``
+(the Tait equation's, :meth:`Simulation.energies`), ``max_speed_m_per_s``,
 ``fluid_particles``, plus whatever the case's optional ``measure(sim)`` returns) and
 ``provenance`` (wcmps version, host, Python, timestamp).
 
@@ -575,6 +576,7 @@ def _metrics(sim: Any) -> dict[str, Any]:
     e = sim.energies()
     sp = np.hypot(sim.view("u")[k], sim.view("v")[k])
     return {"kinetic_energy_J_per_m": e["kinetic"], "potential_energy_J_per_m": e["potential"],
+            "compression_energy_J_per_m": e["compression"],
             "max_speed_m_per_s": float(sp.max()) if len(sp) else math.nan, "fluid_particles": int(k.sum())}
 
 
