@@ -10,9 +10,10 @@ dp ~ rho c0^2 dn / n0, so the forcing grows with c0^2 and with how much the wall
 varies with phase at the kernel's radius, and does not shrink with resolution (the lattice
 is the same in units of l0, and c0 is set by the flow). The script runs the rung's own
 ``run_one`` (flat bed, U = 2 m/s, h = 0.1 m, 1.5 s, same probes) with one parameter changed
-at a time: the sound speed factor (c0 / u_scale; u_scale = 4 m/s here), re / l0 and the
-resolution h / l0. It writes the noise at the three probes next to the forcing the wall
-lattice predicts for the first two fluid rows above the bed,
+at a time: the sound speed factor (c0 / u_scale; u_scale = 4 m/s here), re / l0, the
+resolution h / l0, and the walls' pressure from their own number density (``eos_wall``).
+It writes the noise at the three probes next to the forcing the wall lattice predicts for
+the first two fluid rows above the bed,
 ``std over phase of sum_wall W / n0`` times ``rho c0^2 / (rho g h)``.
 
 Run from the repository root, against the installed package::
@@ -35,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from wcmps import WallPressure
 from wcmps import reference as R
 from wcmps.benchmarks.open_channel import case as oc
 from wcmps.validation import cpu_model, merge_study_record
@@ -51,6 +53,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "re4.0": {"resolution": 10, "overrides": {"re_ratio": 4.0}},
     "h/l0=20": {"resolution": 20, "overrides": {}},
     "Cs0.15": {"resolution": 10, "overrides": {"smagorinsky_cs": 0.15}},
+    "eos_wall": {"resolution": 10, "overrides": {"wall_pressure": WallPressure.EOS}},
 }
 """One change at a time from the rung's default-level case (``rung``)."""
 

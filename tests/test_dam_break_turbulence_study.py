@@ -57,3 +57,20 @@ def test_bad_arguments_stop_before_any_run(calls: list[dict[str, Any]], tmp_path
     with pytest.raises(SystemExit):
         D.main(args + ["--out", str(tmp_path / "t.json")])
     assert calls == []
+
+
+def test_wall_pressure_is_handed_on_and_keys_the_record(calls: list[dict[str, Any]], tmp_path: Path) -> None:
+    from wcmps import WallPressure
+
+    out = tmp_path / "t.json"
+    # a record from before the wall-pressure field counts as an extrapolated run
+    out.write_text(json.dumps({"records": [{"cs": 0.0, "ks": 0.0, "resolution": 20, "front_error_mm": 1.0}]}))
+    D.main(["--resolution", "20", "--smagorinsky", "0", "--wall-pressure", "eos", "--out", str(out)])
+    assert calls[-1]["wall_pressure"] == WallPressure.EOS
+    D.main(["--resolution", "20", "--smagorinsky", "0", "--out", str(out)])  # replaces the old record
+    assert "wall_pressure" not in calls[-1]  # the rung's own default, not passed
+    recs = json.loads(out.read_text())["records"]
+    assert [(r["wall_pressure"], r["resolution"]) for r in recs] == [("eos", 20), ("extrapolated", 20)]
+    assert recs[0]["energy_rise"] is None  # the stub has no energy series
+    with pytest.raises(SystemExit):
+        D.main(["--resolution", "20", "--wall-pressure", "no_such", "--out", str(out)])
