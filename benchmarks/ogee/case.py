@@ -228,9 +228,10 @@ def _time_mean(samples: list[np.ndarray], n: int) -> np.ndarray:
 
 
 def run_one(head_ratio: float, resolution: float, t_end: float, *, threads: int = 0,
-            progress: bool | None = None, inlet_depth_factor: float = 1.0) -> dict[str, Any]:
+            progress: bool | None = None, inlet_depth_factor: float = 1.0, **overrides: Any) -> dict[str, Any]:
+    """One ogee run; ``overrides`` change SolverParams fields (for studies: no level sets any)."""
     sim = setup(head_ratio=head_ratio, resolution=resolution, threads=threads,
-                inlet_depth_factor=inlet_depth_factor)
+                inlet_depth_factor=inlet_depth_factor, **overrides)
     l0 = sim.params.spacing
     P = P_OVER_HD * HD
     q_in = sim.inlets[0].discharge(l0)  # type: ignore[attr-defined]
