@@ -43,6 +43,8 @@ def test_help_exits_0_and_writes_nothing(tmp_path: Path, name: str) -> None:
     (["hydrostatic_wall_pressure.py", "--threads", "0", "--out", "x.json"], "--threads must be"),
     (["broad_crested_wall_pressure.py", "--threads", "0", "--out", "x.json"], "--threads must be"),
     (["broad_crested_wall_pressure.py", "--head", "1.0", "--out", "x.json"], "--head values must be in"),
+    (["ogee_wall_pressure.py", "--threads", "0", "--out", "x.json"], "--threads must be"),
+    (["ogee_wall_pressure.py", "--resolution", "100", "--out", "x.json"], "--resolution values must be in"),
     (["perf_ab.py", "--sizes", "abc"], "--sizes must be comma-separated integers"),
     (["refined_walls.py", "--threads", "0", "--out", "x.json"], "--threads must be"),
     (["refined_walls.py", "--refinement", "5", "--out", "x.json"], "--refinement values must be in [1, 4]"),
