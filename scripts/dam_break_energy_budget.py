@@ -48,13 +48,11 @@ T_END = 6.0
 OUT = Path("reports/studies/dam_break_energy_budget.json")
 
 
-def rise(e: np.ndarray) -> tuple[float, float, float]:
-    """(largest rise above the lowest value so far, T where that lowest value was, T of the
-    peak) of a series sampled at ``T``; the caller maps indices to T."""
-    low = np.minimum.accumulate(e)
-    k = int(np.argmax(e - low))
-    j = int(np.argmin(e[: k + 1]))
-    return float(e[k] - low[k]), float(j), float(k)
+def rise(e: np.ndarray) -> tuple[float, int, int]:
+    """(the rung's ``energy_rise`` of the series, the index of the lowest value it rises from,
+    the index of the peak it rises to)."""
+    k = int(np.argmax(e - np.minimum.accumulate(e)))
+    return db.energy_rise(e), int(np.argmin(e[: k + 1])), k
 
 
 def run(resolution: int, threads: int, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -79,13 +77,13 @@ def run(resolution: int, threads: int, overrides: dict[str, Any] | None = None) 
     mech = a[:, 1] + a[:, 2]
     e0 = mech[0]
     out: dict[str, Any] = {"resolution": resolution, "variant": _variant_name(overrides or {}),
-                           "stable": stable, "diverged_reason": reason, "simulated_T": sim.time * db.T_SCALE, "steps": sim.step, "wall_s": wall, "threads": threads,
-                           "c0": c0, "samples": len(T)}
+                           "stable": stable, "diverged_reason": reason, "simulated_T": sim.time * db.T_SCALE,
+                           "steps": sim.step, "wall_s": wall, "threads": threads, "c0": c0, "samples": len(T)}
     for name, series in (("mechanical", mech / e0), ("with_compression", (mech + a[:, 3]) / e0)):
         r, j, k = rise(series)
         out[f"rise_{name}"] = r
-        out[f"rise_{name}_from_T"] = float(T[int(j)])
-        out[f"rise_{name}_to_T"] = float(T[int(k)])
+        out[f"rise_{name}_from_T"] = float(T[j])
+        out[f"rise_{name}_to_T"] = float(T[k])
         out[f"end_{name}"] = float(series[-1])
     ec = a[:, 3] / e0
     out["compression_max"] = float(np.max(ec))

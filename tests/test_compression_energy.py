@@ -55,16 +55,20 @@ def test_refuses_bad_constants() -> None:
             R.tait_internal_energy(1.0, *args)
 
 
+def _tank() -> Scene:
+    """Water 0.1 m deep in a tank 0.2 m wide, l0 = 1 cm, at rest on the lattice."""
+    scene = Scene(spacing=0.01)
+    scene.add_box(0.0, 0.0, 0.2, 0.14)
+    scene.add_fluid(Rectangle(0.0, 0.0, 0.2, 0.1))
+    return scene
+
+
 def _settling_tank(wall_pressure: WallPressure) -> np.ndarray:
     """A still tank released at once under full gravity (no ramp, no viscosity): rows of
     (kinetic, potential, compression) energy every 2 ms over 0.2 s, about five acoustic
     periods of its 10 rows."""
-    l0 = 0.01
-    scene = Scene(spacing=l0)
-    scene.add_box(0.0, 0.0, 0.2, 0.14)
-    scene.add_fluid(Rectangle(0.0, 0.0, 0.2, 0.1))
-    sim = Simulation(scene, default_params(l0, velocity_scale=1.0, threads=1, viscosity=0.0,
-                                           wall_pressure=wall_pressure))
+    sim = Simulation(_tank(), default_params(0.01, velocity_scale=1.0, threads=1, viscosity=0.0,
+                                             wall_pressure=wall_pressure))
     sim.log_energy(Every(dt=0.002))
     sim.run(0.2, progress=False)
     df = sim.energy()
@@ -92,11 +96,8 @@ def test_the_compression_energy_closes_the_settling_tanks_budget() -> None:
 
 def test_energies_has_the_compression_of_the_current_pressures() -> None:
     l0 = 0.01
-    scene = Scene(spacing=l0)
-    scene.add_box(0.0, 0.0, 0.2, 0.14)
-    scene.add_fluid(Rectangle(0.0, 0.0, 0.2, 0.1))
     prm = default_params(l0, velocity_scale=1.0, threads=1)
-    sim = Simulation(scene, prm)
+    sim = Simulation(_tank(), prm)
     assert sim.energies()["compression"] == 0.0  # at rest on the lattice: p = 0 everywhere
     sim.run(0.05, progress=False)
     k = sim.view("kind") == Kind.FLUID
