@@ -402,9 +402,23 @@ def test_truncated_checkpoint_raises(running: Simulation, tmp_path: Path) -> Non
         assert sim.step == 0  # untouched
 
 
+def _drop_file_hash(path: Path) -> None:
+    """Blank the file-hash header in the user block: the file reads as one of a wcmps
+    before 2026-12-25, which only the content checksum guards."""
+    raw = bytearray(path.read_bytes())
+    assert raw.startswith(io._FILE_HASH_MAGIC)
+    raw[: io._USERBLOCK_BYTES] = bytes(io._USERBLOCK_BYTES)
+    path.write_bytes(bytes(raw))
+
+
+@pytest.mark.parametrize("file_hash", [True, False], ids=["file-hash", "content-checksum-only"])
 @pytest.mark.parametrize("field", ["x", "u", "p", "xb", "kind", "id"])
-def test_flipped_bytes_in_dataset_raise(running: Simulation, tmp_path: Path, field: str) -> None:
+def test_flipped_bytes_in_dataset_raise(running: Simulation, tmp_path: Path, field: str, file_hash: bool) -> None:
+    """A damaged dataset is refused by the file hash, and without one (an older file) by the
+    content checksum."""
     path = io.save_checkpoint(running, tmp_path / "checkpoint.h5")
+    if not file_hash:
+        _drop_file_hash(path)
     with h5py.File(path, "r") as f:
         ds = f[f"particles/{field}"]
         offset, nbytes = ds.id.get_offset(), ds.id.get_storage_size()
@@ -413,9 +427,58 @@ def test_flipped_bytes_in_dataset_raise(running: Simulation, tmp_path: Path, fie
     raw[offset + nbytes // 2] ^= 0x10
     path.write_bytes(bytes(raw))
     sim = make_sim()
-    with pytest.raises(CheckpointError, match="checkpoint.h5 fails its SHA-256 checksum"):
+    match = "do not match the SHA-256 written with it" if file_hash else "checkpoint.h5 fails its SHA-256 checksum"
+    with pytest.raises(CheckpointError, match=match):
         io.load_checkpoint(sim, path)
     assert sim.step == 0
+
+
+def test_damaged_hdf5_metadata_is_refused_before_hdf5_reads_it(running: Simulation, tmp_path: Path) -> None:
+    """Bytes of the superblock and the object headers (the first 3 kB after the user block):
+    h5py 3.16 / HDF5 2.0 crashed the process or hung on some of these before the file hash
+    was checked ahead of it; each is now a CheckpointError, the simulation untouched."""
+    path = io.save_checkpoint(running, tmp_path / "checkpoint.h5")
+    good = path.read_bytes()
+    assert good.startswith(io._FILE_HASH_MAGIC) and good[io._USERBLOCK_BYTES:].startswith(b"\x89HDF")
+    for off in range(io._USERBLOCK_BYTES, io._USERBLOCK_BYTES + 3072, 37):
+        raw = bytearray(good)
+        raw[off] ^= 0xFF
+        bad = tmp_path / "damaged.h5"
+        bad.write_bytes(bytes(raw))
+        sim = make_sim()
+        with pytest.raises(CheckpointError, match="do not match the SHA-256"):
+            io.load_checkpoint(sim, bad)
+        assert sim.step == 0
+    # and CheckpointEvery.resume falls back to the previous checkpoint, as documented
+    sim = make_sim()
+    ck = io.CheckpointEvery(tmp_path / "run", Every(steps=10), keep_previous=True).attach(sim)
+    sim.run(T_END, max_steps=20)
+    raw = bytearray(ck.path.read_bytes())
+    raw[io._USERBLOCK_BYTES + 993] ^= 0xFF
+    ck.path.write_bytes(bytes(raw))
+    fresh = make_sim()
+    rc = io.CheckpointEvery(tmp_path / "run", Every(steps=10), keep_previous=True).attach(fresh)
+    with pytest.warns(io.CheckpointFallbackWarning, match="loaded the previous checkpoint"):
+        rc.resume(fresh)
+    assert rc.loaded_from == ck.previous and fresh.step == 10
+
+
+def test_file_without_file_hash_still_loads(running: Simulation, tmp_path: Path) -> None:
+    """A checkpoint whose user block holds no file hash (as one written before it existed)
+    loads, bitwise, and a damaged byte in the header itself only costs that check."""
+    path = io.save_checkpoint(running, tmp_path / "checkpoint.h5")
+    _drop_file_hash(path)
+    sim = make_sim()
+    io.load_checkpoint(sim, path)
+    for k, v in internal(running).items():
+        np.testing.assert_array_equal(internal(sim)[k], v, err_msg=k)
+    fresh = io.save_checkpoint(running, tmp_path / "fresh.h5")
+    raw = bytearray(fresh.read_bytes())
+    raw[3] ^= 0xFF  # the magic no longer reads: the file is read as one without a file hash
+    fresh.write_bytes(bytes(raw))
+    sim = make_sim()
+    io.load_checkpoint(sim, fresh)
+    assert sim.step == running.step
 
 
 def test_random_byte_flips_never_load_garbage(running: Simulation, tmp_path: Path) -> None:
@@ -510,7 +573,9 @@ def test_simulation_from_snapshot_continues_bitwise(tmp_path: Path) -> None:
     sim.run(T_END, max_steps=60)
     for k in FIELDS:
         assert np.array_equal(sim.view(k), ref.view(k)), f"{k} differs"
-    # a flipped byte in the stored scene is detected
+    # a flipped byte in the stored scene is detected (by the file hash first; without one, as
+    # in a file of a wcmps before it, by the scene's fingerprint)
+    _drop_file_hash(path)
     with h5py.File(path, "r") as f:
         ds = f["scene/x"]
         offset, nbytes = ds.id.get_offset(), ds.id.get_storage_size()
@@ -619,6 +684,7 @@ def test_a_flipped_bit_in_a_text_attribute_is_a_checkpoint_error_and_resume_fall
     sim.run(T_END, max_steps=20)
     prev_state = io.read_snapshot(ck.previous)
     assert prev_state["step"] == 10 and io.read_snapshot(ck.path)["step"] == 20
+    _drop_file_hash(ck.path)  # the attribute's own check (the file hash would refuse it first)
     _flip_in_params(ck.path)
     with pytest.raises(CheckpointError, match=r"cannot verify snapshot .*checkpoint\.h5: the file is corrupt"):
         io.read_snapshot(ck.path)
@@ -627,6 +693,7 @@ def test_a_flipped_bit_in_a_text_attribute_is_a_checkpoint_error_and_resume_fall
     with pytest.warns(io.CheckpointFallbackWarning, match="loaded the previous checkpoint"):
         rc.resume(fresh)
     assert rc.loaded_from == ck.previous and fresh.step == 10
+    _drop_file_hash(ck.previous)
     _flip_in_params(ck.previous)
     other = make_sim()
     with pytest.raises(CheckpointError) as e:

@@ -549,10 +549,58 @@ def _state_of(sim: Simulation) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     return arrays, meta
 
 
+#: Every snapshot starts with an HDF5 user block (HDF5 skips it and finds its superblock
+#: after it) holding ``_FILE_HASH_MAGIC`` and the SHA-256 of the rest of the file, so that
+#: :func:`read_snapshot` can refuse a damaged file before HDF5 parses it: h5py 3.16 / HDF5
+#: 2.0 can crash the process (a segmentation fault) or hang on one flipped byte of a
+#: file's metadata. Files without it (written before 2026-12-25) are read as before.
+_USERBLOCK_BYTES = 512
+_FILE_HASH_MAGIC = b"wcmps snapshot, sha256 of the bytes after this block:"
+_HASH_CHUNK = 1 << 20
+
+
+def _file_hash(path: Path, start: int) -> str:
+    """The SHA-256 (hex) of the bytes of ``path`` from ``start`` to its end."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        fh.seek(start)
+        while chunk := fh.read(_HASH_CHUNK):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _stamp_file_hash(path: Path) -> None:
+    """Write the file-hash header into the user block of the closed HDF5 file ``path``."""
+    header = _FILE_HASH_MAGIC + b" " + _file_hash(path, _USERBLOCK_BYTES).encode() + b"\n"
+    with open(path, "r+b") as fh:
+        fh.write(header.ljust(_USERBLOCK_BYTES, b"\0"))
+
+
+def _check_file_hash(path: Path) -> None:
+    """CheckpointError when ``path`` carries a file-hash header its bytes do not match (a
+    file without one, of an older wcmps, passes: its content checksum is checked later)."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(_USERBLOCK_BYTES)
+    except OSError as exc:
+        raise CheckpointError(f"cannot read snapshot {path}: {exc}") from None
+    if not head.startswith(_FILE_HASH_MAGIC):
+        return
+    stored = head[len(_FILE_HASH_MAGIC):].split(b"\n", 1)[0].strip().decode("ascii", "replace")
+    if _file_hash(path, _USERBLOCK_BYTES) != stored:
+        raise CheckpointError(f"cannot read snapshot {path}: the file is truncated or corrupt (its bytes do not"
+                              " match the SHA-256 written with it); use an older checkpoint")
+
+
 def _write_h5(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], checksum: str) -> None:
+    _write_h5_body(path, arrays, meta, checksum)
+    _stamp_file_hash(path)
+
+
+def _write_h5_body(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], checksum: str) -> None:
     import h5py
 
-    with h5py.File(path, "w") as f:
+    with h5py.File(path, "w", userblock_size=_USERBLOCK_BYTES) as f:
         f.attrs["format"] = _FORMAT_NAME
         f.attrs["format_version"] = np.int64(FORMAT_VERSION)
         f.attrs["wcmps_version"] = _wcmps_version()
@@ -715,7 +763,11 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
     truncated, of another format or a newer format version, damaged in a way that stops it
     being read or verified (an attribute that is not text), or, with ``verify``, when the
     checksum does not match the content or the particles' ``x, y, u, v, p, n`` are not all
-    finite. ``verify=False`` returns what is stored, unchecked (to inspect a damaged file).
+    finite. A file written since 2026-12-25 also carries the SHA-256 of its bytes in its HDF5
+    user block, checked (with ``verify``) before HDF5 opens it: HDF5 can crash the process
+    on a damaged byte of a file's metadata, before any content check could run.
+    ``verify=False`` returns what is stored, unchecked (to inspect a damaged file; HDF5
+    itself may then fail on the damage).
     """
     import h5py
 
@@ -724,6 +776,8 @@ def read_snapshot(path: PathLike, *, verify: bool = True) -> dict[str, Any]:
         raise CheckpointError(f"snapshot file {path} is a folder, not a snapshot file")
     if not path.is_file():
         raise CheckpointError(f"snapshot file {path} does not exist")
+    if verify:  # before HDF5 opens the file (is_hdf5 too): one damaged byte of its metadata can crash the process
+        _check_file_hash(path)
     try:
         hdf5 = h5py.is_hdf5(path)
     except OSError as exc:
