@@ -32,7 +32,13 @@ __all__ = [
 def as_points(points: object, name: str = "points", min_points: int = 1) -> np.ndarray:
     """Validate an (M, 2) array of finite float coordinates and return it as float64."""
     try:
-        a = np.asarray(points, dtype=np.float64)
+        raw = np.asarray(points)
+    except (TypeError, ValueError):
+        raise InputArrayError(f"{name} must be an (M, 2) array of numbers") from None
+    if raw.dtype.kind in "bcSUV":  # flags, complex numbers (NumPy would drop the imaginary part), texts
+        raise InputArrayError(f"{name} must be an (M, 2) array of real numbers, got dtype {raw.dtype}")
+    try:
+        a = np.asarray(raw, dtype=np.float64)
     except (TypeError, ValueError):
         raise InputArrayError(f"{name} must be an (M, 2) array of numbers") from None
     if a.ndim != 2 or a.shape[1] != 2:
@@ -276,10 +282,24 @@ def _segment_distances(P: np.ndarray, A: np.ndarray, B: np.ndarray) -> tuple[np.
     return dist, t, cross
 
 
+#: The most point-segment pairs one chunk of the distance functions holds (each pair takes
+#: about eight float64 temporaries: 2**21 pairs are about 130 MB). A wall of many vertices
+#: gets proportionally fewer points per chunk (each point's distance is its own, so the chunk
+#: size does not change a result); before, 2048 points per chunk took 1.3 GB on a wall of
+#: 9000 vertices and would have taken 14 GB on one of 1e5.
+_MAX_CHUNK_PAIRS = 1 << 21
+
+
+def _chunk_rows(chunk: int, segments: int) -> int:
+    """Points per chunk: at most ``chunk``, and at most _MAX_CHUNK_PAIRS pairs."""
+    return max(1, min(chunk, _MAX_CHUNK_PAIRS // max(segments, 1)))
+
+
 def distance_to_polyline(points: np.ndarray, poly: np.ndarray, chunk: int = 4096) -> np.ndarray:
     """Unsigned distance from each point to a polyline."""
     out = np.empty(len(points))
     A, B = poly[:-1], poly[1:]
+    chunk = _chunk_rows(chunk, len(A))
     for s in range(0, len(points), chunk):
         dist, _, _ = _segment_distances(points[s:s + chunk], A, B)
         out[s:s + chunk] = dist.min(axis=1)
@@ -303,6 +323,7 @@ def signed_distance_to_polyline(points: np.ndarray, poly: np.ndarray, chunk: int
     closed = _is_loop(poly)
     out = np.empty(len(points))
     end = np.zeros(len(points), dtype=bool)
+    chunk = _chunk_rows(chunk, len(A))
     for s in range(0, len(points), chunk):
         P = points[s:s + chunk]
         dist, t, _ = _segment_distances(P, A, B)

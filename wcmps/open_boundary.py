@@ -419,6 +419,9 @@ def open_simulation(scene: Scene, params: SolverParams, *, inlets: Sequence[Inle
         if not isinstance(o, Outlet):
             raise ParameterError(f"outlets must hold Outlet objects, got {type(o).__name__}")
     l0 = params.spacing
+    if abs(scene.spacing - l0) > 1e-12 * l0:  # first: every inlet and outlet check below is made at l0
+        raise ParameterError(
+            f"scene spacing {scene.spacing:g} differs from params.spacing {l0:g}: use one value")
     if params.gravity[0] != 0.0 or not params.gravity[1] < 0.0:
         # gy >= 0 would make an imposed-level outlet's hydrostatic pressure 0 everywhere: the
         # level would silently impose nothing

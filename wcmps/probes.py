@@ -24,6 +24,7 @@ import pandas as pd
 from scipy.spatial import cKDTree
 
 from .errors import InputArrayError, ParameterError
+from .geometry import MAX_COORDINATE
 from .params import flag, integer, real_number
 from .scene import Kind
 
@@ -96,7 +97,16 @@ def _coords(values: object, name: str) -> np.ndarray:
         raise InputArrayError(f"{name} must be a number or a 1-D array, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
         raise InputArrayError(f"{name} contains NaN or inf")
+    _check_coordinate_bound(a, name)
     return a
+
+
+def _check_coordinate_bound(a: np.ndarray, name: str) -> None:
+    """InputArrayError for coordinates beyond the bound every scene keeps to (1e9 m): far
+    outside any domain, and large enough to overflow the distance arithmetic (SciPy's
+    k-d tree raises a bare overflow error from about 1e154 m)."""
+    if a.size and float(np.max(np.abs(a))) > MAX_COORDINATE:
+        raise InputArrayError(f"{name} holds a coordinate beyond {MAX_COORDINATE:g} m, the bound on coordinates")
 
 
 def fluid_arrays(sim: "Simulation") -> dict[str, np.ndarray]:
@@ -115,6 +125,7 @@ def _points(points: object) -> np.ndarray:
         raise InputArrayError(f"probe points must have shape (M, 2) or (2,), got {np.shape(points)}")  # type: ignore[call-overload]  # the caller's object, for the message
     if not np.all(np.isfinite(a)):
         raise InputArrayError("probe points contain NaN or inf")
+    _check_coordinate_bound(a, "probe points")
     return a
 
 

@@ -110,10 +110,7 @@ class Scene:
 
     def __init__(self, spacing: float, origin: tuple[float, float] = (0.0, 0.0),
                  domain: tuple[float, float, float, float] | None = None) -> None:
-        try:
-            l0 = float(spacing)
-        except (TypeError, ValueError):
-            raise GeometryError(f"spacing must be a positive number, got {spacing!r}") from None
+        l0 = real_number("spacing", spacing, GeometryError)  # a flag or a text is not a spacing
         if not math.isfinite(l0) or l0 <= 0.0:
             raise GeometryError(f"spacing must be a positive finite number, got {spacing!r}")
         if l0 > MAX_COORDINATE:

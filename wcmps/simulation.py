@@ -3,6 +3,7 @@ callbacks on schedules."""
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import sys
@@ -64,6 +65,11 @@ def _check_particle_set(ps: ParticleSet, params: SolverParams) -> ParticleSet:
     ns = int(static.sum())
     if not np.all(static[:ns]):
         raise InputArrayError("ParticleSet: wall and ghost particles must come first, then fluid")
+    moving = static & ((u != 0.0) | (v != 0.0))
+    if np.any(moving):
+        raise InputArrayError(f"ParticleSet: {int(moving.sum())} wall or ghost particles have a nonzero velocity"
+                              f" (the first at index {int(np.argmax(moving))}): walls are held still (moving"
+                              " walls are not supported), so give them u = v = 0")
     if not np.any(kind == Kind.FLUID):
         raise InputArrayError("the ParticleSet has no fluid particle")
     g = np.nonzero(kind == Kind.GHOST)[0]
@@ -76,7 +82,8 @@ def _check_particle_set(ps: ParticleSet, params: SolverParams) -> ParticleSet:
     except (TypeError, ValueError):
         raise InputArrayError(f"ParticleSet.bounds must be (xmin, ymin, xmax, ymax), got {ps.bounds!r}") from None
     if len(b) != 4 or not all(math.isfinite(q) for q in b) or not (b[2] > b[0] and b[3] > b[1]):
-        raise InputArrayError(f"ParticleSet.bounds must be finite (xmin, ymin, xmax, ymax), got {ps.bounds!r}")
+        raise InputArrayError(f"ParticleSet.bounds must be finite (xmin, ymin, xmax, ymax) with xmax > xmin and"
+                              f" ymax > ymin, got {ps.bounds!r}")
     if np.any((x < b[0]) | (x > b[2]) | (y < b[1]) | (y > b[3])):
         raise InputArrayError("ParticleSet: particles lie outside its bounds: enlarge bounds")
     if isinstance(ps.spacing, (bool, str, bytes)) or not isinstance(ps.spacing, (int, float, np.integer, np.floating)):
@@ -179,13 +186,46 @@ def _physical_memory() -> float | None:
         return None
 
 
+#: Where a Linux control group (v2, then v1) states the memory limit of the processes in it.
+_CGROUP_LIMIT_FILES = ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes")
+
+
+def _memory_limit() -> tuple[float, str] | None:
+    """The memory this process may use [bytes] and what sets it: the least of the physical
+    memory, the control group's limit (a container's or a batch job's, which kills the
+    process at it) and the address-space limit (``ulimit -v``, at which allocations fail);
+    None where none is known."""
+    limits: list[tuple[float, str]] = []
+    phys = _physical_memory()
+    if phys is not None:
+        limits.append((phys, "this machine's physical memory"))
+    for f in _CGROUP_LIMIT_FILES:
+        try:
+            text = Path(f).read_text().strip()
+        except OSError:
+            continue
+        if text.isdigit() and 0 < int(text) < 2**60:  # "max" or a huge number: no limit
+            limits.append((float(text), f"the memory limit of this process's control group ({f})"))
+        break
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+        if soft != resource.RLIM_INFINITY and soft > 0:
+            limits.append((float(soft), "the address-space limit (ulimit -v)"))
+    except (ImportError, OSError, ValueError):
+        pass
+    return min(limits) if limits else None
+
+
 def _check_memory(cfg: "_core.Config", capacity: int) -> None:
     need = _core.memory_bytes(cfg, capacity)
-    have = _physical_memory()
-    if have is not None and need > MEMORY_FRACTION * have:
+    limit = _memory_limit()
+    if limit is not None and need > MEMORY_FRACTION * limit[0]:
+        have, what = limit
         raise ParameterError(
             f"{capacity} particles (with the store) need about {need / 2**30:.3g} GiB, more than"
-            f" {MEMORY_FRACTION:.0%} of this machine's {have / 2**30:.3g} GiB: use fewer particles or a smaller"
+            f" {MEMORY_FRACTION:.0%} of {what}, {have / 2**30:.3g} GiB: use fewer particles or a smaller"
             " store (a larger re_ratio also costs memory: every particle keeps a row of its neighbours)")
 
 
@@ -345,10 +385,12 @@ class Simulation:
                 raise ParameterError(
                     f"scene spacing {scene.spacing:g} differs from params.spacing {params.spacing:g}: use one value")
             particles = scene.build(params.re_ratio, wall_refinement=params.wall_refinement)
-            self.scene: Scene | None = scene
+            # a copy: the scene that was built, whatever the caller does to theirs later (its
+            # fingerprint goes into every checkpoint)
+            self._scene: Scene | None = copy.deepcopy(scene)
         elif isinstance(scene, ParticleSet):
             particles = _check_particle_set(scene, params)
-            self.scene = None
+            self._scene = None
         else:
             raise ParameterError(f"scene must be a Scene or a ParticleSet, got {type(scene).__name__}")
         if density_bound is not None:
@@ -362,8 +404,8 @@ class Simulation:
             raise ParameterError(f"on_divergence must be a folder path or None, got {on_divergence!r}")
         self.on_divergence = None if on_divergence is None else Path(on_divergence)
         self.divergence: SimulationDiverged | None = None
-        self.params = params
-        self.particles = particles
+        self._params = params
+        self._particles = particles
         cfg = _core.Config()
         c0 = params.sound_speed
         cfg.l0 = params.spacing
@@ -411,8 +453,14 @@ class Simulation:
         _check_memory(cfg, cap)
         check_thread_count(params.threads)
         self._config = cfg
-        self._core = _core.Solver(cfg, particles.x, particles.y, particles.u, particles.v, particles.kind,
-                                  particles.wall_of, cap, params.threads)
+        try:
+            self._core = _core.Solver(cfg, particles.x, particles.y, particles.u, particles.v, particles.kind,
+                                      particles.wall_of, cap, params.threads)
+        except MemoryError:
+            raise ParameterError(
+                f"the core could not allocate its arrays for {cap} particles (about"
+                f" {_core.memory_bytes(cfg, cap) / 2**30:.3g} GiB): use fewer particles or a smaller store, or"
+                " raise the process's memory limit") from None
         self._scheduled: list[_Scheduled] = []
         self._running = False  # inside run(): a callback that calls run() again is refused
         # checks of what a run to t_end needs, made before it steps (open_simulation adds one)
@@ -464,6 +512,43 @@ class Simulation:
         """OpenMP threads of the core (``params.threads``, 0 resolved to the number of
         processors)."""
         return int(self._core.threads)
+
+    def set_threads(self, threads: int) -> None:
+        """Run on ``threads`` OpenMP threads from now on (0: one per processor); ``params``
+        records the new count. Results are bitwise reproducible for a fixed thread count,
+        so a run continued on another count differs in its last bits. Raises
+        ParameterError for a count :class:`SolverParams` refuses or during :meth:`run`."""
+        if self._running:
+            raise ParameterError("set_threads() during run(): change the thread count between runs")
+        params = self._params.replace(threads=threads)  # validates
+        check_thread_count(params.threads)
+        self._core.threads = params.threads
+        self._params = params
+
+    @property
+    def params(self) -> SolverParams:
+        """The parameters the simulation was built with (fixed: the compiled core was
+        configured from them; build a new Simulation for others, :meth:`set_threads` for
+        the thread count)."""
+        return self._params
+
+    @params.setter
+    def params(self, value: object) -> None:
+        raise ParameterError("Simulation.params is fixed at construction (the compiled core was configured from"
+                             " it, and a new value would not reach it): build a new Simulation with"
+                             " params.replace(...), or use set_threads() for the thread count")
+
+    @property
+    def particles(self) -> ParticleSet:
+        """The particle set the simulation was built from (its initial state)."""
+        return self._particles
+
+    @property
+    def scene(self) -> Scene | None:
+        """A copy of the :class:`Scene` the simulation was built from, taken at construction
+        (None when it was built from a ParticleSet). Changing the caller's scene afterwards
+        does not change it."""
+        return self._scene
 
     @property
     def core(self) -> "_core.Solver":

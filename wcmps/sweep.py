@@ -385,8 +385,7 @@ def make_simulation(case: CaseSpec | str | os.PathLike[str], overrides: Mapping[
     if threads is not None and sim.params.threads != threads and not rest:
         # the thread count alone needs no rebuild: the core takes it in place, so what
         # setup() built (inlets, outlets, store, callbacks) is kept
-        sim.core.threads = int(threads)
-        sim.params = sim.params.replace(threads=int(threads))
+        sim.set_threads(int(threads))
     elif rest:
         not_taken = sorted(rest)  # what setup() did not take (the thread count is not among them)
         if threads is not None:
