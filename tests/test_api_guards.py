@@ -200,3 +200,18 @@ def test_wall_distance_scratch_is_bounded_and_chunking_changes_no_result() -> No
     exact = np.where(upper, np.abs(r - 1.0),
                      np.minimum(np.hypot(pts[:, 0] - 1, pts[:, 1]), np.hypot(pts[:, 0] + 1, pts[:, 1])))
     np.testing.assert_allclose(np.abs(a), exact, atol=2e-6)
+
+
+def test_section_flux_refuses_non_finite_positions_and_a_spacing_change() -> None:
+    """A NaN position counted as upstream of the section, and a spacing changed within a
+    series weighted every earlier crossing with the last spacing."""
+    from wcmps.section_flux import SectionFlux
+
+    f = SectionFlux(x=0.1)
+    ids, kind = np.array([1, 2]), np.full(2, int(Kind.FLUID))
+    f.update(0.0, ids, np.array([0.0, 0.05]), np.zeros(2), kind, 0.02)
+    with pytest.raises(InputArrayError, match="finite"):
+        f.update(0.1, ids, np.array([np.nan, 0.2]), np.zeros(2), kind, 0.02)
+    with pytest.raises(ParameterError, match="spacing changed from 0.02 to 0.05"):
+        f.update(0.1, ids, np.array([0.0, 0.2]), np.zeros(2), kind, 0.05)
+    assert f.update(0.1, ids, np.array([0.0, 0.2]), np.zeros(2), kind, 0.02) == 1  # one crossed downstream

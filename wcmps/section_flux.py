@@ -101,6 +101,10 @@ class SectionFlux:
         spacing = _finite("SectionFlux spacing", spacing, positive=True)
         if self._t and not t >= self._t[-1]:
             raise ParameterError(f"SectionFlux samples must come in time order (got t = {t} after {self._t[-1]})")
+        if self._t and self.spacing is not None and spacing != self.spacing:
+            # discharge() weighs every crossing with one particle area, l0^2
+            raise ParameterError(f"SectionFlux spacing changed from {self.spacing:g} to {spacing:g} m within one"
+                                 " series: count each simulation with its own SectionFlux")
         ids_a, x_a, y_a, kind_a = (np.asarray(a) for a in (ids, x, y, kind))
         if any(a.ndim != 1 for a in (ids_a, x_a, y_a, kind_a)) or not len(ids_a) == len(x_a) == len(y_a) == len(kind_a):
             raise InputArrayError("SectionFlux.update needs 1-D ids, x, y and kind of one length, got shapes"
@@ -109,6 +113,9 @@ class SectionFlux:
                                      ("x", x_a, "iuf", "real numbers"), ("y", y_a, "iuf", "real numbers")):
             if a.dtype.kind not in kinds:  # bool ("b"), complex ("c") and text fall outside
                 raise InputArrayError(f"SectionFlux.update: {name} must be an array of {what}, got dtype {a.dtype}")
+        if not (np.all(np.isfinite(x_a)) and np.all(np.isfinite(y_a))):
+            raise InputArrayError("SectionFlux.update: x and y must be finite (a NaN position would count as"
+                                  " upstream of every section)")
         w = (kind_a == Kind.FLUID) | (kind_a == Kind.OUTFLOW)
         if self.y_min is not None:
             w &= y_a >= self.y_min
