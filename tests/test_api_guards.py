@@ -155,27 +155,30 @@ def test_open_simulation_checks_the_spacing_first(recwarn: pytest.WarningsRecord
 
 
 def test_the_memory_guard_reads_the_address_space_limit(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Under ``ulimit -v`` the core's allocation failed as a bare ``std::bad_alloc``."""
+    """Under ``ulimit -v`` the core's allocation failed as a bare ``std::bad_alloc``: a limit
+    of 64 kB refuses even this small tank, naming the limit (the machine's memory would not)."""
     soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-    limit = 512 * 2**20
+    limit = 64 * 1024
     monkeypatch.setattr(resource, "getrlimit", lambda which: (limit, hard) if which == resource.RLIMIT_AS
                         else (soft, hard))
     have, what = simulation_module._memory_limit()  # type: ignore[misc]
-    assert have <= limit and ("ulimit" in what or have < limit)
-    scene = _scene()
-    with pytest.raises(ParameterError, match="GiB"):
-        Simulation(scene, SolverParams(spacing=L0, c0=10.0, threads=1), capacity=10**8)
+    assert have == limit and "ulimit -v" in what
+    with pytest.raises(ParameterError, match="ulimit -v"):
+        _sim()
 
 
 def test_the_memory_guard_reads_a_control_group_limit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     f = tmp_path / "memory.max"
-    f.write_text("268435456\n")  # 256 MiB
+    f.write_text("65536\n")  # 64 kB
     monkeypatch.setattr(simulation_module, "_CGROUP_LIMIT_FILES", (str(f),))
     have, what = simulation_module._memory_limit()  # type: ignore[misc]
-    assert have <= 268435456 and ("control group" in what or have < 268435456)
+    assert have == 65536 and "control group" in what
+    with pytest.raises(ParameterError, match="control group"):
+        _sim()
     f.write_text("max\n")  # no limit: the physical memory (or ulimit) decides
     have2, what2 = simulation_module._memory_limit()  # type: ignore[misc]
-    assert "control group" not in what2 and have2 > 0
+    assert "control group" not in what2 and have2 > 65536
+    _sim()
 
 
 def test_wall_distance_scratch_is_bounded_and_chunking_changes_no_result() -> None:
