@@ -139,3 +139,26 @@ def test_user_guide_weir_block_is_the_example_case() -> None:
     assert ns["sim"].params == sim.params  # type: ignore[attr-defined]
     assert ns["sim"].inlets == sim.inlets and ns["sim"].outlets == sim.outlets  # type: ignore[attr-defined]
     assert ns["crest"].x == ew.X_CREST  # type: ignore[attr-defined]
+
+
+def test_sluice_gate_example_keeps_its_water_and_contracts_the_jet(tmp_path: Path) -> None:
+    """The gate example on a coarse lattice for 1 s: every particle is accounted for, the
+    jet forms under the gate thinner than the opening and the upstream water deeper than
+    it, the coefficients come out finite and Cv is at most about 1 (no energy gained
+    between the reservoir and the jet); and the file runs as a case from the command line."""
+    sg = _example("sluice_gate")
+    sim = sg.setup(0.01, threads=1)
+    n0 = sim.n_fluid
+    r, series = sg.run(sim, 1.0, progress=False)
+    assert sim.core.removed > 0 and sim.core.entered > 0
+    assert sim.n_fluid == n0 + sim.core.entered - sim.core.removed
+    assert r.q_inlet == pytest.approx(sg.design_discharge(), rel=1e-12)
+    assert 0 < r.jet_depth < r.opening < r.upstream_depth
+    assert all(np.isfinite([r.Cc, r.Cd, r.Cv, r.q_jet])) and r.q_jet > 0 and r.Cv < 1.05
+    assert series.shape[1] == 3
+    with pytest.raises(ValueError, match="opening must lie between"):
+        sg.setup(0.01, opening=0.2)
+    res = _run([sys.executable, "-m", "wcmps", "run", str(REPO / "examples" / "sluice_gate.py"), "--param",
+                "spacing=0.01", "--t-end", "0.1", "--no-output", "--no-progress", "--threads", "1"], tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert "t = 0.1" in res.stdout.splitlines()[-1]
