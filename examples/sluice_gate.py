@@ -98,7 +98,7 @@ def setup(spacing: float = 0.005, opening: float = OPENING, depth: float = DEPTH
     scene.add_wall(np.array([[x_in - ncol * l0, top], [x_in - ncol * l0, 0.0], [X_OUTLET, 0.0],
                              [X_OUTLET, -0.1]]))
     scene.add_wall(Polyline(gate(opening, top), fluid_side="right"))  # a closed solid, water outside
-    scene.add_fluid(Polygon([[x_in, 0.0], [0.0, 0.0], [0.0, depth], [x_in, depth]]))
+    scene.add_fluid(Polygon(np.array([[x_in, 0.0], [0.0, 0.0], [0.0, depth], [x_in, depth]])))
     inlet = Inlet.from_discharge(x=x_in, bed=0.0, depth=depth, discharge=q)
     outlet = Outlet(x=X_OUTLET + 0.05, y_min=-0.05, y_min_from_x=X_OUTLET)
     sim = open_simulation(scene, params, inlets=[inlet], outlets=[outlet])
@@ -154,7 +154,11 @@ def run(sim: Simulation, t_end: float = T_END, *, progress: bool | None = None) 
     """Run the case ``sim`` (from :func:`setup`) to ``t_end`` [s] and measure it; returns the
     result and the series (columns t [s], H [m], y2 [m])."""
     rows: list[tuple[float, float, float]] = []
-    sim.add_callback(Every(dt=0.02), lambda s: rows.append((s.time, *measure(s).values())))
+    def sample(s: Simulation) -> None:
+        m = measure(s)
+        rows.append((s.time, m["upstream_depth_m"], m["jet_depth_m"]))
+
+    sim.add_callback(Every(dt=0.02), sample)
     a = gate_opening(sim)
     flux = SectionFlux(x=3 * a, y_min=0.0)
     sim.add_callback(Every(dt=0.02), flux)
